@@ -76,8 +76,10 @@ def _header(meta: Mapping[str, Any], res: Mapping[str, Any]) -> str:
         + (f"mealpy {mealpy_v.get('mealpy')} in its own environment (numpy {mealpy_v.get('numpy')}, "
            f"Python {mealpy_v.get('python')})" if mealpy_v else "mealpy not run"),
         f"- **Wall time**: {_minutes(wall)} over {len(inv)} invocation(s) that computed {computed} runs "
-        f"(of {meta['cells_total']} in all), with {meta['processes']} worker processes. "
-        "The machine was shared with other work while it ran, so times are longer than on an idle machine.",
+        f"(of {meta['cells_total']} in all), with {meta['processes']} worker processes"
+        + (f"; the other {meta['cells_total'] - computed} runs were computed by earlier invocations that "
+           "were stopped before the end (their time is not counted)" if computed < meta["cells_total"] else "")
+        + ". The machine was shared with other work while it ran, so times are longer than on an idle machine.",
         f"- **Budget**: population {res['pop']}, {res['maxiter']} iterations, that is "
         f"{res['budget']:,} evaluations per run for every method (the dragonfly algorithm, which spends "
         "two evaluations per individual and epoch, runs half the epochs); the only exception is "
@@ -385,7 +387,7 @@ def _ablation(res: Mapping[str, Any]) -> str:
         "## Ablation: what adaptive α and islands each contribute",
         "",
         f"{_span(res['ablation']['functions'])} at 30D, population {res['pop']} in all (equal budgets), "
-        f"{res['maxiter']} iterations, the seeds above. Cells give "
+        f"{res['maxiter']} iterations, {res['ablation']['runs']} runs, the seeds above. Cells give "
         "the mean final value and, in brackets, the rank among the variants. AOA: α = 5, one population. "
         "adaptive α, 1 island: eqs. 5–6 on one population of 40. α = 5, 4 islands: AOA's fixed α on 4 "
         "islands of 10 with APAOA's migration. APAOA: both.",
@@ -394,6 +396,7 @@ def _ablation(res: Mapping[str, Any]) -> str:
         "",
         "### Sensitivity to the migration settings",
         "",
+        f"{res['sensitivity']['migration_interval']['runs']} runs per cell (the first seeds of the list). "
         "APAOA (4 islands of 10) with one migrant and T = migration_interval as given (a local exchange "
         f"every T iterations, a global one every 2T; T = {res['maxiter']} with {res['maxiter']} iterations "
         "means no exchange at all); then T = 10 with the number of migrants given.",
@@ -414,7 +417,8 @@ def _centre_bias(res: Mapping[str, Any]) -> str:
         "Nature Machine Intelligence 4 (2022): methods whose operators are drawn toward the centre of the box "
         "look strong on functions whose optimum is at the centre. Each function is run as defined and shifted "
         "(the optimum moved to a random point of the centred sub-box with 0.8 of the half-widths, the same "
-        f"box and the same f_min = 0), 30D, population {res['pop']}, {res['maxiter']} iterations. "
+        f"box and the same f_min = 0), 30D, population {res['pop']}, {res['maxiter']} iterations, "
+        f"{cb['runs']} runs per method and function (the first seeds of the list). "
         "ratio = shifted mean / unshifted "
         "mean (inf where every unshifted run reached exactly 0).",
     ]

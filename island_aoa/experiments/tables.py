@@ -208,7 +208,9 @@ class Settings:
     functions_ablation: tuple[str, ...] = _fs(1, 13)
     intervals: tuple[int, ...] = (1, 5, 10, 20, 50, 500)
     migrants: tuple[int, ...] = (1, 2, 4)
+    runs_sensitivity: int = 10
     functions_centre: tuple[str, ...] = ("F1", "F5", "F9", "F10", "F11")
+    runs_centre: int = 15
     functions_crosscheck: tuple[str, ...] = ("F1", "F5", "F9", "F10", "F12")
     runs_crosscheck: int = 10
     mealpy_peers: tuple[str, ...] = tuple(PAPER_PEERS)
@@ -227,7 +229,7 @@ class Settings:
 #: measured seconds per run behind each number.
 FULL = Settings(
     mode="full",
-    runs_by_method=(("ALO", 1), ("SCA", 2), ("MVO", 2), ("DA", 5), ("MTDE (IMODE)", 10)),
+    runs_by_method=(("ALO", 1), ("SCA", 2), ("MVO", 2), ("DA", 5), ("MTDE (IMODE)", 10), ("CMA-ES", 15)),
 )
 
 #: A few functions, few runs and 50 iterations, for the tests and for development.
@@ -235,7 +237,8 @@ QUICK = Settings(
     mode="quick", runs=3, maxiter=50,
     functions_30d=("F1", "F9", "F15"), functions_table8=("F1", "F9", "F10"),
     functions_ablation=("F1", "F9", "F10"), intervals=(1, 10, 50), migrants=(1, 2),
-    functions_centre=("F1", "F9"), functions_crosscheck=("F1", "F9"), runs_crosscheck=2,
+    runs_sensitivity=3, functions_centre=("F1", "F9"), runs_centre=3,
+    functions_crosscheck=("F1", "F9"), runs_crosscheck=2,
     mealpy_peers=("SSA", "MFO"), runs_by_method=(("SSA", 2),),
 )
 
@@ -282,9 +285,9 @@ def plan(settings: Settings, *, mealpy: bool, available: Mapping[str, bool]) -> 
                           for c in m.cells(f, s.dim, s.runs_crosscheck, s)] if mealpy else [])
     out["ablation"] = [c for f in s.functions_ablation for m in ABLATION for c in m.cells(f, s.dim, s.runs, s)]
     out["sensitivity"] = [c for f in s.functions_ablation for group in sensitivity_methods(s).values()
-                          for _, m in group for c in m.cells(f, s.dim, s.runs, s)]
+                          for _, m in group for c in m.cells(f, s.dim, s.runs_sensitivity, s)]
     out["centre_bias"] = [c for f in s.functions_centre for m in CENTRE_METHODS if ok(m)
-                          for shift in (False, True) for c in m.cells(f, s.dim, s.runs, s, shift=shift)]
+                          for shift in (False, True) for c in m.cells(f, s.dim, s.runs_centre, s, shift=shift)]
     return out
 
 
@@ -456,15 +459,15 @@ def analyse(settings: Settings, lookup: Callable[[Cell], dict], *, mealpy: bool,
         out["crosscheck"] = None
 
     # ablation and sensitivity ----------------------------------------------------------
-    def study(variants: Sequence[tuple[str, Method]]) -> dict[str, Any]:
-        per = {label: {f: summary(_values(lookup, m.cells(f, s.dim, s.runs, s))) for f in s.functions_ablation}
+    def study(variants: Sequence[tuple[str, Method]], runs: int) -> dict[str, Any]:
+        per = {label: {f: summary(_values(lookup, m.cells(f, s.dim, runs, s))) for f in s.functions_ablation}
                for label, m in variants}
         fr = friedman({label: [per[label][f]["mean"] for f in s.functions_ablation] for label, _ in variants})
         return {"variants": [label for label, _ in variants], "functions": list(s.functions_ablation),
-                "summaries": per, "friedman": fr}
+                "summaries": per, "friedman": fr, "runs": runs}
 
-    out["ablation"] = study([(m.label, m) for m in ABLATION])
-    out["sensitivity"] = {k: study(v) for k, v in sensitivity_methods(s).items()}
+    out["ablation"] = study([(m.label, m) for m in ABLATION], s.runs)
+    out["sensitivity"] = {k: study(v, s.runs_sensitivity) for k, v in sensitivity_methods(s).items()}
 
     # centre bias ---------------------------------------------------------------------
     cm = [m for m in CENTRE_METHODS if ok(m)]
@@ -472,13 +475,13 @@ def analyse(settings: Settings, lookup: Callable[[Cell], dict], *, mealpy: bool,
     for f in s.functions_centre:
         row = {"function": f, "shift_seed": shift_seed_of(f), "methods": {}}
         for m in cm:
-            plain = summary(_values(lookup, m.cells(f, s.dim, s.runs, s)))
-            shifted = summary(_values(lookup, m.cells(f, s.dim, s.runs, s, shift=True)))
+            plain = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre, s)))
+            shifted = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre, s, shift=True)))
             row["methods"][m.label] = {"unshifted": plain, "shifted": shifted,
                                        "ratio": _ratio(shifted["mean"], plain["mean"])}
         cb_rows.append(row)
     out["centre_bias"] = {
-        "rows": cb_rows, "methods": [m.label for m in cm],
+        "rows": cb_rows, "methods": [m.label for m in cm], "runs": s.runs_centre,
         "friedman_unshifted": friedman({m.label: [r["methods"][m.label]["unshifted"]["mean"] for r in cb_rows]
                                         for m in cm}),
         "friedman_shifted": friedman({m.label: [r["methods"][m.label]["shifted"]["mean"] for r in cb_rows]
