@@ -79,7 +79,9 @@ def _header(meta: Mapping[str, Any], res: Mapping[str, Any]) -> str:
         f"(of {meta['cells_total']} in all), with {meta['processes']} worker processes"
         + (f"; the other {meta['cells_total'] - computed} runs were computed by earlier invocations that "
            "were stopped before the end (their time is not counted)" if computed < meta["cells_total"] else "")
-        + ". The machine was shared with other work while it ran, so times are longer than on an idle machine.",
+        + ". One-minute load average at the start and end of each invocation: "
+        + ", ".join(_load(i) for i in inv) + " (2 means both cores busy with these runs alone). "
+        f"The runs' own times add up to {meta['worker_seconds'] / 60:.0f} min (what one process would take).",
         f"- **Budget**: population {res['pop']}, {res['maxiter']} iterations, that is "
         f"{res['budget']:,} evaluations per run for every method (the dragonfly algorithm, which spends "
         "two evaluations per individual and epoch, runs half the epochs); the only exception is "
@@ -92,6 +94,11 @@ def _header(meta: Mapping[str, Any], res: Mapping[str, Any]) -> str:
         "(`scipy.stats.friedmanchisquare`) takes the functions as blocks.",
     ]
     return "\n".join(lines)
+
+
+def _load(invocation: Mapping[str, Any]) -> str:
+    before, after = invocation.get("load_before"), invocation.get("load_after")
+    return "not recorded" if before is None else f"{before:.1f} → {after:.1f}"
 
 
 def _paper_wins(rows: Sequence[Mapping[str, Any]]) -> tuple[int, int]:

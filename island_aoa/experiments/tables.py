@@ -642,15 +642,16 @@ def reproduce(
     cells_by_experiment = plan(settings, mealpy=mealpy, available=available)
     cells = list(dict.fromkeys(c for cs in cells_by_experiment.values() for c in cs))
     cache = CellCache(cache_dir)
+    started, load_before = time.strftime("%Y-%m-%d %H:%M:%S"), os.getloadavg()[0]
     report = run_cells(cells, cache, processes=processes, mealpy_env=mealpy_env, scheduler=scheduler,
                        progress=progress, desc=f"{settings.mode} runs")
     log(f"runs: {report.requested} in all, {report.from_cache} from the cache, {report.computed} computed, "
         f"{len(report.failed)} tasks failed ({report.wall_seconds:.0f} s)")
     invocations_path = os.path.join(cache_dir, f"invocations-{settings.mode}.jsonl")
     if report.computed:
-        _append_jsonl(invocations_path, {"started": time.strftime("%Y-%m-%d %H:%M:%S"),
-                                         "wall_seconds": report.wall_seconds, "computed": report.computed,
-                                         "processes": processes})
+        _append_jsonl(invocations_path, {"started": started, "wall_seconds": report.wall_seconds,
+                                         "computed": report.computed, "processes": processes,
+                                         "load_before": load_before, "load_after": os.getloadavg()[0]})
     if report.failed:
         failed_path = os.path.join(cache_dir, "failed.json")
         write_json_atomic(failed_path, report.failed)
@@ -705,6 +706,7 @@ def reproduce(
         "machine": machine(),
         "invocations": _read_jsonl(invocations_path),
         "cells_total": len(cells),
+        "worker_seconds": float(sum(lookup(c)["seconds"] for c in cells)),
         "processes": processes,
         "mealpy_versions": mealpy_versions,
     }
