@@ -262,6 +262,8 @@ def test_acor_archive_keeps_the_n_best():
     strategy.tell(stack, ants, fa)
     allf = np.concatenate([f, fa], axis=1)
     np.testing.assert_array_equal(stack.fitness, np.sort(allf, axis=1)[:, :6])
+    every = np.concatenate([archive, ants], axis=1)[0]
+    np.testing.assert_array_equal(stack.population[0], every[np.argsort(allf[0], kind="stable")[:6]])
 
 
 # ---- all three through the shared machinery -----------------------------------------

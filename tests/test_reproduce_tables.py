@@ -236,7 +236,7 @@ def test_seeds_are_fixed_and_documented():
 def test_equal_budget_cells_are_shared_between_tables():
     plan = tables.plan(QUICK, mealpy=False, available={"cma": True, "pygmo": True})
     shared = set(plan["tables_4_6"]) & set(plan["ablation"]) & set(plan["sensitivity"])
-    assert {c.method for c in shared} == {"APAOA"}  # APAOA at T = 10, one migrant
+    assert {c.method for c in shared} == {"APAOA"}  # APAOA at the default T, one migrant
     both = set(QUICK.functions_30d) & set(QUICK.functions_ablation)
     assert set(plan["tables_4_6"]) >= {c for c in plan["ablation"]
                                        if c.method in ("AOA", "APAOA") and c.function in both}

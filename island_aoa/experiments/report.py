@@ -255,7 +255,8 @@ def _tables_4_6(res: Mapping[str, Any], figures: Mapping[str, str]) -> str:
         "## Tables 4–6: APAOA against AOA at 30D",
         "",
         f"{t['runs']} runs per method and function; {t['seeds']}. **AOA**: one population of 40, α = 5. "
-        "**APAOA**: adaptive α on 4 islands of 10 with migration (T = 10, one migrant): the same "
+        f"**APAOA**: adaptive α on 4 islands of 10 with migration (T = {res['migration_interval']}, one "
+        "migrant): the same "
         f"{res['budget']:,} evaluations as AOA. **APAOA 4×40**: 4 islands of 40 (`pop_size=160`), the "
         "budget of the paper's reference code, four times AOA's. p compares each APAOA row with AOA. "
         "The paper's columns repeat its single APAOA column on both APAOA rows; its values are printed "
@@ -406,7 +407,7 @@ def _ablation(res: Mapping[str, Any]) -> str:
         f"{res['sensitivity']['migration_interval']['runs']} runs per cell (the first seeds of the list). "
         "APAOA (4 islands of 10) with one migrant and T = migration_interval as given (a local exchange "
         f"every T iterations, a global one every 2T; T = {res['maxiter']} with {res['maxiter']} iterations "
-        "means no exchange at all); then T = 10 with the number of migrants given.",
+        f"means no exchange at all); then T = {res['migration_interval']} with the number of migrants given.",
         "",
         _study_table(res["sensitivity"]["migration_interval"]),
         "",

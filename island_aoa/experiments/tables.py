@@ -37,7 +37,7 @@ import math
 import os
 import platform
 import sys
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -132,7 +132,7 @@ def _island(name: str, label: str, *, interval: int = DEFAULT_MIGRATION_INTERVAL
 
 
 APAOA = replace(_island("APAOA", "APAOA", method="apaoa", islands=4),
-                note="island_aoa: adaptive α (eqs. 5–6) on 4 islands of 10, T = 10, one migrant")
+                note=f"island_aoa: adaptive α (eqs. 5–6) on 4 islands of 10, T = {DEFAULT_MIGRATION_INTERVAL}, one migrant")
 APAOA_PAPER_BUDGET = replace(_island("APAOA", "APAOA 4×40", method="apaoa", islands=4, pop_factor=4),
                              note="four groups of 40 (pop_size = 160): four times AOA's evaluations")
 AOA_OURS = replace(_island("AOA", "AOA", method="aoa", islands=1), note="island_aoa: α = 5, μ = 0.499, one population")
@@ -389,7 +389,8 @@ def analyse(settings: Settings, lookup: Callable[[Cell], dict], *, mealpy: bool,
     def ok(m: Method) -> bool:
         return usable(m, mealpy, available)
 
-    out: dict[str, Any] = {"mode": s.mode, "budget": s.budget, "pop": s.pop, "maxiter": s.maxiter}
+    out: dict[str, Any] = {"mode": s.mode, "budget": s.budget, "pop": s.pop, "maxiter": s.maxiter,
+                           "migration_interval": DEFAULT_MIGRATION_INTERVAL}
 
     # Tables 4-6 ------------------------------------------------------------------
     rows = []
@@ -613,6 +614,7 @@ def reproduce(
     import time
     from dataclasses import asdict
 
+    from ..atomic import write_text
     from .cache import CellCache, write_json_atomic
     from .figures import convergence_figure
     from .parallel import check_scheduler, run_cells
@@ -713,9 +715,7 @@ def reproduce(
     name = "results.md" if settings.mode == "full" else "results-quick.md"
     md_path = os.path.join(out_dir, name)
     json_path = os.path.join(out_dir, name.replace(".md", ".json"))
-    with open(md_path + ".tmp", "w") as fh:
-        fh.write(render_results(results, meta, figures))
-    os.replace(md_path + ".tmp", md_path)
+    write_text(md_path, render_results(results, meta, figures))
     write_json_atomic(json_path, {"results": results, "settings": asdict(settings)})
     log(f"wrote {md_path}, {json_path} and {len(figures)} figures ({time.perf_counter() - start:.0f} s)")
     return {"results": results, "report": asdict(report), "paths": [md_path, json_path, *figures.values()]}
