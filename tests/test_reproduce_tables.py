@@ -23,7 +23,8 @@ import pytest
 from island_aoa.experiments import tables
 from island_aoa.experiments.cache import Cell, CellCache
 from island_aoa.experiments.cells import DETERMINISTIC_FIELDS, mealpy_result, run_cell
-from island_aoa.experiments.parallel import Task, WorkerPool, plan_tasks, run_cells
+from island_aoa.experiments.parallel import Task, plan_tasks, run_cells, run_task
+from island_aoa.experiments.pool import WorkerPool
 from island_aoa.experiments.peers import BudgetRecorder, available, evaluation_grid, run_scipy_de
 from island_aoa.experiments.tables import QUICK, friedman, rank_sum_p, seed_of
 from island_aoa.benchmarks import get_benchmark
@@ -310,7 +311,7 @@ def test_a_killed_worker_is_replaced_and_its_task_sent_again():
     # about 2 s on a free core, several times that on a loaded one: the kill lands inside it
     slow = Task((Cell("island_aoa", "AOA", "F9", 10, seed=1, maxiter=20000, options=(("method", "aoa"),)),))
     quick_task = Task((Cell("island_aoa", "AOA", "F1", 5, seed=2, maxiter=5, options=(("method", "aoa"),)),))
-    with WorkerPool(1) as pool:
+    with WorkerPool(run_task, 1) as pool:
         victim = pool.workers[0].pid
 
         def kill():
@@ -319,7 +320,7 @@ def test_a_killed_worker_is_replaced_and_its_task_sent_again():
 
         killer = threading.Thread(target=kill)
         killer.start()
-        done = list(pool.map_unordered([slow, quick_task]))
+        done = [outcome.result() for outcome in pool.map_unordered([slow, quick_task])]
         killer.join()
         assert pool.restarts >= 1 and pool.workers[0].pid != victim
     assert {t.cells[0].seed for t, _, _ in done} == {1, 2}

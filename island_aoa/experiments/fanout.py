@@ -21,12 +21,9 @@ in-process (``workers=1``): here the parallelism is across runs.
 from __future__ import annotations
 
 import argparse
-import concurrent.futures
 import contextlib
 import itertools
-import multiprocessing
 import numbers
-import traceback
 import uuid
 from typing import Any, Iterable, Iterator, Sequence
 
@@ -37,6 +34,7 @@ from ..backends.dask_backend import DEFAULT_TIMEOUT, connect, gather_in_order
 from ..benchmarks import get_benchmark
 from ..optimize import minimize
 from ..problem import Problem
+from .pool import map_in_processes
 
 __all__ = ["run_one", "run_many", "make_tasks", "check_task", "open_client", "add_parallel_arguments"]
 
@@ -111,15 +109,17 @@ def run_many(tasks: Sequence[dict], client: Any = None, processes: int | None = 
     client : distributed.Client, optional
         Run each task as a Dask task on this client's cluster.
     processes : int, optional
-        Without a client: run in this many local worker processes (spawned,
-        and all shut down before returning).  None or 1: one after another
+        Without a client: run in this many local worker processes
+        (:func:`~island_aoa.experiments.pool.map_in_processes`: spawned, one
+        run each at a time, all shut down before returning).  None or 1: one after another
         in this process.
 
     Returns
     -------
     list of OptimizeResult
         One per task.  If runs raise, the exception of the first failing task
-        (in task order) is raised, as its own type.
+        (in task order) is raised, as its own type; a task whose worker
+        process kept dying raises :class:`~island_aoa.WorkerDied`.
     """
     tasks = [check_task(t) for t in tasks]
     if client is not None:
@@ -129,7 +129,7 @@ def run_many(tasks: Sequence[dict], client: Any = None, processes: int | None = 
         raise ValueError(f"processes must be an integer >= 1 or None; got {processes!r}")
     if processes is None or processes == 1 or len(tasks) <= 1:
         return [run_one(t) for t in tasks]
-    return _run_in_processes(tasks, int(processes))
+    return map_in_processes(run_one, tasks, int(processes))
 
 
 def _run_on_dask(tasks: list[dict], client: Any) -> list[OptimizeResult]:
@@ -141,45 +141,6 @@ def _run_on_dask(tasks: list[dict], client: Any) -> list[OptimizeResult]:
     finally:
         for f in futures:
             f.release()
-
-
-def _run_payload(payload: bytes) -> bytes:
-    """Worker-process entry point: a dill-pickled task in, a dill-pickled outcome out."""
-    import dill
-
-    try:
-        return dill.dumps(("ok", run_one(dill.loads(payload))))
-    except Exception as exc:  # sent back as a value, with the worker's traceback
-        return dill.dumps(("error", exc, traceback.format_exc()))
-
-
-def _run_in_processes(tasks: list[dict], processes: int) -> list[OptimizeResult]:
-    import dill  # comes with multiprocess: it pickles lambdas and closures too
-
-    # Pickled here, so an unpicklable objective fails at once, before any process starts.
-    payloads = []
-    for i, task in enumerate(tasks):
-        try:
-            payloads.append(dill.dumps(task))
-        except Exception as exc:
-            raise TypeError(f"task {i} cannot be pickled to send it to a worker process: {exc}") from exc
-    executor = concurrent.futures.ProcessPoolExecutor(
-        max_workers=min(processes, len(tasks)), mp_context=multiprocessing.get_context("spawn"),
-    )
-    try:
-        # a worker that dies raises BrokenProcessPool here instead of hanging
-        outcomes = [dill.loads(b) for b in executor.map(_run_payload, payloads)]
-    finally:
-        executor.shutdown(wait=True, cancel_futures=True)
-    results = []
-    for i, outcome in enumerate(outcomes):
-        if outcome[0] == "error":
-            exc, remote = outcome[1], outcome[2]
-            if hasattr(exc, "add_note"):
-                exc.add_note(f"in task {i}, in a worker process:\n{remote}")
-            raise exc
-        results.append(outcome[1])
-    return results
 
 
 @contextlib.contextmanager

@@ -5,10 +5,9 @@ stores each result as soon as it arrives, so an interrupted reproduction loses
 only the cells that were running.  Work is split into *tasks*: one cell of
 ours (every run uses ``workers=1`` inside), or a batch of mealpy cells that one
 call of the mealpy runner computes in its own environment.  Tasks go, longest
-first, to a pool of ``multiprocess`` workers (:class:`WorkerPool`: the explicit
-``spawn`` start method; the children ignore SIGINT, the parent shuts them down
-and sends again the task of a worker that died), or to a Dask client
-through ``island_aoa.experiments.fanout.run_many`` where that module exists.
+first, to the experiments' process pool (:class:`~island_aoa.experiments.pool.WorkerPool`:
+spawned workers that ignore SIGINT, one task each at a time, the task of a
+worker that died sent again), or to a Dask scheduler.
 A task that fails comes back as a value with its cells and traceback; the
 others are still stored.
 """
@@ -16,9 +15,6 @@ others are still stored.
 from __future__ import annotations
 
 import importlib.util
-import os
-import pickle
-import signal
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -26,13 +22,10 @@ from typing import Any, Callable, Iterable, Sequence
 
 from .cache import Cell, CellCache
 from .cells import run_cell, run_mealpy_batch
+from .pool import WorkerPool
 
-__all__ = ["Task", "RunReport", "WorkerPool", "plan_tasks", "run_task", "run_cells", "estimated_seconds",
-           "check_scheduler",
-           "progress_bar", "THREAD_VARIABLES"]
-
-#: Set to 1 in every worker: two processes on two cores must not each start a BLAS thread pool.
-THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+__all__ = ["Task", "RunReport", "plan_tasks", "run_task", "run_cells", "estimated_seconds",
+           "check_scheduler", "progress_bar"]
 
 #: Rough seconds of one run at 100D, pop 40, 500 iterations, on one free core (for ordering
 #: tasks and sizing mealpy batches only; nothing else depends on them).
@@ -160,140 +153,11 @@ def progress_bar(total: int, desc: str, enabled: bool = True) -> Any:
     return _NoBar(total)
 
 
-def _worker_main(inbox: Any, outbox: Any, slot: int) -> None:
-    """A worker: compute the tasks sent to it until it gets ``None``.
-
-    It leads a process group of its own, so that the parent can end it
-    together with anything it started (a mealpy runner) by one ``killpg``.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when children stop
-    try:
-        os.setpgid(0, 0)
-    except OSError:  # not allowed here: the worker is still ended by its own id
-        pass
-    while True:
-        item = inbox.get()
-        if item is None:
-            break
-        index, task = item
-        outbox.put((slot, index, run_task(task)))
-
-
-class WorkerPool:
-    """A fixed number of worker processes, each given one task at a time.
-
-    The parent always knows which task each worker holds, so a worker that
-    dies (killed from outside, or crashed) loses nothing: its process group is
-    ended, a new worker takes its place and the task is sent again, up to
-    ``retries`` times, after which it is reported as failed.  Used as a
-    context manager; on leaving, every worker is stopped and joined with a
-    timeout, and any that remains is killed with its group.
-    """
-
-    def __init__(self, processes: int, retries: int = 2, poll_seconds: float = 1.0):
-        import multiprocess
-
-        self.ctx = multiprocess.get_context("spawn")
-        self.processes = processes
-        self.retries = retries
-        self.poll_seconds = poll_seconds
-        self.outbox = self.ctx.Queue()
-        self.workers: dict[int, Any] = {}
-        self.inboxes: dict[int, Any] = {}
-        self.restarts = 0
-
-    def __enter__(self) -> "WorkerPool":
-        for var in THREAD_VARIABLES:
-            os.environ[var] = "1"  # inherited by the spawned children
-        for slot in range(self.processes):
-            self._start(slot)
-        return self
-
-    def _start(self, slot: int) -> None:
-        inbox = self.ctx.Queue()
-        proc = self.ctx.Process(target=_worker_main, args=(inbox, self.outbox, slot), daemon=True,
-                                name=f"island_aoa-tables-{slot}")
-        proc.start()
-        self.workers[slot], self.inboxes[slot] = proc, inbox
-
-    def _end(self, slot: int) -> None:
-        proc = self.workers[slot]
-        for kill in (lambda: os.killpg(proc.pid, signal.SIGKILL), proc.kill):
-            try:
-                kill()
-            except (OSError, ProcessLookupError, AttributeError):
-                pass
-        proc.join(timeout=5)
-
-    def map_unordered(self, tasks: Sequence[Task]) -> Iterable[tuple[Task, Any, Any]]:
-        """Yield ``run_task(task)`` for every task, in the order they finish."""
-        import queue
-
-        for t in tasks:
-            pickle.dumps(t)  # a task that cannot be sent fails here, not in a child
-        lanes = sorted({t.lane for t in tasks})
-        pending = {lane: [i for i in range(len(tasks)) if tasks[i].lane == lane][::-1] for lane in lanes}
-        attempts = [0] * len(tasks)
-        holding: dict[int, int] = {}  # slot -> task index
-        left = len(tasks)
-        while left:
-            for slot in self.workers:
-                if slot in holding:
-                    continue
-                # each worker keeps to its own lane while it has work, then helps the others
-                for lane in lanes[slot % len(lanes):] + lanes[:slot % len(lanes)]:
-                    if pending[lane]:
-                        index = pending[lane].pop()
-                        attempts[index] += 1
-                        holding[slot] = index
-                        self.inboxes[slot].put((index, tasks[index]))
-                        break
-            try:
-                slot, index, result = self.outbox.get(timeout=self.poll_seconds)
-            except queue.Empty:
-                pass
-            else:
-                if holding.get(slot) == index:
-                    del holding[slot]
-                    left -= 1
-                    yield result
-            for slot, proc in list(self.workers.items()):
-                if proc.is_alive():
-                    continue
-                exitcode = proc.exitcode
-                self._end(slot)
-                self.restarts += 1
-                self._start(slot)
-                lost = holding.pop(slot, None)
-                if lost is None:
-                    continue
-                if attempts[lost] <= self.retries:
-                    pending[tasks[lost].lane].append(lost)
-                else:
-                    left -= 1
-                    yield tasks[lost], None, (f"worker process died {attempts[lost]} times "
-                                              f"(last exit code {exitcode}) running this task")
-
-    def __exit__(self, *exc: Any) -> None:
-        for slot, inbox in self.inboxes.items():
-            try:
-                inbox.put(None)
-            except (OSError, ValueError):
-                pass
-        deadline = time.monotonic() + 10
-        for slot, proc in self.workers.items():
-            proc.join(timeout=max(0.1, deadline - time.monotonic()))
-        for slot, proc in self.workers.items():
-            if proc.is_alive() or exc[0] is not None:
-                self._end(slot)
-        for q in [self.outbox, *self.inboxes.values()]:
-            q.close()
-            q.cancel_join_thread()  # nothing useful is left in them
-
-
 def _pool_results(tasks: list[Task], processes: int) -> Iterable[tuple[Task, Any, Any]]:
-    with WorkerPool(processes) as pool:
-        yield from pool.map_unordered(tasks)
+    with WorkerPool(run_task, processes) as pool:
+        for outcome in pool.map_unordered(tasks, lanes=[t.lane for t in tasks]):
+            # run_task returns its own failures; what is left is a worker that kept dying
+            yield outcome.value if outcome.ok else (tasks[outcome.index], None, str(outcome.error))
 
 
 def check_scheduler() -> None:

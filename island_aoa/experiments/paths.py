@@ -3,18 +3,18 @@
 Every method plans on every scene from the same seeds at the same budget
 (pop 40, 500 iterations: 20,040 evaluations); lengths are reported with their
 ratio to the exact shortest path.  Runs are independent, so they are fanned
-out over local worker processes.
+out over the experiments' worker processes.
 """
 
 from __future__ import annotations
 
-import os
 import time
 from typing import Iterable, Sequence
 
 import numpy as np
 
 from ..pathplanning import SCENES, plan
+from .pool import map_in_processes
 
 __all__ = ["PATH_METHODS", "PAPER_TABLES", "run_path_study", "summarise", "format_table"]
 
@@ -41,12 +41,6 @@ def _one(cell: tuple) -> dict:
     }
 
 
-def _init_worker() -> None:
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when children stop
-
-
 def run_path_study(
     scenes: Iterable[str] = ("paper4", "paper7"),
     methods: Iterable[str] = PATH_METHODS,
@@ -57,39 +51,16 @@ def run_path_study(
 ) -> list[dict]:
     """Plan every (scene, method, seed); ``options`` go to :func:`~island_aoa.pathplanning.plan`.
 
-    ``processes`` > 1 runs cells in that many spawned worker processes (each
-    plan itself in-process); the results do not depend on it.  ``progress``
-    is called with each finished cell.
+    ``processes`` > 1 runs cells in that many worker processes
+    (:func:`~island_aoa.experiments.pool.map_in_processes`; each plan itself
+    in-process); the results, in cell order, do not depend on it.
+    ``progress`` is called with each finished cell, as it finishes.
     """
     cells = [(s, m, int(seed), dict(options)) for s in scenes for m in methods for seed in seeds]
     for s, *_ in cells:
         if s not in SCENES:
             raise ValueError(f"unknown scene {s!r}; built-in scenes: {', '.join(sorted(SCENES))}")
-    if processes <= 1:
-        results = []
-        for c in cells:
-            results.append(_one(c))
-            if progress:
-                progress(results[-1])
-        return results
-    import multiprocess
-
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    ctx = multiprocess.get_context("spawn")
-    pool = ctx.Pool(processes, initializer=_init_worker)
-    try:
-        results = []
-        for r in pool.imap(_one, cells, chunksize=1):
-            results.append(r)
-            if progress:
-                progress(r)
-        pool.close()
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
-    return results
+    return map_in_processes(_one, cells, processes, on_result=progress)
 
 
 def summarise(results: list[dict]) -> dict[tuple[str, str], dict]:
