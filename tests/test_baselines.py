@@ -10,35 +10,17 @@ from island_aoa.baselines import ACOR, GA, PSO
 from island_aoa.baselines.aco import acor_sample, acor_select, acor_sigma, acor_weights
 from island_aoa.baselines.ga import blx_crossover, gaussian_mutation, keep_best, mutation_scale, tournament
 from island_aoa.baselines.pso import inertia_weight, pso_update
-from island_aoa.island import Migrants, advance_stack, apply_migrants, init_stack, split_stack, stack_islands
+from island_aoa.island import Migrants, advance_stack, apply_migrants, split_stack, stack_islands
+
+import stacks
+from stacks import NOISY, SPHERE, assert_same_stack, sphere
 
 BASELINES = {"pso": PSO(), "ga": GA(), "aco": ACOR()}
 BOUNDS5 = [(-5.0, 5.0)] * 5
 
 
-def sphere(X):
-    return (X ** 2).sum(axis=1)
-
-
-def noisy_sphere(X, rng):
-    return (X ** 2).sum(axis=1) + rng.random(X.shape[0])
-
-
-SPHERE = Problem(sphere, bounds=(np.full(6, -5.0), np.full(6, 5.0)))
-NOISY = Problem(noisy_sphere, bounds=(np.full(6, -5.0), np.full(6, 5.0)), noisy=True)
-
-
-def make(problem, strategy, islands=3, size=10, maxiter=60, seed=3):
-    seeds = np.random.SeedSequence(seed).spawn(islands)
-    return init_stack(problem, strategy, range(islands), seeds, size, maxiter)
-
-
-def assert_same_stack(a, b):
-    for name in ("population", "fitness", "best_x", "best_f", "nfev"):
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
-    assert a.ids == b.ids and a.extra.keys() == b.extra.keys()
-    for k in a.extra:
-        np.testing.assert_array_equal(a.extra[k], b.extra[k])
+def make(problem, strategy, islands=3, **kwargs):
+    return stacks.make(problem, strategy, islands, **kwargs)
 
 
 # ---- PSO ----------------------------------------------------------------------------

@@ -8,37 +8,12 @@ from island_aoa.island import (
     Migrants,
     advance_stack,
     apply_migrants,
-    init_stack,
     split_stack,
     stack_islands,
 )
+from stacks import NOISY, SPHERE, assert_same_stack, make
 
-
-def sphere(X):
-    return (X ** 2).sum(axis=1)
-
-
-def noisy_sphere(X, rng):
-    return (X ** 2).sum(axis=1) + rng.random(X.shape[0])
-
-
-SPHERE = Problem(sphere, bounds=(np.full(6, -5.0), np.full(6, 5.0)))
-NOISY = Problem(noisy_sphere, bounds=(np.full(6, -5.0), np.full(6, 5.0)), noisy=True)
 STRATEGIES = {"aoa": AOA(AOAParams()), "apaoa": AOA(AOAParams(adaptive_alpha=True))}
-
-
-def make(problem, strategy, islands=4, size=10, maxiter=60, seed=3):
-    seeds = np.random.SeedSequence(seed).spawn(islands)
-    return init_stack(problem, strategy, range(islands), seeds, size, maxiter)
-
-
-def assert_same_stack(a, b):
-    np.testing.assert_array_equal(a.population, b.population)
-    np.testing.assert_array_equal(a.fitness, b.fitness)
-    np.testing.assert_array_equal(a.best_x, b.best_x)
-    np.testing.assert_array_equal(a.best_f, b.best_f)
-    np.testing.assert_array_equal(a.nfev, b.nfev)
-    assert a.ids == b.ids
 
 
 @pytest.mark.parametrize("problem", [SPHERE, NOISY], ids=["sphere", "noisy"])

@@ -1,0 +1,33 @@
+"""Small problems and island stacks shared by the island and baseline tests."""
+
+import numpy as np
+
+from island_aoa import Problem
+from island_aoa.island import init_stack
+
+
+def sphere(X):
+    return (X ** 2).sum(axis=1)
+
+
+def noisy_sphere(X, rng):
+    return (X ** 2).sum(axis=1) + rng.random(X.shape[0])
+
+
+SPHERE = Problem(sphere, bounds=(np.full(6, -5.0), np.full(6, 5.0)))
+NOISY = Problem(noisy_sphere, bounds=(np.full(6, -5.0), np.full(6, 5.0)), noisy=True)
+
+
+def make(problem, strategy, islands=4, size=10, maxiter=60, seed=3):
+    """A stack of ``islands`` islands of ``size``, seeded from ``seed``."""
+    seeds = np.random.SeedSequence(seed).spawn(islands)
+    return init_stack(problem, strategy, range(islands), seeds, size, maxiter)
+
+
+def assert_same_stack(a, b):
+    """Every array and the island ids and extra state of two stacks are equal."""
+    for name in ("population", "fitness", "best_x", "best_f", "nfev"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert a.ids == b.ids and a.extra.keys() == b.extra.keys()
+    for k in a.extra:
+        np.testing.assert_array_equal(a.extra[k], b.extra[k])
