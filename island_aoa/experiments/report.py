@@ -76,12 +76,13 @@ def _header(meta: Mapping[str, Any], res: Mapping[str, Any]) -> str:
         + (f"mealpy {mealpy_v.get('mealpy')} in its own environment (numpy {mealpy_v.get('numpy')}, "
            f"Python {mealpy_v.get('python')})" if mealpy_v else "mealpy not run"),
         f"- **Wall time**: {_minutes(wall)} over {len(inv)} invocation(s) that computed {computed} runs "
-        f"(of {meta['cells_total']} in all), with {meta['processes']} worker processes"
+        f"(of {meta['cells_total']} in all), with {meta['processes']} worker "
+        f"process{'es' if meta['processes'] != 1 else ''}"
         + (f"; the other {meta['cells_total'] - computed} runs were computed by earlier invocations that "
            "were stopped before the end (their time is not counted)" if computed < meta["cells_total"] else "")
         + ". One-minute load average at the start and end of each invocation: "
         + ", ".join(_load(i) for i in inv) + " (2 means both cores busy with these runs alone). "
-        f"The runs' own times add up to {meta['worker_seconds'] / 60:.0f} min (what one process would take).",
+        f"The runs' own times add up to {_minutes(meta['worker_seconds'])} (what one process would take).",
         f"- **Budget**: population {res['pop']}, {res['maxiter']} iterations, that is "
         f"{res['budget']:,} evaluations per run for every method (the dragonfly algorithm, which spends "
         "two evaluations per individual and epoch, runs half the epochs); the only exception is "
@@ -142,8 +143,68 @@ def _head_to_head(rows: Sequence[Mapping[str, Any]], label: str) -> dict[str, in
             "sig_worse": sig_worse, "n": len(rows)}
 
 
+def _verdict(h: Mapping[str, int]) -> str:
+    return "holds" if h["better"] > h["worse"] else "does not hold"
+
+
+def _in_short(res: Mapping[str, Any]) -> list[str]:
+    """What holds up from the paper and what does not, in a few plain sentences from the numbers."""
+    rows = res["tables_4_6"]["rows"]
+    eq, pb = _head_to_head(rows, "APAOA"), _head_to_head(rows, "APAOA 4×40")
+    out = [
+        f"- The paper's claim that APAOA improves on AOA **{_verdict(eq)} at an equal budget** (APAOA's "
+        f"mean is lower on {eq['better']} of {eq['n']} functions, higher on {eq['worse']}); with the paper's "
+        f"budget, four times the evaluations, it {_verdict(pb)} ({pb['better']} lower, {pb['worse']} higher)"
+        + ("; so part of the paper's gain is budget." if pb["better"] > eq["better"] else ".")
+    ]
+    t8 = res["table_8"]
+    fp, fa = t8["friedman_paper_set"], t8["friedman_all"]
+    if len(fp["methods"]) > 1:
+        pos = fp["final_rank"]["APAOA"]
+        out.append(f"- The paper ranks APAOA first of its eight algorithms at 100D; here it is "
+                   f"{'first' if pos == 1 else f'position {pos}'} of {len(fp['methods'])}.")
+    if fa["methods"]:
+        best = min(fa["mean_rank"], key=fa["mean_rank"].get)
+        out.append(("  With" if len(fp["methods"]) > 1 else "- At 100D, with")
+                   + " the strong baselines a practitioner would use, the best mean rank is "
+                   f"{best}'s ({fa['mean_rank'][best]:.2f}) and APAOA is position {fa['final_rank']['APAOA']} "
+                   f"of {len(fa['methods'])}.")
+    ab = res["ablation"]
+    rank = ab["friedman"]["mean_rank"]
+    base, alpha_only, islands_only, both = ab["variants"]
+
+    def effect(label: str) -> str:
+        return f"{rank[label]:.2f} ({'better' if rank[label] < rank[base] else 'worse'})"
+
+    out.append(f"- Of APAOA's two ingredients, at an equal budget, against {base}'s mean rank of "
+               f"{rank[base]:.2f}: adaptive α alone ranks {effect(alpha_only)}, islands with migration alone "
+               f"{effect(islands_only)}, both together {effect(both)}.")
+    cc = res.get("crosscheck")
+    if cc:
+        sig = sum(r["p"] < 0.05 for r in cc["rows"])
+        out.append(f"- Our AOA differs significantly from mealpy's OriginalAOA on {sig} of {len(cc['rows'])} "
+                   "functions checked at the same budget.")
+    cb = res["centre_bias"]
+    gm = {m: _geomean([r["methods"][m]["ratio"] for r in cb["rows"]]) for m in cb["methods"]}
+    ours = [m for m in ("AOA", "APAOA") if m in gm]
+    others = [gm[m] for m in gm if m not in ours and math.isfinite(gm[m])]
+    if ours and others:
+        centre = min(gm[m] for m in ours) > 10 * max(others)
+        fs_ = cb["friedman_shifted"]["mean_rank"]
+        fu = cb["friedman_unshifted"]["mean_rank"]
+        out.append(
+            "- Moving the optimum off the centre multiplies the mean error of "
+            + " and ".join(f"{m} by {fmt(gm[m])} (mean rank {fu[m]:.1f} → {fs_[m]:.1f} of {len(gm)})"
+                           for m in ours)
+            + f", of the other methods by at most {fmt(max(others))}"
+            + (": much of the strength of " + " and ".join(ours) + " on these benchmarks comes from their "
+               "optimum being at the centre of the box." if centre else ".")
+        )
+    return out
+
+
 def _reading(res: Mapping[str, Any]) -> str:
-    out = ["## Reading", ""]
+    out = ["## Reading", "", "In short:", "", *_in_short(res), "", "In detail:", ""]
     rows = res["tables_4_6"]["rows"]
     eq = _head_to_head(rows, "APAOA")
     pb = _head_to_head(rows, "APAOA 4×40")
