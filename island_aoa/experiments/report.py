@@ -144,7 +144,12 @@ def _head_to_head(rows: Sequence[Mapping[str, Any]], label: str) -> dict[str, in
 
 
 def _verdict(h: Mapping[str, int]) -> str:
-    return "holds" if h["better"] > h["worse"] else "does not hold"
+    """"holds" when APAOA is lower on more functions, significantly too; "does not hold" the other way."""
+    if h["better"] > h["worse"] and h["sig_better"] > h["sig_worse"]:
+        return "holds"
+    if h["worse"] > h["better"] and h["sig_worse"] >= h["sig_better"]:
+        return "does not hold"
+    return "is mixed"
 
 
 def _in_short(res: Mapping[str, Any]) -> list[str]:
@@ -153,16 +158,20 @@ def _in_short(res: Mapping[str, Any]) -> list[str]:
     eq, pb = _head_to_head(rows, "APAOA"), _head_to_head(rows, "APAOA 4×40")
     out = [
         f"- The paper's claim that APAOA improves on AOA **{_verdict(eq)} at an equal budget** (APAOA's "
-        f"mean is lower on {eq['better']} of {eq['n']} functions, higher on {eq['worse']}); with the paper's "
-        f"budget, four times the evaluations, it {_verdict(pb)} ({pb['better']} lower, {pb['worse']} higher)"
+        f"mean is lower on {eq['better']} of {eq['n']} functions, higher on {eq['worse']}; significantly "
+        f"{eq['sig_better']} and {eq['sig_worse']}); with the paper's budget, four times the evaluations, it "
+        f"{_verdict(pb)} ({pb['better']} lower, {pb['worse']} higher; significantly {pb['sig_better']} and "
+        f"{pb['sig_worse']})"
         + ("; so part of the paper's gain is budget." if pb["better"] > eq["better"] else ".")
     ]
     t8 = res["table_8"]
     fp, fa = t8["friedman_paper_set"], t8["friedman_all"]
     if len(fp["methods"]) > 1:
         pos = fp["final_rank"]["APAOA"]
+        first = min(fp["mean_rank"], key=fp["mean_rank"].get)
         out.append(f"- The paper ranks APAOA first of its eight algorithms at 100D; here it is "
-                   f"{'first' if pos == 1 else f'position {pos}'} of {len(fp['methods'])}.")
+                   + (f"first of {len(fp['methods'])}." if pos == 1
+                      else f"position {pos} of {len(fp['methods'])}, behind {first}."))
     if fa["methods"]:
         best = min(fa["mean_rank"], key=fa["mean_rank"].get)
         out.append(("  With" if len(fp["methods"]) > 1 else "- At 100D, with")
@@ -376,7 +385,13 @@ def _table_8(res: Mapping[str, Any], figures: Mapping[str, str]) -> str:
     out.append(_md_table(["method", "runs", "evaluations per run", "iterations / epochs", "s per run",
                           "total min", "why fewer runs", "what ran"], rows))
     out += ["", "Seconds are the wall time of each run, measured while two runs shared the two cores "
-                "(and, here, other work shared the machine); mealpy's are those of its solve() call."]
+                "(the load average of the machine is in the header); mealpy's are those of its solve() call."]
+    early = [label for label, m in t8["methods"].items() if len(m["nfev"]) > 1]
+    if early:
+        out += ["", "Where a row gives several evaluation counts (" + ", ".join(early) + "), some runs stopped "
+                "before the budget by the method's own test: scipy's DE stops once every member of its "
+                "population has the same value (its `tol` test with tol = atol = 0), which a step function "
+                "such as F6 allows."]
     if t8["skipped"]:
         out += ["", "Not run here: " + ", ".join(f"{s['label']} (needs {s['requires']})" for s in t8["skipped"])
                 + "."]
