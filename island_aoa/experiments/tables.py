@@ -132,7 +132,8 @@ def _island(name: str, label: str, *, interval: int = DEFAULT_MIGRATION_INTERVAL
 
 
 APAOA = replace(_island("APAOA", "APAOA", method="apaoa", islands=4),
-                note=f"island_aoa: adaptive α (eqs. 5–6) on 4 islands of 10, T = {DEFAULT_MIGRATION_INTERVAL}, one migrant")
+                note=f"island_aoa: adaptive α (eqs. 5–6) on 4 islands of 10, T = {DEFAULT_MIGRATION_INTERVAL}, "
+                     "one migrant")
 APAOA_PAPER_BUDGET = replace(_island("APAOA", "APAOA 4×40", method="apaoa", islands=4, pop_factor=4),
                              note="four groups of 40 (pop_size = 160): four times AOA's evaluations")
 AOA_OURS = replace(_island("AOA", "AOA", method="aoa", islands=1), note="island_aoa: α = 5, μ = 0.499, one population")
