@@ -181,6 +181,30 @@ def test_page_and_figures(quick):
         assert path.stat().st_size > 1000 and path.read_bytes()[:4] == b"\x89PNG"
 
 
+def test_the_short_reading_follows_the_numbers(quick):
+    md = quick["first"][3]
+    short = md.split("In short:")[1].split("In detail:")[0]
+    rows = quick["first"][1]["results"]["tables_4_6"]["rows"]
+    better = sum(r["methods"]["APAOA"]["mean"] < r["methods"]["AOA"]["mean"] for r in rows)
+    worse = sum(r["methods"]["APAOA"]["mean"] > r["methods"]["AOA"]["mean"] for r in rows)
+    assert f"lower on {better} of {len(rows)} functions, higher on {worse};" in short
+    assert re.search(r"\*\*(holds|does not hold|is mixed) at an equal budget\*\*", short)
+    assert "Moving the optimum off the centre" in short
+
+
+@pytest.mark.parametrize("counts, verdict", [
+    ((5, 12, 4, 10), "does not hold"),  # worse more often, and significantly so
+    ((9, 8, 7, 8), "is mixed"),  # better more often, but not significantly
+    ((10, 8, 7, 2), "holds"),
+    ((8, 10, 6, 2), "is mixed"),
+])
+def test_verdict_needs_the_count_and_the_significant_count_to_agree(counts, verdict):
+    from island_aoa.experiments.report import _verdict
+
+    better, worse, sig_better, sig_worse = counts
+    assert _verdict({"better": better, "worse": worse, "sig_better": sig_better, "sig_worse": sig_worse}) == verdict
+
+
 def test_scheduler_without_dask_is_a_clear_error(tmp_path, monkeypatch):
     import island_aoa.experiments.parallel as parallel
 
