@@ -124,12 +124,9 @@ def run_many(tasks: Sequence[dict], client: Any = None, processes: int | None = 
     tasks = [check_task(t) for t in tasks]
     if client is not None:
         return _run_on_dask(tasks, client)
-    if processes is not None and (isinstance(processes, bool) or not isinstance(processes, numbers.Integral)
-                                  or processes < 1):
-        raise ValueError(f"processes must be an integer >= 1 or None; got {processes!r}")
-    if processes is None or processes == 1 or len(tasks) <= 1:
+    if processes is None:
         return [run_one(t) for t in tasks]
-    return map_in_processes(run_one, tasks, int(processes))
+    return map_in_processes(run_one, tasks, processes)  # checks processes; 1 runs here
 
 
 def _run_on_dask(tasks: list[dict], client: Any) -> list[OptimizeResult]:

@@ -169,7 +169,7 @@ def _in_short(res: Mapping[str, Any]) -> list[str]:
     if len(fp["methods"]) > 1:
         pos = fp["final_rank"]["APAOA"]
         first = min(fp["mean_rank"], key=fp["mean_rank"].get)
-        out.append(f"- The paper ranks APAOA first of its eight algorithms at 100D; here it is "
+        out.append("- The paper ranks APAOA first of its eight algorithms at 100D; here it is "
                    + (f"first of {len(fp['methods'])}." if pos == 1
                       else f"position {pos} of {len(fp['methods'])}, behind {first}."))
     if fa["methods"]:
@@ -194,7 +194,7 @@ def _in_short(res: Mapping[str, Any]) -> list[str]:
         out.append(f"- Our AOA differs significantly from mealpy's OriginalAOA on {sig} of {len(cc['rows'])} "
                    "functions checked at the same budget.")
     cb = res["centre_bias"]
-    gm = {m: _geomean([r["methods"][m]["ratio"] for r in cb["rows"]]) for m in cb["methods"]}
+    gm = _centre_geomeans(cb)
     ours = [m for m in ("AOA", "APAOA") if m in gm]
     others = [gm[m] for m in gm if m not in ours and math.isfinite(gm[m])]
     if ours and others:
@@ -285,8 +285,7 @@ def _reading(res: Mapping[str, Any]) -> str:
         out.append(f"  Sensitivity to the {title}: " + ", ".join(f"{n} {st['mean_rank'][n]:.2f}" for n in order)
                    + f" (Friedman p = {fmt_p(st['p'])}).")
     cb = res["centre_bias"]
-    ratios = {m: [r["methods"][m]["ratio"] for r in cb["rows"]] for m in cb["methods"]}
-    gm = {m: _geomean(v) for m, v in ratios.items()}
+    gm = _centre_geomeans(cb)
     worst = sorted(gm, key=lambda m: -gm[m] if not math.isnan(gm[m]) else 0)
     fu, fs_ = cb["friedman_unshifted"], cb["friedman_shifted"]
     out.append(
@@ -309,6 +308,11 @@ def _span(functions: Sequence[str]) -> str:
 
 def _ties(h: Mapping[str, int]) -> str:
     return f", equal on {h['ties']}" if h["ties"] else ""
+
+
+def _centre_geomeans(cb: Mapping[str, Any]) -> dict[str, float]:
+    """Per method, the geometric mean over the functions of shifted / unshifted mean error."""
+    return {m: _geomean([r["methods"][m]["ratio"] for r in cb["rows"]]) for m in cb["methods"]}
 
 
 def _geomean(values: Sequence[float]) -> float:
