@@ -20,11 +20,11 @@ from .problem import Problem
 
 __all__ = [
     "AOA",
-    "AOAParams",
     "BENCHMARKS",
     "DEFAULT_MIGRATION_INTERVAL",
-    "IslandPool",
     "METHODS",
+    "AOAParams",
+    "IslandPool",
     "Method",
     "Problem",
     "Strategy",

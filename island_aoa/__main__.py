@@ -23,11 +23,19 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     problem = get_benchmark(args.function, args.dim)
     start = time.perf_counter()
-    res = minimize(problem, method=args.method, maxiter=args.maxiter, pop_size=args.pop_size,
-                   workers=args.workers, seed=args.seed)
+    res = minimize(
+        problem,
+        method=args.method,
+        maxiter=args.maxiter,
+        pop_size=args.pop_size,
+        workers=args.workers,
+        seed=args.seed,
+    )
     elapsed = time.perf_counter() - start
-    print(f"{args.method} on {problem.name} ({problem.dim}D), pop {args.pop_size}, "
-          f"{args.maxiter} iterations, seed {args.seed}")
+    print(
+        f"{args.method} on {problem.name} ({problem.dim}D), pop {args.pop_size}, "
+        f"{args.maxiter} iterations, seed {args.seed}"
+    )
     print(f"  fun   = {res.fun:.6g}   (known minimum {problem.f_min})")
     print(f"  nfev  = {res.nfev}, nit = {res.nit}, time = {elapsed:.3f} s")
     print(f"  {res.message}")

@@ -17,10 +17,10 @@ import numpy as np
 
 __all__ = [
     "AOAParams",
-    "moa",
-    "mop",
     "adaptive_alpha",
     "aoa_candidates",
+    "moa",
+    "mop",
 ]
 
 #: machine epsilon; the "small number" of eqs. 3 and 6
@@ -62,8 +62,7 @@ class AOAParams:
             raise ValueError(f"alpha must be > 0; got {self.alpha!r}")
         if not 0 <= self.moa_min <= self.moa_max <= 1:
             raise ValueError(
-                f"need 0 <= moa_min <= moa_max <= 1; got moa_min={self.moa_min!r}, "
-                f"moa_max={self.moa_max!r}"
+                f"need 0 <= moa_min <= moa_max <= 1; got moa_min={self.moa_min!r}, moa_max={self.moa_max!r}"
             )
         if not 0 <= self.alpha_min <= self.alpha_max <= 1:
             raise ValueError(

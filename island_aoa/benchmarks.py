@@ -32,8 +32,9 @@ box found nothing lower.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -44,33 +45,33 @@ __all__ = [
     "BENCHMARK_INFO",
     "BenchmarkInfo",
     "ShiftedFunction",
-    "get_benchmark",
-    "random_shift",
-    # the objectives themselves
-    "sphere",
-    "schwefel_2_22",
-    "schwefel_1_2",
-    "schwefel_2_21",
-    "rosenbrock",
-    "step",
-    "quartic",
-    "quartic_with_noise",
-    "schwefel_2_26",
-    "rastrigin",
     "ackley",
-    "griewank",
-    "penalized_1",
-    "penalized_2",
-    "shekel_foxholes",
-    "kowalik",
-    "six_hump_camel",
     "branin",
+    "get_benchmark",
     "goldstein_price",
+    "griewank",
     "hartmann_3",
     "hartmann_6",
+    "kowalik",
+    "penalized_1",
+    "penalized_2",
+    "quartic",
+    "quartic_with_noise",
+    "random_shift",
+    "rastrigin",
+    "rosenbrock",
+    "schwefel_1_2",
+    "schwefel_2_21",
+    "schwefel_2_22",
+    "schwefel_2_26",
     "shekel_5",
     "shekel_7",
     "shekel_10",
+    "shekel_foxholes",
+    "six_hump_camel",
+    # the objectives themselves
+    "sphere",
+    "step",
 ]
 
 DEFAULT_DIM = 30
@@ -93,8 +94,7 @@ def _points(X: Any, dim: int | None = None, name: str = "") -> np.ndarray:
         raise ValueError(f"X must have shape (n, d), one point per row; got shape {X.shape}")
     if dim is not None and X.shape[1] != dim:
         raise ValueError(
-            f"{name} is defined for {dim} variables: X must have shape (n, {dim}); "
-            f"got shape {X.shape}"
+            f"{name} is defined for {dim} variables: X must have shape (n, {dim}); got shape {X.shape}"
         )
     return X
 
@@ -102,6 +102,7 @@ def _points(X: Any, dim: int | None = None, name: str = "") -> np.ndarray:
 # ---------------------------------------------------------------------------
 # F1–F7: unimodal, any dimension
 # ---------------------------------------------------------------------------
+
 
 def sphere(X: np.ndarray) -> np.ndarray:
     r"""F1, sphere: :math:`\sum_{i=1}^{d} x_i^2`."""
@@ -179,6 +180,7 @@ def quartic_with_noise(X: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 # ---------------------------------------------------------------------------
 # F8–F13: multimodal, any dimension
 # ---------------------------------------------------------------------------
+
 
 def schwefel_2_26(X: np.ndarray) -> np.ndarray:
     r"""F8, Schwefel's problem 2.26: :math:`\sum_i -x_i \sin\sqrt{|x_i|}`.
@@ -351,26 +353,32 @@ def goldstein_price(X: np.ndarray) -> np.ndarray:
 
 _HARTMANN_C = _frozen([1.0, 1.2, 3.0, 3.2])
 _HARTMANN_3_A = _frozen([[3.0, 10.0, 30.0], [0.1, 10.0, 35.0], [3.0, 10.0, 30.0], [0.1, 10.0, 35.0]])
-_HARTMANN_3_P = _frozen([
-    [0.3689, 0.1170, 0.2673],
-    [0.4699, 0.4387, 0.7470],
-    [0.1091, 0.8732, 0.5547],
-    [0.03815, 0.5743, 0.8828],
-])
-_HARTMANN_6_A = _frozen([
-    [10.0, 3.0, 17.0, 3.5, 1.7, 8.0],
-    [0.05, 10.0, 17.0, 0.1, 8.0, 14.0],
-    [3.0, 3.5, 1.7, 10.0, 17.0, 8.0],
-    [17.0, 8.0, 0.05, 10.0, 0.1, 14.0],
-])
+_HARTMANN_3_P = _frozen(
+    [
+        [0.3689, 0.1170, 0.2673],
+        [0.4699, 0.4387, 0.7470],
+        [0.1091, 0.8732, 0.5547],
+        [0.03815, 0.5743, 0.8828],
+    ]
+)
+_HARTMANN_6_A = _frozen(
+    [
+        [10.0, 3.0, 17.0, 3.5, 1.7, 8.0],
+        [0.05, 10.0, 17.0, 0.1, 8.0, 14.0],
+        [3.0, 3.5, 1.7, 10.0, 17.0, 8.0],
+        [17.0, 8.0, 0.05, 10.0, 0.1, 14.0],
+    ]
+)
 # p_32 = 0.1451 as in Yao et al. (1999) and Dixon & Szego (1978); some copies of
 # the Grey Wolf Optimizer code have 0.1415, which moves the minimum to -3.32200.
-_HARTMANN_6_P = _frozen([
-    [0.1312, 0.1696, 0.5569, 0.0124, 0.8283, 0.5886],
-    [0.2329, 0.4135, 0.8307, 0.3736, 0.1004, 0.9991],
-    [0.2348, 0.1451, 0.3522, 0.2883, 0.3047, 0.6650],
-    [0.4047, 0.8828, 0.8732, 0.5743, 0.1091, 0.0381],
-])
+_HARTMANN_6_P = _frozen(
+    [
+        [0.1312, 0.1696, 0.5569, 0.0124, 0.8283, 0.5886],
+        [0.2329, 0.4135, 0.8307, 0.3736, 0.1004, 0.9991],
+        [0.2348, 0.1451, 0.3522, 0.2883, 0.3047, 0.6650],
+        [0.4047, 0.8828, 0.8732, 0.5743, 0.1091, 0.0381],
+    ]
+)
 
 
 def _hartmann(X: np.ndarray, a: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -391,18 +399,20 @@ def hartmann_6(X: np.ndarray) -> np.ndarray:
     return _hartmann(X, _HARTMANN_6_A, _HARTMANN_6_P)
 
 
-_SHEKEL_A = _frozen([
-    [4.0, 4.0, 4.0, 4.0],
-    [1.0, 1.0, 1.0, 1.0],
-    [8.0, 8.0, 8.0, 8.0],
-    [6.0, 6.0, 6.0, 6.0],
-    [3.0, 7.0, 3.0, 7.0],
-    [2.0, 9.0, 2.0, 9.0],
-    [5.0, 5.0, 3.0, 3.0],
-    [8.0, 1.0, 8.0, 1.0],
-    [6.0, 2.0, 6.0, 2.0],
-    [7.0, 3.6, 7.0, 3.6],
-])
+_SHEKEL_A = _frozen(
+    [
+        [4.0, 4.0, 4.0, 4.0],
+        [1.0, 1.0, 1.0, 1.0],
+        [8.0, 8.0, 8.0, 8.0],
+        [6.0, 6.0, 6.0, 6.0],
+        [3.0, 7.0, 3.0, 7.0],
+        [2.0, 9.0, 2.0, 9.0],
+        [5.0, 5.0, 3.0, 3.0],
+        [8.0, 1.0, 8.0, 1.0],
+        [6.0, 2.0, 6.0, 2.0],
+        [7.0, 3.6, 7.0, 3.6],
+    ]
+)
 _SHEKEL_C = _frozen([0.1, 0.2, 0.2, 0.4, 0.4, 0.6, 0.3, 0.7, 0.5, 0.5])
 
 
@@ -510,8 +520,9 @@ def _fixed(name, title, function, lower, upper, f_min, *minimisers) -> Benchmark
     dim = len(minimisers[0])
     lower = tuple(lower) if np.ndim(lower) else (lower,) * dim
     upper = tuple(upper) if np.ndim(upper) else (upper,) * dim
-    return BenchmarkInfo(name, title, FIXED_DIMENSION_MULTIMODAL, function, lower, upper, f_min,
-                         tuple(minimisers), dim=dim)
+    return BenchmarkInfo(
+        name, title, FIXED_DIMENSION_MULTIMODAL, function, lower, upper, f_min, tuple(minimisers), dim=dim
+    )
 
 
 # Minimum of -t sin(sqrt|t|) over [-500, 500], at t = 420.96874635998202.
@@ -520,44 +531,127 @@ SCHWEFEL_2_26_MIN_PER_COORDINATE = -418.9828872724337
 # under its in-box minimum (roots of -t sin(sqrt|t|) = -418.98...), rounded inwards.
 _SCHWEFEL_2_26_INTERVAL = (-525.0962, 666.2994)
 
-BENCHMARK_INFO: dict[str, BenchmarkInfo] = {info.name: info for info in (
-    _scalable("F1", "sphere", UNIMODAL, sphere, 100.0, 0.0, 0.0),
-    _scalable("F2", "Schwefel 2.22", UNIMODAL, schwefel_2_22, 10.0, 0.0, 0.0),
-    _scalable("F3", "Schwefel 1.2", UNIMODAL, schwefel_1_2, 100.0, 0.0, 0.0),
-    _scalable("F4", "Schwefel 2.21", UNIMODAL, schwefel_2_21, 100.0, 0.0, 0.0),
-    _scalable("F5", "Rosenbrock", UNIMODAL, rosenbrock, 30.0, 0.0, 1.0, min_dim=2),
-    _scalable("F6", "step", UNIMODAL, step, 100.0, 0.0, 0.0),
-    _scalable("F7", "quartic with noise", UNIMODAL, quartic_with_noise, 1.28, 0.0, 0.0, noisy=True),
-    _scalable("F8", "Schwefel 2.26", MULTIMODAL, schwefel_2_26, 500.0,
-              SCHWEFEL_2_26_MIN_PER_COORDINATE, 420.96874635998205,
-              f_min_per_coordinate=True, f_min_holds_on=_SCHWEFEL_2_26_INTERVAL),
-    _scalable("F9", "Rastrigin", MULTIMODAL, rastrigin, 5.12, 0.0, 0.0),
-    _scalable("F10", "Ackley", MULTIMODAL, ackley, 32.0, 0.0, 0.0),
-    _scalable("F11", "Griewank", MULTIMODAL, griewank, 600.0, 0.0, 0.0),
-    _scalable("F12", "penalized 1", MULTIMODAL, penalized_1, 50.0, 0.0, -1.0),
-    _scalable("F13", "penalized 2", MULTIMODAL, penalized_2, 50.0, 0.0, 1.0),
-    # Yao et al. and the Grey Wolf Optimizer code use [-65.536, 65.536]^2.
-    _fixed("F14", "Shekel's foxholes", shekel_foxholes, -65.536, 65.536, 0.9980038377944502,
-           (-31.97833483565697, -31.978334837300796)),
-    _fixed("F15", "Kowalik", kowalik, -5.0, 5.0, 0.00030748598780560606,
-           (0.1928334529825086, 0.19083623878262915, 0.12311729627785713, 0.13576598998153702)),
-    _fixed("F16", "six-hump camel back", six_hump_camel, -5.0, 5.0, -1.0316284534898774,
-           (0.08984201310031806, -0.7126564030207396), (-0.08984201310031806, 0.7126564030207396)),
-    _fixed("F17", "Branin", branin, (-5.0, 0.0), (10.0, 15.0), 0.3978873577297383,
-           (np.pi, 2.275), (-np.pi, 12.275), (3 * np.pi, 2.475)),
-    _fixed("F18", "Goldstein-Price", goldstein_price, -2.0, 2.0, 3.0, (0.0, -1.0)),
-    _fixed("F19", "Hartmann 3", hartmann_3, 0.0, 1.0, -3.8627821478207554,
-           (0.11461433858967197, 0.5556488499718569, 0.8525469535208657)),
-    _fixed("F20", "Hartmann 6", hartmann_6, 0.0, 1.0, -3.3223680114155147,
-           (0.20168951100670543, 0.15001069182345797, 0.476873974221897,
-            0.2753324304940561, 0.31165161660011326, 0.6573005340656203)),
-    _fixed("F21", "Shekel 5", shekel_5, 0.0, 10.0, -10.153199679058227,
-           (4.000037152819676, 4.00013327659156, 4.000037152819676, 4.00013327659156)),
-    _fixed("F22", "Shekel 7", shekel_7, 0.0, 10.0, -10.40294056681866,
-           (4.000572916185823, 4.000689366185305, 3.9994897088591506, 3.9996061588586316)),
-    _fixed("F23", "Shekel 10", shekel_10, 0.0, 10.0, -10.536409816692043,
-           (4.000746531592046, 4.000592934138532, 3.9996633980403224, 3.9995098005868077)),
-)}
+BENCHMARK_INFO: dict[str, BenchmarkInfo] = {
+    info.name: info
+    for info in (
+        _scalable("F1", "sphere", UNIMODAL, sphere, 100.0, 0.0, 0.0),
+        _scalable("F2", "Schwefel 2.22", UNIMODAL, schwefel_2_22, 10.0, 0.0, 0.0),
+        _scalable("F3", "Schwefel 1.2", UNIMODAL, schwefel_1_2, 100.0, 0.0, 0.0),
+        _scalable("F4", "Schwefel 2.21", UNIMODAL, schwefel_2_21, 100.0, 0.0, 0.0),
+        _scalable("F5", "Rosenbrock", UNIMODAL, rosenbrock, 30.0, 0.0, 1.0, min_dim=2),
+        _scalable("F6", "step", UNIMODAL, step, 100.0, 0.0, 0.0),
+        _scalable("F7", "quartic with noise", UNIMODAL, quartic_with_noise, 1.28, 0.0, 0.0, noisy=True),
+        _scalable(
+            "F8",
+            "Schwefel 2.26",
+            MULTIMODAL,
+            schwefel_2_26,
+            500.0,
+            SCHWEFEL_2_26_MIN_PER_COORDINATE,
+            420.96874635998205,
+            f_min_per_coordinate=True,
+            f_min_holds_on=_SCHWEFEL_2_26_INTERVAL,
+        ),
+        _scalable("F9", "Rastrigin", MULTIMODAL, rastrigin, 5.12, 0.0, 0.0),
+        _scalable("F10", "Ackley", MULTIMODAL, ackley, 32.0, 0.0, 0.0),
+        _scalable("F11", "Griewank", MULTIMODAL, griewank, 600.0, 0.0, 0.0),
+        _scalable("F12", "penalized 1", MULTIMODAL, penalized_1, 50.0, 0.0, -1.0),
+        _scalable("F13", "penalized 2", MULTIMODAL, penalized_2, 50.0, 0.0, 1.0),
+        # Yao et al. and the Grey Wolf Optimizer code use [-65.536, 65.536]^2.
+        _fixed(
+            "F14",
+            "Shekel's foxholes",
+            shekel_foxholes,
+            -65.536,
+            65.536,
+            0.9980038377944502,
+            (-31.97833483565697, -31.978334837300796),
+        ),
+        _fixed(
+            "F15",
+            "Kowalik",
+            kowalik,
+            -5.0,
+            5.0,
+            0.00030748598780560606,
+            (0.1928334529825086, 0.19083623878262915, 0.12311729627785713, 0.13576598998153702),
+        ),
+        _fixed(
+            "F16",
+            "six-hump camel back",
+            six_hump_camel,
+            -5.0,
+            5.0,
+            -1.0316284534898774,
+            (0.08984201310031806, -0.7126564030207396),
+            (-0.08984201310031806, 0.7126564030207396),
+        ),
+        _fixed(
+            "F17",
+            "Branin",
+            branin,
+            (-5.0, 0.0),
+            (10.0, 15.0),
+            0.3978873577297383,
+            (np.pi, 2.275),
+            (-np.pi, 12.275),
+            (3 * np.pi, 2.475),
+        ),
+        _fixed("F18", "Goldstein-Price", goldstein_price, -2.0, 2.0, 3.0, (0.0, -1.0)),
+        _fixed(
+            "F19",
+            "Hartmann 3",
+            hartmann_3,
+            0.0,
+            1.0,
+            -3.8627821478207554,
+            (0.11461433858967197, 0.5556488499718569, 0.8525469535208657),
+        ),
+        _fixed(
+            "F20",
+            "Hartmann 6",
+            hartmann_6,
+            0.0,
+            1.0,
+            -3.3223680114155147,
+            (
+                0.20168951100670543,
+                0.15001069182345797,
+                0.476873974221897,
+                0.2753324304940561,
+                0.31165161660011326,
+                0.6573005340656203,
+            ),
+        ),
+        _fixed(
+            "F21",
+            "Shekel 5",
+            shekel_5,
+            0.0,
+            10.0,
+            -10.153199679058227,
+            (4.000037152819676, 4.00013327659156, 4.000037152819676, 4.00013327659156),
+        ),
+        _fixed(
+            "F22",
+            "Shekel 7",
+            shekel_7,
+            0.0,
+            10.0,
+            -10.40294056681866,
+            (4.000572916185823, 4.000689366185305, 3.9994897088591506, 3.9996061588586316),
+        ),
+        _fixed(
+            "F23",
+            "Shekel 10",
+            shekel_10,
+            0.0,
+            10.0,
+            -10.536409816692043,
+            (4.000746531592046, 4.000592934138532, 3.9996633980403224, 3.9995098005868077),
+        ),
+    )
+}
 
 
 class ShiftedFunction:
@@ -629,7 +723,7 @@ def _allowed_shift(info: BenchmarkInfo, dim: int) -> tuple[np.ndarray, np.ndarra
     low, high = lower - x_min, upper - x_min
     if info.f_min_holds_on is not None:
         start, stop = info.f_min_holds_on
-        low = np.maximum(low, upper - stop)    # upper - shift <= stop
+        low = np.maximum(low, upper - stop)  # upper - shift <= stop
         high = np.minimum(high, lower - start)  # lower - shift >= start
     return low, high
 
@@ -640,7 +734,9 @@ def _check_shift(info: BenchmarkInfo, dim: int, shift: Any) -> np.ndarray:
     except (TypeError, ValueError) as exc:
         raise ValueError(f"shift must be an array of {dim} numbers; got {shift!r}") from exc
     if shift.shape != (dim,):
-        raise ValueError(f"shift must have shape ({dim},) for {info.name} at dim={dim}; got shape {shift.shape}")
+        raise ValueError(
+            f"shift must have shape ({dim},) for {info.name} at dim={dim}; got shape {shift.shape}"
+        )
     if not np.all(np.isfinite(shift)):
         raise ValueError(f"shift must be finite; got {shift}")
     lower, upper, x_min = _box(info, dim)
@@ -720,8 +816,7 @@ def get_benchmark(name: str, dim: int | None = None, shift: Any = None) -> Probl
     if shift is not None:
         shift = _check_shift(info, dim, shift)
         function, label, x_min = ShiftedFunction(function, shift), f"{info.name} shifted", x_min + shift
-    return Problem(function, bounds=(lower, upper), name=label, f_min=f_min, x_min=x_min,
-                   noisy=info.noisy)
+    return Problem(function, bounds=(lower, upper), name=label, f_min=f_min, x_min=x_min, noisy=info.noisy)
 
 
 def random_shift(name: str, dim: int | None, rng: Any, fraction: float = 0.8) -> np.ndarray:
@@ -756,8 +851,11 @@ def random_shift(name: str, dim: int | None, rng: Any, fraction: float = 0.8) ->
     """
     info = _lookup(name)
     dim = _resolve_dim(info, dim)
-    if isinstance(fraction, bool) or not isinstance(fraction, (int, float, np.floating, np.integer)) \
-            or not 0.0 < fraction <= 1.0:
+    if (
+        isinstance(fraction, bool)
+        or not isinstance(fraction, (int, float, np.floating, np.integer))
+        or not 0.0 < fraction <= 1.0
+    ):
         raise ValueError(f"fraction must be a number in (0, 1]; got {fraction!r}")
     rng = np.random.default_rng(rng)
     lower, upper, x_min = _box(info, dim)

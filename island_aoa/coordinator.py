@@ -7,7 +7,7 @@ loop runs islands in this process, in OS processes or on a cluster.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 from scipy.optimize import OptimizeResult
@@ -17,7 +17,7 @@ from .island import IslandReport, Strategy
 from .migration import MigrationPolicy
 from .problem import Problem
 
-__all__ = ["run_islands", "epoch_lengths"]
+__all__ = ["epoch_lengths", "run_islands"]
 
 MESSAGE_MAXITER = "Maximum number of iterations has been reached."
 MESSAGE_CALLBACK = "The callback requested a stop."
@@ -33,7 +33,9 @@ def epoch_lengths(maxiter: int, interval: int) -> list[int]:
 def _result(reports: list[IslandReport], history: list[np.ndarray], nit: int) -> OptimizeResult:
     home = int(np.argmin([r.best_f[0] for r in reports]))
     best = reports[home]
-    hist = np.minimum.reduce([np.concatenate(h) if h else np.empty(0) for h in history]) if nit else np.empty(0)
+    hist = (
+        np.minimum.reduce([np.concatenate(h) if h else np.empty(0) for h in history]) if nit else np.empty(0)
+    )
     return OptimizeResult(
         x=best.best_x[0].copy(),
         fun=float(best.best_f[0]),

@@ -11,8 +11,8 @@ island per process, with the same results.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
@@ -20,16 +20,16 @@ from .aoa import AOAParams, adaptive_alpha, aoa_candidates, moa, mop
 from .problem import Problem
 
 __all__ = [
-    "Strategy",
     "AOA",
-    "IslandStack",
     "IslandReport",
+    "IslandStack",
     "Migrants",
-    "init_stack",
-    "advance_stack",
-    "stack_islands",
-    "split_stack",
     "ObjectiveError",
+    "Strategy",
+    "advance_stack",
+    "init_stack",
+    "split_stack",
+    "stack_islands",
 ]
 
 
@@ -139,7 +139,13 @@ class AOA(Strategy):
             stack.best_x[:, None, :],
             mop(t, stack.maxiter, alpha),
             moa(t, stack.maxiter, p.moa_min, p.moa_max),
-            r[0], r[1], r[1], lower, upper, p.mu, p.epsilon,
+            r[0],
+            r[1],
+            r[1],
+            lower,
+            upper,
+            p.mu,
+            p.epsilon,
         )
 
 

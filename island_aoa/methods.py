@@ -8,7 +8,7 @@ from .aoa import AOAParams
 from .baselines import ACOR, GA, PSO
 from .island import AOA, Strategy
 
-__all__ = ["Method", "METHODS"]
+__all__ = ["METHODS", "Method"]
 
 
 @dataclass(frozen=True)

@@ -3,21 +3,22 @@
 from __future__ import annotations
 
 import numbers
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from scipy.optimize import OptimizeResult
 
 from .backends import Backend, IslandPool, SerialBackend
+from .backends.dask_backend import DaskBackend, is_dask_target
 from .backends.processes import resolve_workers
 from .coordinator import run_islands
-from .backends.dask_backend import DaskBackend, is_dask_target
 from .island import Strategy
 from .methods import METHODS
 from .migration import MigrationPolicy
 from .problem import as_problem
 
-__all__ = ["minimize", "DEFAULT_MIGRATION_INTERVAL"]
+__all__ = ["DEFAULT_MIGRATION_INTERVAL", "minimize"]
 
 #: T, the local-exchange period; chosen by the study in docs/algorithm.md
 DEFAULT_MIGRATION_INTERVAL = 5
@@ -33,9 +34,11 @@ def _check_int(name: str, value: Any, minimum: int) -> int:
 
 def seed_sequence(seed: Any) -> np.random.SeedSequence:
     """``seed`` as a SeedSequence: None (fresh entropy), an int, a SeedSequence or a Generator."""
-    if seed is None or isinstance(seed, numbers.Integral) and not isinstance(seed, bool):
+    if seed is None or (isinstance(seed, numbers.Integral) and not isinstance(seed, bool)):
         if seed is not None and seed < 0:
-            raise ValueError(f"seed must be a non-negative integer, a SeedSequence, a Generator or None; got {seed!r}")
+            raise ValueError(
+                f"seed must be a non-negative integer, a SeedSequence, a Generator or None; got {seed!r}"
+            )
         return np.random.SeedSequence(seed)
     if isinstance(seed, np.random.SeedSequence):
         return seed

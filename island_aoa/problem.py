@@ -6,8 +6,9 @@ function of a 1-D array is adapted once, at the edge, by :func:`as_problem`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -26,13 +27,11 @@ def check_bounds(bounds: Any, name: str = "bounds") -> tuple[np.ndarray, np.ndar
         arr = np.asarray(bounds, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ValueError(
-            f"{name} must be a sequence of (low, high) pairs of numbers, one per "
-            f"dimension; got {bounds!r}"
+            f"{name} must be a sequence of (low, high) pairs of numbers, one per dimension; got {bounds!r}"
         ) from exc
     if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] == 0:
         raise ValueError(
-            f"{name} must have shape (d, 2): one (low, high) pair per dimension; "
-            f"got shape {arr.shape}"
+            f"{name} must have shape (d, 2): one (low, high) pair per dimension; got shape {arr.shape}"
         )
     return check_lower_upper(arr[:, 0], arr[:, 1], name)
 
@@ -188,11 +187,16 @@ def as_problem(fun: Any, bounds: Any = None, *, vectorized: bool = False, args: 
             return fun
         lower, upper = check_bounds(bounds)
         if lower.size != fun.dim:
-            raise ValueError(
-                f"bounds has {lower.size} dimensions but the problem {fun.name!r} has {fun.dim}"
-            )
-        return Problem(fun.function, (lower, upper), name=fun.name, f_min=fun.f_min,
-                       x_min=fun.x_min, noisy=fun.noisy, default_seed=fun.default_seed)
+            raise ValueError(f"bounds has {lower.size} dimensions but the problem {fun.name!r} has {fun.dim}")
+        return Problem(
+            fun.function,
+            (lower, upper),
+            name=fun.name,
+            f_min=fun.f_min,
+            x_min=fun.x_min,
+            noisy=fun.noisy,
+            default_seed=fun.default_seed,
+        )
     if not callable(fun):
         raise TypeError(f"fun must be callable or a Problem; got {type(fun).__name__}")
     if bounds is None:

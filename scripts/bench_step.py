@@ -11,16 +11,24 @@ this script creates on request (--create-mealpy-env); it is never a dependency.
 
 from __future__ import annotations
 
+import sys as _sys
+from pathlib import Path as _Path
+
+# The harness (benchmarks/) sits beside the package and is not installed.
+_sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
+
 import argparse
 import platform
 
 import numpy as np
 
-from island_aoa.experiments.bench import compare_with_mealpy, time_full_run, time_step
+from benchmarks.bench import compare_with_mealpy, time_full_run, time_step
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--quick", action="store_true", help="few repeats and 50 iterations (for tests)")
     parser.add_argument("--mealpy-env", help="path of the mealpy virtual environment")
     parser.add_argument("--create-mealpy-env", action="store_true", help="create it if missing (needs PyPI)")
@@ -40,18 +48,22 @@ def main(argv: list[str] | None = None) -> None:
 
     if args.mealpy_env:
         if args.create_mealpy_env:
-            from island_aoa.experiments.mealpy_bridge import ensure_mealpy_env
+            from benchmarks.mealpy_bridge import ensure_mealpy_env
 
             ensure_mealpy_env(args.mealpy_env)
         cmp = compare_with_mealpy(args.mealpy_env, maxiter=iterations, seeds=range(max(2, repeats // 2 + 1)))
         v = cmp["versions"]
-        print(f"\nbeside mealpy {v.get('mealpy')} OriginalAOA (numpy {v.get('numpy')}), same budget "
-              f"({cmp['nfev_ours']} evaluations ours, {cmp['nfev_mealpy']} counted in mealpy), runs interleaved:")
+        print(
+            f"\nbeside mealpy {v.get('mealpy')} OriginalAOA (numpy {v.get('numpy')}), same budget "
+            f"({cmp['nfev_ours']} evaluations ours, {cmp['nfev_mealpy']} counted in mealpy), runs interleaved:"
+        )
         m = cmp["mealpy"]
         print(f"  mealpy OriginalAOA solve(): median {m.median:.3f} s, best {m.best:.3f} s")
         for name, t in cmp["ours"].items():
-            print(f"  island_aoa {name:5s}       : median {t.median * 1e3:.1f} ms  ->  "
-                  f"{m.median / t.median:.1f}x faster (median/median), {m.best / t.best:.1f}x (best/best)")
+            print(
+                f"  island_aoa {name:5s}       : median {t.median * 1e3:.1f} ms  ->  "
+                f"{m.median / t.median:.1f}x faster (median/median), {m.best / t.best:.1f}x (best/best)"
+            )
         for name, finals in cmp["finals"].items():
             print(f"  final F1 values {name:6s}: " + ", ".join(f"{f:.3g}" for f in finals))
 

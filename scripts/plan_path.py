@@ -32,23 +32,32 @@ def _progress(maxiter: int, every: int):
         if intermediate_result.nit >= state["next"] or intermediate_result.nit == maxiter:
             state["next"] += every
             elapsed = time.perf_counter() - state["start"]
-            print(f"  iteration {intermediate_result.nit:5d}/{maxiter}  best cost {intermediate_result.fun:.5f}"
-                  f"  ({elapsed:.1f} s)", flush=True)
+            print(
+                f"  iteration {intermediate_result.nit:5d}/{maxiter}  best cost {intermediate_result.fun:.5f}"
+                f"  ({elapsed:.1f} s)",
+                flush=True,
+            )
         return False
 
     return callback
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--scene", default="paper7", choices=sorted(SCENES), help="a built-in scene")
     where.add_argument("--scene-file", type=Path, help="a scene JSON file (see Scene.save)")
     parser.add_argument("--method", default="apaoa", choices=sorted(METHODS))
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--workers", type=int, default=-1,
-                        help="worker processes; -1 (default) is one per island (the paper's strategy), "
-                             "1 runs in this process")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=-1,
+        help="worker processes; -1 (default) is one per island (the paper's strategy), "
+        "1 runs in this process",
+    )
     parser.add_argument("--waypoints", type=int, default=3)
     parser.add_argument("--pop-size", type=int, default=40)
     parser.add_argument("--maxiter", type=int, default=500)
@@ -62,20 +71,33 @@ def main(argv: list[str] | None = None) -> int:
     except (SceneError, OSError) as exc:
         parser.error(str(exc))
     callback = None if args.quiet else _progress(args.maxiter, max(1, args.maxiter // 10))
-    print(f"planning on {scene.name} ({len(scene.obstacles)} obstacles) with {args.method}, "
-          f"seed {args.seed}, workers {args.workers}, pop {args.pop_size}, {args.maxiter} iterations", flush=True)
+    print(
+        f"planning on {scene.name} ({len(scene.obstacles)} obstacles) with {args.method}, "
+        f"seed {args.seed}, workers {args.workers}, pop {args.pop_size}, {args.maxiter} iterations",
+        flush=True,
+    )
     start = time.perf_counter()
     try:
-        res = plan(scene, method=args.method, waypoints=args.waypoints, seed=args.seed, workers=args.workers,
-                   pop_size=args.pop_size, maxiter=args.maxiter, callback=callback)
+        res = plan(
+            scene,
+            method=args.method,
+            waypoints=args.waypoints,
+            seed=args.seed,
+            workers=args.workers,
+            pop_size=args.pop_size,
+            maxiter=args.maxiter,
+            callback=callback,
+        )
     except (ValueError, TypeError) as exc:
         parser.error(str(exc))
     elapsed = time.perf_counter() - start
     print(f"length        {res.length:.5f}")
     print(f"exact optimum {res.optimum:.5f}")
     print(f"ratio         {res.ratio:.5f}")
-    print(f"collision     {'none (exact segment-disc test)' if res.collision_free else 'COLLIDES'}"
-          f"{'' if res.inside_workspace else ', leaves the workspace'}")
+    print(
+        f"collision     {'none (exact segment-disc test)' if res.collision_free else 'COLLIDES'}"
+        f"{'' if res.inside_workspace else ', leaves the workspace'}"
+    )
     print(f"evaluations   {res.nfev}")
     print(f"time          {elapsed:.2f} s")
     if not args.no_plot:
@@ -86,13 +108,24 @@ def main(argv: list[str] | None = None) -> int:
         fig = plot_plan(res)
         figure = save_figure(fig, args.out / f"{stem}.png", dpi=120)
         plt.close(fig)
-        write_json(args.out / f"{stem}.json", {
-            "scene": scene.to_dict(), "method": args.method, "seed": args.seed, "workers": args.workers,
-            "length": res.length, "optimum": res.optimum, "ratio": res.ratio,
-            "collision_free": bool(res.collision_free), "inside_workspace": bool(res.inside_workspace),
-            "nfev": int(res.nfev), "seconds": elapsed, "waypoints": np.asarray(res.waypoints).tolist(),
-            "history": np.asarray(res.history).tolist(),
-        })
+        write_json(
+            args.out / f"{stem}.json",
+            {
+                "scene": scene.to_dict(),
+                "method": args.method,
+                "seed": args.seed,
+                "workers": args.workers,
+                "length": res.length,
+                "optimum": res.optimum,
+                "ratio": res.ratio,
+                "collision_free": bool(res.collision_free),
+                "inside_workspace": bool(res.inside_workspace),
+                "nfev": int(res.nfev),
+                "seconds": elapsed,
+                "waypoints": np.asarray(res.waypoints).tolist(),
+                "history": np.asarray(res.history).tolist(),
+            },
+        )
         print(f"wrote {figure} and {args.out / (stem + '.json')}")
     return 0 if res.success else 1
 

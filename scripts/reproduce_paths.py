@@ -10,6 +10,12 @@ figures are written atomically into --out.
 
 from __future__ import annotations
 
+import sys as _sys
+from pathlib import Path as _Path
+
+# The harness (benchmarks/) sits beside the package and is not installed.
+_sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
+
 import argparse
 import os
 import platform
@@ -19,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.paths import PATH_METHODS, format_table, run_path_study, summarise
 from island_aoa.atomic import write_text
-from island_aoa.experiments.paths import PATH_METHODS, format_table, run_path_study, summarise
 from island_aoa.pathplanning import SCENES, shortest_path
 from island_aoa.pathplanning.plot import save_figure
 
@@ -67,10 +73,14 @@ def _figure(results, scene_name, methods):
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--quick", action="store_true", help="2 runs per cell, 100 iterations")
     parser.add_argument("--seeds", type=int, default=30)
-    parser.add_argument("--scenes", nargs="+", default=["paper4", "paper7", "yarpiz3"], choices=sorted(SCENES))
+    parser.add_argument(
+        "--scenes", nargs="+", default=["paper4", "paper7", "yarpiz3"], choices=sorted(SCENES)
+    )
     parser.add_argument("--methods", nargs="+", default=list(PATH_METHODS), choices=list(PATH_METHODS))
     parser.add_argument("--processes", type=int, default=2, help="runs in parallel (default 2)")
     parser.add_argument("--out", type=Path, default=Path("docs"))
@@ -86,8 +96,9 @@ def main(argv: list[str] | None = None) -> int:
         if done[0] % max(1, total // 20) == 0 or done[0] == total:
             print(f"  {done[0]}/{total} runs ({time.perf_counter() - start:.0f} s)", flush=True)
 
-    results = run_path_study(args.scenes, args.methods, seeds, processes=args.processes, progress=progress,
-                             pop_size=40, **options)
+    results = run_path_study(
+        args.scenes, args.methods, seeds, processes=args.processes, progress=progress, pop_size=40, **options
+    )
     wall = time.perf_counter() - start
     summary = summarise(results)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -113,9 +124,15 @@ def main(argv: list[str] | None = None) -> int:
         plt.close(fig)
         opt = summary[(scene, args.methods[0])]["optimum"]
         sc = SCENES[scene]
-        lines += [f"## {scene}: {len(sc.obstacles)} obstacles, exact optimum {opt:.4f} "
-                  f"(straight line {sc.straight_length:.4f})", "", format_table(summary, scene, args.methods), "",
-                  f"![{scene}]({name})", ""]
+        lines += [
+            f"## {scene}: {len(sc.obstacles)} obstacles, exact optimum {opt:.4f} "
+            f"(straight line {sc.straight_length:.4f})",
+            "",
+            format_table(summary, scene, args.methods),
+            "",
+            f"![{scene}]({name})",
+            "",
+        ]
     write_text(args.out / "results-pathplanning.md", "\n".join(lines) + "\n")
     for scene in args.scenes:
         print(f"\n{scene}\n" + format_table(summary, scene, args.methods))

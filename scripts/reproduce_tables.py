@@ -9,12 +9,18 @@ Every finished run is stored in the cache (--cache, one small JSON file per
 run), so an interrupted reproduction resumes where it stopped and a rerun
 only rewrites the documents.  Runs are spread over --processes worker
 processes (one run each at a time); --scheduler ADDRESS sends them to a Dask
-scheduler instead (needs island_aoa.experiments.fanout, the Dask extra).
+scheduler instead (needs benchmarks.fanout, the Dask extra).
 mealpy runs in a virtual environment of its own (it pins numpy < 1.27);
 without --mealpy-env the paper's peers are left out, and the page says so.
 """
 
 from __future__ import annotations
+
+import sys as _sys
+from pathlib import Path as _Path
+
+# The harness (benchmarks/) sits beside the package and is not installed.
+_sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
 
 import os
 
@@ -22,23 +28,34 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
-import sys  # noqa: E402
+import argparse
+import sys
 
-from island_aoa.experiments.tables import FULL, QUICK, reproduce  # noqa: E402
+from benchmarks.tables import FULL, QUICK, reproduce
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--quick", action="store_true",
-                        help="a few functions, few runs and 50 iterations; writes results-quick.md")
-    parser.add_argument("--out", default=None,
-                        help="where results.md and the figures go (default docs/; with --quick "
-                             "CACHE/quick-docs, so a smoke test never overwrites the committed results)")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="a few functions, few runs and 50 iterations; writes results-quick.md",
+    )
+    parser.add_argument(
+        "--out",
+        default=None,
+        help="where results.md and the figures go (default docs/; with --quick "
+        "CACHE/quick-docs, so a smoke test never overwrites the committed results)",
+    )
     parser.add_argument("--cache", default=".cache/tables", help="the run cache (default .cache/tables)")
     parser.add_argument("--processes", type=int, default=2, help="worker processes (default 2)")
-    parser.add_argument("--mealpy-env", default=os.environ.get("ISLAND_AOA_MEALPY_ENV"),
-                        help="the mealpy virtual environment (default $ISLAND_AOA_MEALPY_ENV)")
+    parser.add_argument(
+        "--mealpy-env",
+        default=os.environ.get("ISLAND_AOA_MEALPY_ENV"),
+        help="the mealpy virtual environment (default $ISLAND_AOA_MEALPY_ENV)",
+    )
     parser.add_argument("--create-mealpy-env", action="store_true", help="create it if missing (needs PyPI)")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler to run on (Dask extra)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -50,9 +67,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.mealpy_env:
         command += " --mealpy-env PATH --create-mealpy-env"
     try:
-        reproduce(settings, out, args.cache, processes=args.processes, mealpy_env=args.mealpy_env,
-                  create_mealpy_env=args.create_mealpy_env, scheduler=args.scheduler,
-                  progress=not args.no_progress, command=command)
+        reproduce(
+            settings,
+            out,
+            args.cache,
+            processes=args.processes,
+            mealpy_env=args.mealpy_env,
+            create_mealpy_env=args.create_mealpy_env,
+            scheduler=args.scheduler,
+            progress=not args.no_progress,
+            command=command,
+        )
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

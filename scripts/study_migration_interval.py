@@ -1,18 +1,26 @@
 """Rank APAOA's final values on F1-F13 (30D) for several migration intervals T.
 
-    python scripts/study_migration_interval.py            # 10 seeds per cell
-    python scripts/study_migration_interval.py --quick    # 2 seeds, 3 functions
+python scripts/study_migration_interval.py            # 10 seeds per cell
+python scripts/study_migration_interval.py --quick    # 2 seeds, 3 functions
 """
 
 from __future__ import annotations
 
+import sys as _sys
+from pathlib import Path as _Path
+
+# The harness (benchmarks/) sits beside the package and is not installed.
+_sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
+
 import argparse
 
-from island_aoa.experiments.migration_study import format_study, migration_interval_study
+from benchmarks.migration_study import format_study, migration_interval_study
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--seeds", type=int, default=10, help="runs per (function, T)")
     parser.add_argument("--intervals", type=int, nargs="+", default=[5, 10, 20, 50, 100, 1000])
     parser.add_argument("--quick", action="store_true", help="3 functions, 2 seeds, 100 iterations")
@@ -21,8 +29,10 @@ def main(argv: list[str] | None = None) -> None:
         study = migration_interval_study(args.intervals, ["F1", "F9", "F10"], seeds=range(2), maxiter=100)
     else:
         study = migration_interval_study(args.intervals, seeds=range(args.seeds))
-    print(f"APAOA, pop {study['pop_size']} on 4 islands, {study['maxiter']} iterations, "
-          f"{study['dim']}D, seeds {study['seeds'][0]}..{study['seeds'][-1]}; median final value per cell\n")
+    print(
+        f"APAOA, pop {study['pop_size']} on 4 islands, {study['maxiter']} iterations, "
+        f"{study['dim']}D, seeds {study['seeds'][0]}..{study['seeds'][-1]}; median final value per cell\n"
+    )
     print(format_study(study))
     print(f"\n({study['seconds']:.0f} s)")
 

@@ -7,11 +7,11 @@ from island_aoa.island import init_stack
 
 
 def sphere(X):
-    return (X ** 2).sum(axis=1)
+    return (X**2).sum(axis=1)
 
 
 def noisy_sphere(X, rng):
-    return (X ** 2).sum(axis=1) + rng.random(X.shape[0])
+    return (X**2).sum(axis=1) + rng.random(X.shape[0])
 
 
 SPHERE = Problem(sphere, bounds=(np.full(6, -5.0), np.full(6, 5.0)))

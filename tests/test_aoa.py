@@ -14,12 +14,12 @@ def test_moa_eq1():
 
 
 def test_mop_eq2():
-    assert mop(250, 500, 5.0) == pytest.approx(1 - 0.5 ** 0.2)
+    assert mop(250, 500, 5.0) == pytest.approx(1 - 0.5**0.2)
     assert mop(250, 500, 5.0) == pytest.approx(0.12944943670387588)
     assert mop(100, 400, 1.0) == pytest.approx(0.75)
     assert mop(500, 500, 5.0) == 0.0
     # one alpha per individual gives one MOP per individual
-    np.testing.assert_allclose(mop(1, 4, np.array([1.0, 0.5])), [0.75, 1 - 0.25 ** 2])
+    np.testing.assert_allclose(mop(1, 4, np.array([1.0, 0.5])), [0.75, 1 - 0.25**2])
 
 
 def test_mop_with_tiny_alpha_is_one_before_the_end():
@@ -32,13 +32,15 @@ def test_mop_with_tiny_alpha_is_one_before_the_end():
 def test_adaptive_alpha_eqs5_6_hand_computed():
     # f_min = 1, f_avg = 5, f_max = 13
     f = np.array([1.0, 2.0, 3.0, 6.0, 13.0])
-    a_prime = np.array([
-        0.1,                      # f = f_min: ratio 0
-        0.1 + 0.9 * (1 / 4),      # (2 - 1) / (5 - 1)
-        0.1 + 0.9 * (2 / 4),      # (3 - 1) / (5 - 1)
-        0.1 + 0.9 * (7 / 8),      # (13 - 6) / (13 - 5)
-        0.1,                      # f = f_max: ratio 0
-    ])
+    a_prime = np.array(
+        [
+            0.1,  # f = f_min: ratio 0
+            0.1 + 0.9 * (1 / 4),  # (2 - 1) / (5 - 1)
+            0.1 + 0.9 * (2 / 4),  # (3 - 1) / (5 - 1)
+            0.1 + 0.9 * (7 / 8),  # (13 - 6) / (13 - 5)
+            0.1,  # f = f_max: ratio 0
+        ]
+    )
     np.testing.assert_allclose(adaptive_alpha(f), 1 - a_prime + EPSILON, rtol=0, atol=1e-15)
 
 
@@ -97,10 +99,12 @@ def test_aoa_candidates_four_operators_hand_computed():
     r2 = np.array([[0.2, 0.7], [0.0, 0.0]])
     r3 = np.array([[0.0, 0.0], [0.3, 0.8]])
     out = aoa_candidates(best, m, 0.5, r1, r2, r3, lower, upper, mu=0.499)
-    expected = np.array([
-        [1.0 / (m + EPSILON) * scale, 2.0 * m * scale],
-        [max(1.0 - m * scale, -10.0), 2.0 + m * scale],
-    ])
+    expected = np.array(
+        [
+            [1.0 / (m + EPSILON) * scale, 2.0 * m * scale],
+            [max(1.0 - m * scale, -10.0), 2.0 + m * scale],
+        ]
+    )
     np.testing.assert_allclose(out, expected, rtol=1e-14)
     assert out[1, 0] == -10.0  # clipped to the lower bound
 
@@ -110,7 +114,9 @@ def test_aoa_candidates_clip_to_upper_and_per_individual_mop():
     best = np.array([[5.0]])
     mops = np.array([[1.0], [0.1]])
     # divide: 5 / (MOP + eps) * 4.99 -> 24.95 (clipped to 10) and 249.5 (clipped)
-    out = aoa_candidates(best, mops, 0.2, np.full((2, 1), 0.9), np.zeros((2, 1)), np.zeros((2, 1)), lower, upper)
+    out = aoa_candidates(
+        best, mops, 0.2, np.full((2, 1), 0.9), np.zeros((2, 1)), np.zeros((2, 1)), lower, upper
+    )
     np.testing.assert_array_equal(out, [[10.0], [10.0]])
     # add: 5 + MOP * 4.99
     out = aoa_candidates(best, mops, 0.2, np.zeros((2, 1)), np.zeros((2, 1)), np.ones((2, 1)), lower, upper)

@@ -4,6 +4,8 @@ import copy
 
 import numpy as np
 import pytest
+import stacks
+from stacks import NOISY, SPHERE, assert_same_stack, sphere
 
 from island_aoa import METHODS, Problem, minimize
 from island_aoa.baselines import ACOR, GA, PSO
@@ -11,9 +13,6 @@ from island_aoa.baselines.aco import acor_sample, acor_select, acor_sigma, acor_
 from island_aoa.baselines.ga import blx_crossover, gaussian_mutation, keep_best, mutation_scale, tournament
 from island_aoa.baselines.pso import inertia_weight, pso_update
 from island_aoa.island import Migrants, advance_stack, apply_migrants, split_stack, stack_islands
-
-import stacks
-from stacks import NOISY, SPHERE, assert_same_stack, sphere
 
 BASELINES = {"pso": PSO(), "ga": GA(), "aco": ACOR()}
 BOUNDS5 = [(-5.0, 5.0)] * 5
@@ -24,6 +23,7 @@ def make(problem, strategy, islands=3, **kwargs):
 
 
 # ---- PSO ----------------------------------------------------------------------------
+
 
 def test_pso_update_by_hand():
     lower, upper, vmax = np.full(3, -1.0), np.full(3, 1.0), np.full(3, 0.5)
@@ -58,7 +58,7 @@ def test_pso_update_broadcasts_over_a_stack_and_is_pure():
 
 def test_inertia_weight_damping():
     assert inertia_weight(1, 1.0, 0.98) == 1.0
-    assert inertia_weight(3, 1.0, 0.98) == pytest.approx(0.98 ** 2)
+    assert inertia_weight(3, 1.0, 0.98) == pytest.approx(0.98**2)
 
 
 def test_pso_ask_uses_the_island_best_and_its_own_draws():
@@ -70,8 +70,20 @@ def test_pso_ask_uses_the_island_best_and_its_own_draws():
     out = strategy.ask(stack, 6)
     for i, rng in enumerate(rngs):
         r = rng.random((2, 6, 6))
-        xi, vi = pso_update(x0[i], v0[i], pbest[i], stack.best_x[i][None], r[0], r[1], 0.98 ** 5,
-                            1.5, 1.5, 0.1 * (SPHERE.upper - SPHERE.lower), SPHERE.lower, SPHERE.upper)
+        xi, vi = pso_update(
+            x0[i],
+            v0[i],
+            pbest[i],
+            stack.best_x[i][None],
+            r[0],
+            r[1],
+            0.98**5,
+            1.5,
+            1.5,
+            0.1 * (SPHERE.upper - SPHERE.lower),
+            SPHERE.lower,
+            SPHERE.upper,
+        )
         np.testing.assert_array_equal(out[i], xi)
         np.testing.assert_array_equal(stack.extra["velocity"][i], vi)
 
@@ -101,6 +113,7 @@ def test_pso_migrant_becomes_a_particle_at_rest():
 
 
 # ---- GA -----------------------------------------------------------------------------
+
 
 def test_tournament_by_hand():
     fitness = np.array([[3.0, 1.0, np.inf, 1.0]])
@@ -161,7 +174,9 @@ def test_ga_ask_assembles_the_operators_from_its_own_draws():
         c2 = np.where(crossed, blx_crossover(p1, p2, u[1]), p2)
         children = np.clip(np.concatenate([c1, c2])[:5], lower, upper)  # n = 5: one child dropped
         sigma = mutation_scale(4, 10, 0.1) * (upper - lower)
-        np.testing.assert_array_equal(out[i], gaussian_mutation(children, mutate, z, 0.2, sigma, lower, upper))
+        np.testing.assert_array_equal(
+            out[i], gaussian_mutation(children, mutate, z, 0.2, sigma, lower, upper)
+        )
 
 
 def test_ga_asks_exactly_n_children_for_odd_islands_and_never_loses_its_best():
@@ -177,6 +192,7 @@ def test_ga_asks_exactly_n_children_for_odd_islands_and_never_loses_its_best():
 
 
 # ---- ACO_R --------------------------------------------------------------------------
+
 
 def test_acor_weights_formula():
     k, q = 4, 0.5  # q k = 2
@@ -211,10 +227,15 @@ def test_acor_sampling_mean_and_std():
 
 def test_acor_select_roulette():
     p = np.array([0.5, 0.3, 0.2])
-    np.testing.assert_array_equal(acor_select(p, np.array([0.0, 0.4999, 0.5, 0.7999, 0.8, 0.99999])),
-                                  [0, 0, 1, 1, 2, 2])
-    counts = np.bincount(acor_select(acor_weights(5, 0.3) / acor_weights(5, 0.3).sum(),
-                                     np.random.default_rng(1).random(100_000)), minlength=5)
+    np.testing.assert_array_equal(
+        acor_select(p, np.array([0.0, 0.4999, 0.5, 0.7999, 0.8, 0.99999])), [0, 0, 1, 1, 2, 2]
+    )
+    counts = np.bincount(
+        acor_select(
+            acor_weights(5, 0.3) / acor_weights(5, 0.3).sum(), np.random.default_rng(1).random(100_000)
+        ),
+        minlength=5,
+    )
     w = acor_weights(5, 0.3)
     np.testing.assert_allclose(counts / 1e5, w / w.sum(), atol=0.01)
 
@@ -230,8 +251,9 @@ def test_acor_ask_ranks_the_archive_and_uses_its_own_draws():
     for i, rng in enumerate(rngs):
         u, z = rng.random(8), rng.standard_normal((8, 6))
         archive = stack.population[i, order[i]]
-        expected = acor_sample(archive, acor_sigma(archive, 0.85), acor_select(w / w.sum(), u), z,
-                               SPHERE.lower, SPHERE.upper)
+        expected = acor_sample(
+            archive, acor_sigma(archive, 0.85), acor_select(w / w.sum(), u), z, SPHERE.lower, SPHERE.upper
+        )
         np.testing.assert_array_equal(out[i], expected)
 
 
@@ -250,17 +272,25 @@ def test_acor_archive_keeps_the_n_best():
 
 # ---- all three through the shared machinery -----------------------------------------
 
+
 @pytest.mark.parametrize("problem", [SPHERE, NOISY], ids=["sphere", "noisy"])
 @pytest.mark.parametrize("name", sorted(BASELINES))
 def test_stacked_islands_equal_islands_advanced_one_by_one(problem, name):
     strategy = BASELINES[name]
     stacked = make(problem, strategy)
     alone = split_stack(make(problem, strategy))
-    immigrants = {2: [Migrants(np.zeros((1, 6)), np.zeros(1))], 0: [Migrants(np.ones((2, 6)), np.full(2, 6.0))]}
+    immigrants = {
+        2: [Migrants(np.zeros((1, 6)), np.zeros(1))],
+        0: [Migrants(np.ones((2, 6)), np.full(2, 6.0))],
+    }
     for epoch in range(3):
-        reports = advance_stack(stacked, problem, strategy, 15, immigrants if epoch == 1 else None, migrants=2)
-        single = [advance_stack(s, problem, strategy, 15, immigrants if epoch == 1 else None, migrants=2)[0]
-                  for s in alone]
+        reports = advance_stack(
+            stacked, problem, strategy, 15, immigrants if epoch == 1 else None, migrants=2
+        )
+        single = [
+            advance_stack(s, problem, strategy, 15, immigrants if epoch == 1 else None, migrants=2)[0]
+            for s in alone
+        ]
         for r, q in zip(reports, single):
             np.testing.assert_array_equal(r.history, q.history)
             np.testing.assert_array_equal(r.best_x, q.best_x)
@@ -277,8 +307,17 @@ def test_equal_budgets(name, islands, pop_size):
         calls.append(len(X))
         return sphere(X)
 
-    res = minimize(counted, BOUNDS5, method=name, islands=islands, pop_size=pop_size, maxiter=23,
-                   migration_interval=5, vectorized=True, seed=0)
+    res = minimize(
+        counted,
+        BOUNDS5,
+        method=name,
+        islands=islands,
+        pop_size=pop_size,
+        maxiter=23,
+        migration_interval=5,
+        vectorized=True,
+        seed=0,
+    )
     assert res.nfev == sum(calls) == pop_size * 24
     assert set(calls) == {pop_size // islands}
 
@@ -321,7 +360,7 @@ def test_works_with_two_islands_and_migration(name):
 @pytest.mark.parametrize("name", sorted(BASELINES))
 def test_nan_never_becomes_the_best(name):
     def half_nan(X):
-        f = (X ** 2).sum(axis=1)
+        f = (X**2).sum(axis=1)
         f[X[:, 0] > 0] = np.nan
         return f
 

@@ -48,6 +48,7 @@ def close_to_minimum(value, f_min):
 # Plain-loop references written from the standard definitions (Yao et al. 1999)
 # ---------------------------------------------------------------------------
 
+
 def _u(x, a, k, m):
     return k * (x - a) ** m if x > a else (k * (-x - a) ** m if x < -a else 0.0)
 
@@ -56,23 +57,44 @@ FOXHOLES = [(a1, a2) for a2 in (-32, -16, 0, 16, 32) for a1 in (-32, -16, 0, 16,
 KOWALIK_A = [0.1957, 0.1947, 0.1735, 0.16, 0.0844, 0.0627, 0.0456, 0.0342, 0.0323, 0.0235, 0.0246]
 KOWALIK_B = [1 / v for v in (0.25, 0.5, 1, 2, 4, 6, 8, 10, 12, 14, 16)]
 HARTMANN_C = [1.0, 1.2, 3.0, 3.2]
-HARTMANN_3 = ([[3, 10, 30], [0.1, 10, 35], [3, 10, 30], [0.1, 10, 35]],
-              [[0.3689, 0.117, 0.2673], [0.4699, 0.4387, 0.747],
-               [0.1091, 0.8732, 0.5547], [0.03815, 0.5743, 0.8828]])
-HARTMANN_6 = ([[10, 3, 17, 3.5, 1.7, 8], [0.05, 10, 17, 0.1, 8, 14],
-               [3, 3.5, 1.7, 10, 17, 8], [17, 8, 0.05, 10, 0.1, 14]],
-              [[0.1312, 0.1696, 0.5569, 0.0124, 0.8283, 0.5886],
-               [0.2329, 0.4135, 0.8307, 0.3736, 0.1004, 0.9991],
-               [0.2348, 0.1451, 0.3522, 0.2883, 0.3047, 0.6650],
-               [0.4047, 0.8828, 0.8732, 0.5743, 0.1091, 0.0381]])
-SHEKEL_A = [[4] * 4, [1] * 4, [8] * 4, [6] * 4, [3, 7, 3, 7], [2, 9, 2, 9],
-            [5, 5, 3, 3], [8, 1, 8, 1], [6, 2, 6, 2], [7, 3.6, 7, 3.6]]
+HARTMANN_3 = (
+    [[3, 10, 30], [0.1, 10, 35], [3, 10, 30], [0.1, 10, 35]],
+    [[0.3689, 0.117, 0.2673], [0.4699, 0.4387, 0.747], [0.1091, 0.8732, 0.5547], [0.03815, 0.5743, 0.8828]],
+)
+HARTMANN_6 = (
+    [
+        [10, 3, 17, 3.5, 1.7, 8],
+        [0.05, 10, 17, 0.1, 8, 14],
+        [3, 3.5, 1.7, 10, 17, 8],
+        [17, 8, 0.05, 10, 0.1, 14],
+    ],
+    [
+        [0.1312, 0.1696, 0.5569, 0.0124, 0.8283, 0.5886],
+        [0.2329, 0.4135, 0.8307, 0.3736, 0.1004, 0.9991],
+        [0.2348, 0.1451, 0.3522, 0.2883, 0.3047, 0.6650],
+        [0.4047, 0.8828, 0.8732, 0.5743, 0.1091, 0.0381],
+    ],
+)
+SHEKEL_A = [
+    [4] * 4,
+    [1] * 4,
+    [8] * 4,
+    [6] * 4,
+    [3, 7, 3, 7],
+    [2, 9, 2, 9],
+    [5, 5, 3, 3],
+    [8, 1, 8, 1],
+    [6, 2, 6, 2],
+    [7, 3.6, 7, 3.6],
+]
 SHEKEL_C = [0.1, 0.2, 0.2, 0.4, 0.4, 0.6, 0.3, 0.7, 0.5, 0.5]
 
 
 def _hartmann(x, a, p):
-    return -sum(c * math.exp(-sum(a[i][j] * (x[j] - p[i][j]) ** 2 for j in range(len(x))))
-                for i, c in enumerate(HARTMANN_C))
+    return -sum(
+        c * math.exp(-sum(a[i][j] * (x[j] - p[i][j]) ** 2 for j in range(len(x))))
+        for i, c in enumerate(HARTMANN_C)
+    )
 
 
 def _shekel(x, m):
@@ -96,34 +118,50 @@ def _penalized_2(x):
 
 def _goldstein_price(x):
     x1, x2 = x
-    return ((1 + (x1 + x2 + 1) ** 2 * (19 - 14 * x1 + 3 * x1 ** 2 - 14 * x2 + 6 * x1 * x2 + 3 * x2 ** 2))
-            * (30 + (2 * x1 - 3 * x2) ** 2 * (18 - 32 * x1 + 12 * x1 ** 2 + 48 * x2 - 36 * x1 * x2 + 27 * x2 ** 2)))
+    return (1 + (x1 + x2 + 1) ** 2 * (19 - 14 * x1 + 3 * x1**2 - 14 * x2 + 6 * x1 * x2 + 3 * x2**2)) * (
+        30 + (2 * x1 - 3 * x2) ** 2 * (18 - 32 * x1 + 12 * x1**2 + 48 * x2 - 36 * x1 * x2 + 27 * x2**2)
+    )
 
 
 REFERENCE = {
     "F1": lambda x: sum(v * v for v in x),
     "F2": lambda x: sum(abs(v) for v in x) + math.prod(abs(v) for v in x),
-    "F3": lambda x: sum(sum(x[:i + 1]) ** 2 for i in range(len(x))),
+    "F3": lambda x: sum(sum(x[: i + 1]) ** 2 for i in range(len(x))),
     "F4": lambda x: max(abs(v) for v in x),
     "F5": lambda x: sum(100 * (x[i + 1] - x[i] ** 2) ** 2 + (x[i] - 1) ** 2 for i in range(len(x) - 1)),
     "F6": lambda x: sum(math.floor(v + 0.5) ** 2 for v in x),
-    "F7": lambda x: sum((i + 1) * v ** 4 for i, v in enumerate(x)),  # noise-free part
+    "F7": lambda x: sum((i + 1) * v**4 for i, v in enumerate(x)),  # noise-free part
     "F8": lambda x: sum(-v * math.sin(math.sqrt(abs(v))) for v in x),
     "F9": lambda x: sum(v * v - 10 * math.cos(2 * math.pi * v) + 10 for v in x),
-    "F10": lambda x: (-20 * math.exp(-0.2 * math.sqrt(sum(v * v for v in x) / len(x)))
-                      - math.exp(sum(math.cos(2 * math.pi * v) for v in x) / len(x)) + 20 + math.e),
-    "F11": lambda x: (sum(v * v for v in x) / 4000
-                      - math.prod(math.cos(v / math.sqrt(i + 1)) for i, v in enumerate(x)) + 1),
+    "F10": lambda x: (
+        -20 * math.exp(-0.2 * math.sqrt(sum(v * v for v in x) / len(x)))
+        - math.exp(sum(math.cos(2 * math.pi * v) for v in x) / len(x))
+        + 20
+        + math.e
+    ),
+    "F11": lambda x: (
+        sum(v * v for v in x) / 4000 - math.prod(math.cos(v / math.sqrt(i + 1)) for i, v in enumerate(x)) + 1
+    ),
     "F12": _penalized_1,
     "F13": _penalized_2,
-    "F14": lambda x: 1 / (1 / 500 + sum(1 / (j + 1 + (x[0] - a1) ** 6 + (x[1] - a2) ** 6)
-                                        for j, (a1, a2) in enumerate(FOXHOLES))),
-    "F15": lambda x: sum((a - x[0] * (b * b + b * x[1]) / (b * b + b * x[2] + x[3])) ** 2
-                         for a, b in zip(KOWALIK_A, KOWALIK_B)),
-    "F16": lambda x: (4 * x[0] ** 2 - 2.1 * x[0] ** 4 + x[0] ** 6 / 3 + x[0] * x[1]
-                      - 4 * x[1] ** 2 + 4 * x[1] ** 4),
-    "F17": lambda x: ((x[1] - 5.1 / (4 * math.pi ** 2) * x[0] ** 2 + 5 / math.pi * x[0] - 6) ** 2
-                      + 10 * (1 - 1 / (8 * math.pi)) * math.cos(x[0]) + 10),
+    "F14": lambda x: (
+        1
+        / (
+            1 / 500
+            + sum(1 / (j + 1 + (x[0] - a1) ** 6 + (x[1] - a2) ** 6) for j, (a1, a2) in enumerate(FOXHOLES))
+        )
+    ),
+    "F15": lambda x: sum(
+        (a - x[0] * (b * b + b * x[1]) / (b * b + b * x[2] + x[3])) ** 2 for a, b in zip(KOWALIK_A, KOWALIK_B)
+    ),
+    "F16": lambda x: (
+        4 * x[0] ** 2 - 2.1 * x[0] ** 4 + x[0] ** 6 / 3 + x[0] * x[1] - 4 * x[1] ** 2 + 4 * x[1] ** 4
+    ),
+    "F17": lambda x: (
+        (x[1] - 5.1 / (4 * math.pi**2) * x[0] ** 2 + 5 / math.pi * x[0] - 6) ** 2
+        + 10 * (1 - 1 / (8 * math.pi)) * math.cos(x[0])
+        + 10
+    ),
     "F18": _goldstein_price,
     "F19": lambda x: _hartmann(x, *HARTMANN_3),
     "F20": lambda x: _hartmann(x, *HARTMANN_6),
@@ -136,8 +174,19 @@ REFERENCE = {
 def test_registry_holds_f1_to_f23_at_the_papers_dimensions():
     assert NAMES == [f"F{i}" for i in range(1, 24)]
     assert list(BENCHMARK_INFO) == NAMES
-    expected = {**{f"F{i}": 30 for i in range(1, 14)}, "F14": 2, "F15": 4, "F16": 2, "F17": 2,
-                "F18": 2, "F19": 3, "F20": 6, "F21": 4, "F22": 4, "F23": 4}
+    expected = {
+        **{f"F{i}": 30 for i in range(1, 14)},
+        "F14": 2,
+        "F15": 4,
+        "F16": 2,
+        "F17": 2,
+        "F18": 2,
+        "F19": 3,
+        "F20": 6,
+        "F21": 4,
+        "F22": 4,
+        "F23": 4,
+    }
     assert {name: p.dim for name, p in BENCHMARKS.items()} == expected
     assert all(isinstance(p, Problem) and p.name == name for name, p in BENCHMARKS.items())
     kinds = {name: info.kind for name, info in BENCHMARK_INFO.items()}
@@ -172,11 +221,12 @@ def test_hand_computed_values():
     # floor(0.4 + .5) = 0, floor(0.6 + .5) = 1, floor(-1.6 + .5) = -2
     assert get_benchmark("F6", 3).evaluate(np.array([[0.4, 0.6, -1.6]]))[0] == 5.0
     # one coordinate at 2 (y = 1.75) and one at -1 (y = 1); no penalty inside [-10, 10]
-    expected = np.pi / 2 * (10 * np.sin(1.75 * np.pi) ** 2 + 0.75 ** 2 * (1 + 10 * np.sin(np.pi) ** 2))
+    expected = np.pi / 2 * (10 * np.sin(1.75 * np.pi) ** 2 + 0.75**2 * (1 + 10 * np.sin(np.pi) ** 2))
     assert get_benchmark("F12", 2).evaluate(np.array([[2.0, -1.0]]))[0] == pytest.approx(expected, rel=1e-14)
     # the penalty u(x, 10, 100, 4) at x = 12 is 100 * 2^4 = 1600
     assert get_benchmark("F12", 1).evaluate(np.array([[12.0]]))[0] == pytest.approx(
-        np.pi * (10 * np.sin(np.pi * 4.25) ** 2 + 3.25 ** 2) + 1600, rel=1e-14)
+        np.pi * (10 * np.sin(np.pi * 4.25) ** 2 + 3.25**2) + 1600, rel=1e-14
+    )
     assert get_benchmark("F18").evaluate(np.array([[0.0, 0.0]]))[0] == 600.0
 
 
@@ -203,8 +253,12 @@ def test_polishing_from_the_minimiser_finds_nothing_lower(name):
     problem = get_benchmark(name, dim=3 if name == "F8" else None)
     x_min = problem.x_min
     simplex = x_min + np.vstack([np.zeros(problem.dim), 1e-5 * np.eye(problem.dim)])
-    result = minimize(lambda x: problem.evaluate(x[None, :])[0], x_min, method="Nelder-Mead",
-                      options={"initial_simplex": simplex, "xatol": 1e-12, "fatol": 1e-15})
+    result = minimize(
+        lambda x: problem.evaluate(x[None, :])[0],
+        x_min,
+        method="Nelder-Mead",
+        options={"initial_simplex": simplex, "xatol": 1e-12, "fatol": 1e-15},
+    )
     assert result.fun >= problem.f_min - 1e-12 * max(1.0, abs(problem.f_min))
     np.testing.assert_allclose(result.x, x_min, atol=1e-6)
 
@@ -232,7 +286,7 @@ def test_shape_and_row_independence(name):
     stacked = evaluate(problem, X, np.random.default_rng(2))
     assert stacked.shape == (9,) and stacked.dtype == np.float64
     rng = np.random.default_rng(2)  # the noisy problem draws one value per row, in order
-    one_by_one = np.concatenate([evaluate(problem, X[i:i + 1], rng) for i in range(len(X))])
+    one_by_one = np.concatenate([evaluate(problem, X[i : i + 1], rng) for i in range(len(X))])
     np.testing.assert_array_equal(stacked, one_by_one)
     fortran_ordered = evaluate(problem, np.asfortranarray(X), np.random.default_rng(2))
     np.testing.assert_array_equal(stacked, fortran_ordered)
@@ -257,15 +311,16 @@ def test_objectives_reject_other_shapes():
 # F7's noise comes from the generator it is given
 # ---------------------------------------------------------------------------
 
+
 def test_f7_noise_comes_from_the_passed_generator_only():
     problem = BENCHMARKS["F7"]
     X = uniform_points(problem, 50, seed=0)
-    state = np.random.get_state()
+    state = np.random.get_state()  # noqa: NPY002 (the global state must stay untouched)
     first = problem.evaluate(X, np.random.default_rng(42))
     again = problem.evaluate(X, np.random.default_rng(42))
     other = problem.evaluate(X, np.random.default_rng(43))
     without = problem.evaluate(X)  # the problem's own default generator
-    after = np.random.get_state()
+    after = np.random.get_state()  # noqa: NPY002
     np.testing.assert_array_equal(first, again)
     assert not np.any(first == other)
     assert np.all(np.isfinite(without))
@@ -277,6 +332,7 @@ def test_f7_noise_comes_from_the_passed_generator_only():
 # ---------------------------------------------------------------------------
 # Argument checking
 # ---------------------------------------------------------------------------
+
 
 def test_names_are_case_insensitive():
     assert get_benchmark("f9").name == "F9"
@@ -317,6 +373,7 @@ def test_scalable_dimension():
 # Shifts
 # ---------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("name", NAMES)
 def test_shift_moves_the_minimiser(name):
     base = BENCHMARKS[name]
@@ -348,7 +405,9 @@ def test_f8_shift_is_limited_to_where_f_min_is_a_lower_bound():
     # Beyond x = -525.0963 the term -x sin(sqrt|x|) falls below -418.98..., so a
     # shift of +30 would let points near the lower bound score below f_min.
     assert BENCHMARKS["F8"].evaluate(np.array([[-530.0]]) * np.ones((1, 30)))[0] < BENCHMARKS["F8"].f_min
-    with pytest.raises(ValueError, match=r"shift\[0\] = 30 is too large for F8 .* must lie in \[-166.2994, 25.0962\]"):
+    with pytest.raises(
+        ValueError, match=r"shift\[0\] = 30 is too large for F8 .* must lie in \[-166.2994, 25.0962\]"
+    ):
         get_benchmark("F8", 2, shift=[30.0, 0.0])
     shifted = get_benchmark("F8", 2, shift=[25.0, -166.0])
     assert shifted.f_min == pytest.approx(2 * -418.9828872724337, rel=1e-15)
@@ -374,12 +433,18 @@ def test_bad_shifts():
 # Pickling
 # ---------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("name", NAMES)
 def test_pickle_round_trip(name):
     X = uniform_points(BENCHMARKS[name], 6, seed=9)
     shift = random_shift(name, None, 5)
     for problem in (BENCHMARKS[name], get_benchmark(name, shift=shift)):
         copy = pickle.loads(pickle.dumps(problem))
-        assert (copy.name, copy.dim, copy.f_min, copy.noisy) == (problem.name, problem.dim, problem.f_min, problem.noisy)
+        assert (copy.name, copy.dim, copy.f_min, copy.noisy) == (
+            problem.name,
+            problem.dim,
+            problem.f_min,
+            problem.noisy,
+        )
         np.testing.assert_array_equal(copy.x_min, problem.x_min)
         np.testing.assert_array_equal(evaluate(copy, X), evaluate(problem, X))

@@ -9,8 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from island_aoa.experiments.cluster_scaling import (
-    INTERVAL, ISLAND_SIZE, BusyRows, break_even, fit_models, format_report, refit,
+from benchmarks.cluster_scaling import (
+    INTERVAL,
+    ISLAND_SIZE,
+    BusyRows,
+    break_even,
+    fit_models,
+    format_report,
+    refit,
 )
 
 TRUE = dict(a=1.2, s0=2e-3, c0=15e-3, c1=9e-3, w=1.6)
@@ -25,9 +31,21 @@ def synthetic_rows():
             E, R = islands * ISLAND_SIZE * (maxiter + 1), epochs + 1
             serial = TRUE["a"] * E * t + R * TRUE["s0"]
             cluster = R * (TRUE["c0"] + TRUE["c1"] * islands) + E * t / TRUE["w"]
-            rows.append({"islands": islands, "units": 0, "t_eval": t, "maxiter": maxiter, "epochs": epochs,
-                         "rounds": R, "evaluations": E, "serial": [serial, serial * 1.1],
-                         "cluster": [cluster * 1.2, cluster], "serial_cpu": [1.0, 1.0], "cluster_cpu": [2.0, 2.0]})
+            rows.append(
+                {
+                    "islands": islands,
+                    "units": 0,
+                    "t_eval": t,
+                    "maxiter": maxiter,
+                    "epochs": epochs,
+                    "rounds": R,
+                    "evaluations": E,
+                    "serial": [serial, serial * 1.1],
+                    "cluster": [cluster * 1.2, cluster],
+                    "serial_cpu": [1.0, 1.0],
+                    "cluster_cpu": [2.0, 2.0],
+                }
+            )
     return rows
 
 
@@ -47,7 +65,8 @@ def test_at_the_break_even_cost_both_backends_take_as_long(islands):
     cluster = model["c0"] + model["c1"] * islands + per_epoch_evals * t / model["p"]
     assert serial == pytest.approx(cluster)
     expected = (TRUE["c0"] + TRUE["c1"] * islands - TRUE["s0"]) / (
-        per_epoch_evals * (1 - 1 / (TRUE["a"] * TRUE["w"])))
+        per_epoch_evals * (1 - 1 / (TRUE["a"] * TRUE["w"]))
+    )
     assert t == pytest.approx(expected)
 
 
@@ -71,14 +90,33 @@ def test_busy_objective_is_a_sphere():
 
 def test_script_refits_saved_measurements(tmp_path):
     saved = tmp_path / "in.json"
-    saved.write_text(json.dumps({"workers": 2, "repeats": 2, "rows": synthetic_rows(),
-                                 "break_even_islands": [4]}))
+    saved.write_text(
+        json.dumps({"workers": 2, "repeats": 2, "rows": synthetic_rows(), "break_even_islands": [4]})
+    )
     root = Path(__file__).resolve().parent.parent
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]),
-           "MPLBACKEND": "Agg"}
-    proc = subprocess.run([sys.executable, str(root / "scripts" / "cluster_scaling.py"), "--refit", str(saved),
-                           "--out-dir", str(tmp_path / "out")], capture_output=True, text=True, timeout=120, env=env)
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]),
+        "MPLBACKEND": "Agg",
+    }
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(root / "scripts" / "cluster_scaling.py"),
+            "--refit",
+            str(saved),
+            "--out-dir",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "break-even in-process cost per evaluation: 4 islands:" in proc.stdout
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
-        "cluster-scaling.json", "cluster-scaling.md", "cluster-scaling.png"]
+        "cluster-scaling.json",
+        "cluster-scaling.md",
+        "cluster-scaling.png",
+    ]

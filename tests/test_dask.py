@@ -12,22 +12,22 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from distributed import Client, LocalCluster  # noqa: E402
+from test_minimize import same_result  # noqa: E402
 
+from benchmarks.fanout import make_tasks, open_client, run_many  # noqa: E402
 from island_aoa import get_benchmark, minimize  # noqa: E402
 from island_aoa.backends.dask_backend import DaskBackend  # noqa: E402
-from island_aoa.experiments.fanout import make_tasks, open_client, run_many  # noqa: E402
 from island_aoa.island import IslandStack  # noqa: E402
-from test_minimize import same_result  # noqa: E402
 
 BOUNDS = [(-5.0, 5.0)] * 4
 
 
 def sphere(x):
-    return float(np.sum(x ** 2))
+    return float(np.sum(x**2))
 
 
 def sphere_rows(X):
-    return (X ** 2).sum(axis=1)
+    return (X**2).sum(axis=1)
 
 
 class Boom(Exception):
@@ -92,6 +92,7 @@ def wait_until(condition, timeout=20.0):
 
 # ---- same seed, same result ---------------------------------------------------------
 
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_same_result_as_in_process(client, seed):
     kw = dict(maxiter=30, migration_interval=5, migrants=2, seed=seed, vectorized=True)
@@ -124,6 +125,7 @@ def test_every_spelling_of_workers(cluster, client):
 
 
 # ---- faults -------------------------------------------------------------------------
+
 
 def kill_a_holder(client, backend):
     """SIGKILL a worker that holds some islands' current states; return those islands."""
@@ -189,6 +191,7 @@ def test_worker_killed_mid_task(two_workers, tmp_path, checkpoint_seconds):
 
 # ---- errors -------------------------------------------------------------------------
 
+
 def test_objective_exception_keeps_its_type_and_island(client):
     def bad(x):
         if x[0] > 4.0:
@@ -243,6 +246,7 @@ def test_unreachable_scheduler_fails_in_bounded_time():
 
 # ---- many runs ----------------------------------------------------------------------
 
+
 def test_run_many_on_the_cluster_equals_serial(client):
     tasks = make_tasks(["apaoa", "aoa"], ["F1", "F9"], seeds=[0, 1], dim=5, maxiter=30)
     tasks.append({"problem": get_benchmark("F7", dim=3), "seed": 2, "options": {"maxiter": 10}})
@@ -257,13 +261,16 @@ def test_run_many_raises_the_first_failing_task(client):
     def bad(x):
         raise Boom("in a run")
 
-    tasks = [{"problem": "F1", "dim": 2, "seed": 0, "options": {"maxiter": 3}},
-             {"problem": bad, "seed": 1, "options": {"bounds": BOUNDS, "maxiter": 3}}]
+    tasks = [
+        {"problem": "F1", "dim": 2, "seed": 0, "options": {"maxiter": 3}},
+        {"problem": bad, "seed": 1, "options": {"bounds": BOUNDS, "maxiter": 3}},
+    ]
     with pytest.raises(Boom, match="in a run"):
         run_many(tasks, client=client)
 
 
 # ---- the scaling study's quick mode ---------------------------------------------------
+
 
 def test_cluster_scaling_quick(cluster, tmp_path):
     import subprocess
@@ -271,12 +278,25 @@ def test_cluster_scaling_quick(cluster, tmp_path):
     from pathlib import Path
 
     root = Path(__file__).resolve().parent.parent
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]),
-           "MPLBACKEND": "Agg"}
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]),
+        "MPLBACKEND": "Agg",
+    }
     proc = subprocess.run(
-        [sys.executable, str(root / "scripts" / "cluster_scaling.py"), "--quick",
-         "--scheduler", cluster.scheduler_address, "--out-dir", str(tmp_path)],
-        capture_output=True, text=True, timeout=180, env=env,
+        [
+            sys.executable,
+            str(root / "scripts" / "cluster_scaling.py"),
+            "--quick",
+            "--scheduler",
+            cluster.scheduler_address,
+            "--out-dir",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        env=env,
     )
     assert proc.returncode == 0, proc.stderr
     assert "T_cluster = R * (" in proc.stdout and "break-even in-process cost per evaluation" in proc.stdout

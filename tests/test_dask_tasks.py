@@ -15,7 +15,7 @@ BOUNDS = [(-5.0, 5.0)] * 3
 
 
 def sphere(x):
-    return float(np.sum(x ** 2))
+    return float(np.sum(x**2))
 
 
 @pytest.mark.parametrize("workers", ["tcp://127.0.0.1:8786", "localhost:8786"])
@@ -41,7 +41,7 @@ def test_the_package_never_imports_dask_unless_asked():
     code = (
         "import sys\n"
         "sys.modules['dask'] = sys.modules['distributed'] = None\n"
-        "import island_aoa, island_aoa.backends.dask_backend, island_aoa.experiments.fanout\n"
+        "import island_aoa, island_aoa.backends.dask_backend, benchmarks.fanout\n"
         "res = island_aoa.minimize(island_aoa.get_benchmark('F1', dim=3), maxiter=5, seed=0)\n"
         "print(res.nfev)\n"
     )

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-
-from island_aoa import get_benchmark
-from island_aoa.experiments.fanout import check_task, make_tasks, run_many, run_one
 from test_minimize import same_result
+
+from benchmarks.fanout import check_task, make_tasks, run_many, run_one
+from island_aoa import get_benchmark
 
 
 class Boom(Exception):
@@ -16,7 +16,10 @@ def test_make_tasks_is_the_grid_in_order():
     tasks = make_tasks(["apaoa", "aoa"], ["F1", "F9"], seeds=[0, 1], dim=5, maxiter=30)
     assert len(tasks) == 8
     assert [(t["method"], t["problem"], t["seed"]) for t in tasks[:3]] == [
-        ("apaoa", "F1", 0), ("apaoa", "F1", 1), ("apaoa", "F9", 0)]
+        ("apaoa", "F1", 0),
+        ("apaoa", "F1", 1),
+        ("apaoa", "F9", 0),
+    ]
     assert all(t["dim"] == 5 and t["options"] == {"maxiter": 30} for t in tasks)
 
 
@@ -32,8 +35,13 @@ def test_run_one_is_minimize_of_the_task():
 def test_serial_equals_processes():
     tasks = make_tasks(["apaoa", "aoa"], ["F1", "F10"], seeds=[0, 1], dim=5, maxiter=25)
     # a lambda needs dill, which the process pool uses
-    tasks.append({"problem": lambda x: float(np.sum(np.abs(x))), "seed": 9,
-                  "options": {"bounds": [(-2, 2)] * 3, "maxiter": 10}})
+    tasks.append(
+        {
+            "problem": lambda x: float(np.sum(np.abs(x))),
+            "seed": 9,
+            "options": {"bounds": [(-2, 2)] * 3, "maxiter": 10},
+        }
+    )
     tasks.append({"problem": get_benchmark("F7", dim=3), "seed": 2, "options": {"maxiter": 10}})
     serial = run_many(tasks)
     pooled = run_many(tasks, processes=2)
@@ -46,8 +54,10 @@ def test_a_failing_run_in_a_process_raises_its_own_exception():
     def bad(x):
         raise Boom("in a run")
 
-    tasks = [{"problem": "F1", "dim": 2, "seed": 0, "options": {"maxiter": 3}},
-             {"problem": bad, "seed": 1, "options": {"bounds": [(-1, 1)] * 2, "maxiter": 3}}]
+    tasks = [
+        {"problem": "F1", "dim": 2, "seed": 0, "options": {"maxiter": 3}},
+        {"problem": bad, "seed": 1, "options": {"bounds": [(-1, 1)] * 2, "maxiter": 3}},
+    ]
     with pytest.raises(Boom, match="in a run") as info:
         run_many(tasks, processes=2)
     assert info.value.island == 0
@@ -83,7 +93,7 @@ def test_bad_process_count():
 def test_parallel_arguments_for_scripts():
     import argparse
 
-    from island_aoa.experiments.fanout import add_parallel_arguments, open_client
+    from benchmarks.fanout import add_parallel_arguments, open_client
 
     parser = argparse.ArgumentParser()
     add_parallel_arguments(parser)

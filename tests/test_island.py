@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from stacks import NOISY, SPHERE, assert_same_stack, make
 
 from island_aoa import AOA, AOAParams, Problem
 from island_aoa.island import (
@@ -11,7 +12,6 @@ from island_aoa.island import (
     split_stack,
     stack_islands,
 )
-from stacks import NOISY, SPHERE, assert_same_stack, make
 
 STRATEGIES = {"aoa": AOA(AOAParams()), "apaoa": AOA(AOAParams(adaptive_alpha=True))}
 
@@ -74,7 +74,9 @@ def test_migrants_replace_the_worst_in_order():
     glob = Migrants(np.zeros((1, 6)), np.array([0.0]))
     apply_migrants(stack, strategy, {1: [local, glob]})
     # the local migrant replaced the worst; the global best then replaced the next worst
-    assert set(np.flatnonzero(stack.fitness[1] == 1.5)) | set(np.flatnonzero(stack.fitness[1] == 0.0)) == set(worst_two)
+    assert set(np.flatnonzero(stack.fitness[1] == 1.5)) | set(np.flatnonzero(stack.fitness[1] == 0.0)) == set(
+        worst_two
+    )
     np.testing.assert_array_equal(stack.population[1, keep], kept)
     assert stack.best_f[1] == 0.0
     np.testing.assert_array_equal(stack.best_x[1], np.zeros(6))
@@ -82,7 +84,7 @@ def test_migrants_replace_the_worst_in_order():
 
 def test_nan_ranks_worst_and_never_becomes_best():
     def half_nan(X):
-        f = (X ** 2).sum(axis=1)
+        f = (X**2).sum(axis=1)
         f[X[:, 0] > 0] = np.nan
         return f
 

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from island_aoa.experiments import _mealpy_runner as runner
-from island_aoa.experiments import mealpy_bridge as bridge
-from island_aoa.experiments.mealpy_bridge import (
+from benchmarks import _mealpy_runner as runner
+from benchmarks import mealpy_bridge as bridge
+from benchmarks.mealpy_bridge import (
     ENV_REQUIREMENTS,
     MARKER_FORMAT,
     MARKER_NAME,
@@ -50,14 +50,14 @@ class Sphere:
         self.bounds = (np.full(dim, -100.0), np.full(dim, 100.0))
 
     def evaluate(self, X):
-        return np.sum(X ** 2, axis=1)
+        return np.sum(X**2, axis=1)
 
 
 class NoisySphere(Sphere):
     noisy = True
 
     def evaluate(self, X, rng):
-        return np.sum(X ** 2, axis=1) + rng.random(X.shape[0])
+        return np.sum(X**2, axis=1) + rng.random(X.shape[0])
 
 
 def get_stand_in(name, dim):
@@ -148,17 +148,20 @@ def test_validate_job_fills_defaults_and_resolves_class_names():
     assert validate_job({k: v for k, v in JOB.items() if k != "dim"})["dim"] is None
 
 
-@pytest.mark.parametrize("change, message", [
-    ({"seed": None}, "seed"),
-    ({"seed": True}, "seed"),
-    ({"pop_size": 0}, "pop_size"),
-    ({"epochs": 2.5}, "epochs"),
-    ({"epoch": 500}, "unknown keys \\['epoch'\\]"),
-    ({"algorithm": "SSAX"}, "unknown mealpy algorithm"),
-    ({"function": ""}, "function"),
-    ({"params": {"epoch": 3}}, "may not set 'epoch'"),
-    ({"params": {"miu": object()}}, "JSON"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"seed": None}, "seed"),
+        ({"seed": True}, "seed"),
+        ({"pop_size": 0}, "pop_size"),
+        ({"epochs": 2.5}, "epochs"),
+        ({"epoch": 500}, "unknown keys \\['epoch'\\]"),
+        ({"algorithm": "SSAX"}, "unknown mealpy algorithm"),
+        ({"function": ""}, "function"),
+        ({"params": {"epoch": 3}}, "may not set 'epoch'"),
+        ({"params": {"miu": object()}}, "JSON"),
+    ],
+)
 def test_validate_job_rejects(change, message):
     with pytest.raises(ValueError, match=message):
         validate_job({**JOB, **change})
@@ -229,8 +232,9 @@ def test_main_round_trip(tmp_path):
     jobs = [JOB, {**JOB, "algorithm": "SSA", "seed": 8, "dim": 3}]
     jobs_file, results_file = tmp_path / "jobs.json", tmp_path / "results.json"
     jobs_file.write_text(json.dumps(jobs))
-    status = runner.main([str(jobs_file), str(results_file)],
-                         import_module=stub_mealpy(), get_benchmark=get_stand_in)
+    status = runner.main(
+        [str(jobs_file), str(results_file)], import_module=stub_mealpy(), get_benchmark=get_stand_in
+    )
     assert status == 0
     results = json.loads(results_file.read_text())
     assert [r["job"]["algorithm"] for r in results] == ["AOA", "SSA"]
@@ -243,8 +247,9 @@ def test_main_round_trip(tmp_path):
 def test_main_failing_job_writes_nothing(tmp_path, capsys):
     jobs_file, results_file = tmp_path / "jobs.json", tmp_path / "results.json"
     jobs_file.write_text(json.dumps([JOB, {**JOB, "function": "F99"}]))
-    status = runner.main([str(jobs_file), str(results_file)],
-                         import_module=stub_mealpy(), get_benchmark=get_stand_in)
+    status = runner.main(
+        [str(jobs_file), str(results_file)], import_module=stub_mealpy(), get_benchmark=get_stand_in
+    )
     assert status == 1
     assert not results_file.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["jobs.json"]
@@ -261,8 +266,14 @@ def test_main_checks_every_job_before_running_any(tmp_path, capsys):
         calls.append(name)
         return get_stand_in(name, dim)
 
-    assert runner.main([str(jobs_file), str(tmp_path / "r.json")],
-                       import_module=stub_mealpy(), get_benchmark=counting_benchmark) == 1
+    assert (
+        runner.main(
+            [str(jobs_file), str(tmp_path / "r.json")],
+            import_module=stub_mealpy(),
+            get_benchmark=counting_benchmark,
+        )
+        == 1
+    )
     assert calls == [] and "job 1" in capsys.readouterr().err
 
 
@@ -281,8 +292,7 @@ def test_describe_reads_constructor_defaults(tmp_path):
 def test_read_env_marker_accepts_only_a_finished_env(tmp_path):
     env = fake_env(tmp_path, "exit 0")
     assert read_env_marker(env)["format"] == MARKER_FORMAT
-    (env / MARKER_NAME).write_text(json.dumps({"format": MARKER_FORMAT,
-                                               "requirements": ["mealpy==2.5.4"]}))
+    (env / MARKER_NAME).write_text(json.dumps({"format": MARKER_FORMAT, "requirements": ["mealpy==2.5.4"]}))
     assert read_env_marker(env) is None
     (env / MARKER_NAME).write_text("{ half-writ")
     assert read_env_marker(env) is None
@@ -324,7 +334,7 @@ def test_run_mealpy_surfaces_the_runner_stderr(tmp_path):
 
 def test_run_mealpy_stops_a_runner_that_hangs(tmp_path):
     env = fake_env(tmp_path, "exec sleep 30")
-    with pytest.raises(RuntimeError, match="did not finish within 0.5 s"):
+    with pytest.raises(RuntimeError, match=r"did not finish within 0\.5 s"):
         run_mealpy([JOB], env, timeout=0.5)
 
 
@@ -335,7 +345,7 @@ def test_runner_subprocess_sees_this_package_only(tmp_path):
     with pytest.raises(RuntimeError) as info:
         run_mealpy([JOB], env)
     message = str(info.value)
-    assert "island_aoa.experiments._mealpy_runner" in message
+    assert "benchmarks._mealpy_runner" in message
     assert "job 0" in message and "mealpy" in message
 
 
@@ -344,14 +354,13 @@ def test_runner_subprocess_sees_this_package_only(tmp_path):
 REAL_ENV = os.environ.get("ISLAND_AOA_MEALPY_ENV")
 needs_real_env = pytest.mark.skipif(
     not (REAL_ENV and read_env_marker(REAL_ENV)),
-    reason="set ISLAND_AOA_MEALPY_ENV to an environment made by ensure_mealpy_env "
-           "to run mealpy itself",
+    reason="set ISLAND_AOA_MEALPY_ENV to an environment made by ensure_mealpy_env to run mealpy itself",
 )
 
 _IN_ENV = """\
 import json, sys
 import numpy as np
-from island_aoa.experiments._mealpy_runner import run_jobs
+from benchmarks._mealpy_runner import run_jobs
 
 class Sphere:
     noisy = False
@@ -377,13 +386,19 @@ def test_real_registry_matches_mealpy_defaults():
 
 @needs_real_env
 def test_real_mealpy_on_a_stand_in_sphere(tmp_path):
-    jobs = [{**JOB, "params": {"miu": 0.499}}, {**JOB, "params": {"miu": 0.499}},
-            {**JOB, "seed": 4, "params": {"miu": 0.499}}]
+    jobs = [
+        {**JOB, "params": {"miu": 0.499}},
+        {**JOB, "params": {"miu": 0.499}},
+        {**JOB, "seed": 4, "params": {"miu": 0.499}},
+    ]
     package_root = bridge._expose_package(tmp_path)
     proc = subprocess.run(
         [str(bridge._venv_python(Path(REAL_ENV))), "-c", _IN_ENV, json.dumps(jobs)],
-        cwd=tmp_path, env=bridge._child_environment(package_root),
-        capture_output=True, text=True, timeout=120,
+        cwd=tmp_path,
+        env=bridge._child_environment(package_root),
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
     a, b, c = json.loads(proc.stdout)

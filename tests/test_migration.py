@@ -12,7 +12,9 @@ def reports(best_values, k=1, d=3):
     out = []
     for i, b in enumerate(best_values):
         f = b + np.arange(k, dtype=float)
-        out.append(IslandReport(island=i, best_x=np.full((k, d), float(i)), best_f=f, history=np.empty(0), nfev=0))
+        out.append(
+            IslandReport(island=i, best_x=np.full((k, d), float(i)), best_f=f, history=np.empty(0), nfev=0)
+        )
     return out
 
 
@@ -30,7 +32,7 @@ def test_local_exchange_every_T_moves_k_best_between_two_distinct_islands():
     for _ in range(50):
         plan = policy.plan(10, reports([3.0, 1.0, 2.0, 4.0], k=2), rng)
         assert len(plan) == 1
-        (target, moves), = plan.items()
+        ((target, moves),) = plan.items()
         assert len(moves) == 1
         source = int(moves[0].x[0, 0])  # best_x rows carry their island id
         assert source != target

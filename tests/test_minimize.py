@@ -13,11 +13,11 @@ BOUNDS = [(-5.0, 5.0)] * 4
 
 
 def sphere(x):
-    return float(np.sum(x ** 2))
+    return float(np.sum(x**2))
 
 
 def sphere_rows(X):
-    return (X ** 2).sum(axis=1)
+    return (X**2).sum(axis=1)
 
 
 class OneIslandAtATime(Backend):
@@ -25,7 +25,9 @@ class OneIslandAtATime(Backend):
 
     def start(self, problem, strategy, seeds, island_size, maxiter, migrants):
         self.args = problem, strategy, migrants
-        self.stacks = [init_stack(problem, strategy, [i], [s], island_size, maxiter) for i, s in enumerate(seeds)]
+        self.stacks = [
+            init_stack(problem, strategy, [i], [s], island_size, maxiter) for i, s in enumerate(seeds)
+        ]
         return [island_reports(s, np.empty((1, 0)), migrants)[0] for s in self.stacks]
 
     def advance(self, iterations, immigrants):
@@ -109,7 +111,9 @@ def test_seed_forms():
 @pytest.mark.parametrize("interval", [3, 10])
 def test_stacked_backend_equals_one_island_per_stack(seed, interval):
     kw = dict(maxiter=45, migration_interval=interval, migrants=2, seed=seed, vectorized=True)
-    same_result(minimize(sphere_rows, BOUNDS, **kw), minimize(sphere_rows, BOUNDS, workers=OneIslandAtATime(), **kw))
+    same_result(
+        minimize(sphere_rows, BOUNDS, **kw), minimize(sphere_rows, BOUNDS, workers=OneIslandAtATime(), **kw)
+    )
 
 
 def test_migration_changes_the_run():
@@ -126,7 +130,9 @@ def test_callback_every_epoch_and_early_stop():
         seen.append((intermediate_result.nit, intermediate_result.fun, intermediate_result.nfev))
         return intermediate_result.nit >= 20
 
-    res = minimize(sphere_rows, BOUNDS, maxiter=100, migration_interval=10, callback=callback, vectorized=True, seed=0)
+    res = minimize(
+        sphere_rows, BOUNDS, maxiter=100, migration_interval=10, callback=callback, vectorized=True, seed=0
+    )
     assert [s[0] for s in seen] == [10, 20]
     assert res.nit == 20 and res.history.shape == (20,) and res.nfev == 40 * 21
     assert res.success and "callback" in res.message
@@ -137,7 +143,9 @@ def test_callback_stop_iteration():
     def callback(intermediate_result):
         raise StopIteration
 
-    res = minimize(sphere_rows, BOUNDS, maxiter=100, migration_interval=10, callback=callback, vectorized=True, seed=0)
+    res = minimize(
+        sphere_rows, BOUNDS, maxiter=100, migration_interval=10, callback=callback, vectorized=True, seed=0
+    )
     assert res.nit == 10 and res.success
 
 
@@ -176,6 +184,7 @@ def test_exception_in_objective_reaches_caller_with_island():
 
 # ---- bad input ------------------------------------------------------------------
 
+
 @pytest.mark.parametrize(
     "bounds, match",
     [
@@ -212,7 +221,11 @@ def test_missing_bounds_for_a_function():
         (dict(migrants=0), ValueError, "migrants must be an integer >= 1"),
         (dict(islands=0), ValueError, "islands must be an integer >= 1"),
         (dict(islands=True), TypeError, "islands"),
-        (dict(method="pso2"), ValueError, "unknown method 'pso2'; known methods: " + ", ".join(sorted(METHODS))),
+        (
+            dict(method="pso2"),
+            ValueError,
+            "unknown method 'pso2'; known methods: " + ", ".join(sorted(METHODS)),
+        ),
         (dict(seed=-1), ValueError, "seed"),
         (dict(seed="x"), TypeError, "seed"),
         (dict(callback=3), TypeError, "callback must be callable"),

@@ -49,9 +49,15 @@ def reference_terms(cost, Z):
     pts = cost.sample_paths(Z)
     P, d = pts[:, :-1], np.diff(pts, axis=1)
     sc = cost.scene
-    d2 = segment_sq_distances(P[..., 0, None], P[..., 1, None], d[..., 0, None], d[..., 1, None],
-                              sc.obstacles[:, 0], sc.obstacles[:, 1])
-    r2 = sc.radii ** 2
+    d2 = segment_sq_distances(
+        P[..., 0, None],
+        P[..., 1, None],
+        d[..., 0, None],
+        d[..., 1, None],
+        sc.obstacles[:, 0],
+        sc.obstacles[:, 1],
+    )
+    r2 = sc.radii**2
     obstacle = (np.maximum(r2 - d2, 0) / r2).mean(axis=1).sum(axis=1)
     span = sc.upper - sc.lower
     outside = ((np.maximum(sc.lower - pts, 0) + np.maximum(pts - sc.upper, 0)) / span).sum(-1).mean(1)
@@ -62,8 +68,9 @@ def reference_terms(cost, Z):
 # Exact collision tests
 # --------------------------------------------------------------------------
 
+
 class TestCollision:
-    disc = [(0.0, 0.0, 1.0)]
+    disc = ((0.0, 0.0, 1.0),)
 
     def test_tangent_segment_does_not_collide(self):
         assert not polyline_collides([(-2.0, 1.0), (2.0, 1.0)], self.disc)
@@ -84,8 +91,8 @@ class TestCollision:
     def test_end_point_inside(self):
         assert polyline_collides([(0.5, 0.0), (3.0, 0.0)], self.disc)
         assert polyline_collides([(3.0, 0.0), (0.2, 0.1)], self.disc)
-        assert polyline_collides([(-0.1, 0.0), (0.1, 0.0)], self.disc)       # wholly inside
-        assert polyline_collides([(0.3, 0.3)], self.disc)                    # a single point
+        assert polyline_collides([(-0.1, 0.0), (0.1, 0.0)], self.disc)  # wholly inside
+        assert polyline_collides([(0.3, 0.3)], self.disc)  # a single point
 
     def test_segment_cuts_disc_between_outside_points(self):
         points = [(-3.0, -0.9), (3.0, 0.9)]
@@ -96,7 +103,7 @@ class TestCollision:
         graze = [(-2.0, 0.999), (2.0, 0.999)]
         assert polyline_collides(graze, self.disc)
         assert not polyline_collides(graze, self.disc, tol=0.01)
-        assert polyline_collides([(-2.0, 1.005), (2.0, 1.005)], self.disc, tol=-0.01)   # clearance
+        assert polyline_collides([(-2.0, 1.005), (2.0, 1.005)], self.disc, tol=-0.01)  # clearance
 
     def test_distance_to_segment(self):
         # Closest point inside the segment, at an end point, and a degenerate segment.
@@ -123,11 +130,15 @@ class TestCollision:
 # Exact optimum
 # --------------------------------------------------------------------------
 
+
 def detour_length(a, D, r):
     """Start (0, 0), goal (D, 0), one disc of radius r centred at (a, 0): tangent, arc, tangent."""
     b = D - a
-    return (math.sqrt(a * a - r * r) + math.sqrt(b * b - r * r)
-            + r * (math.pi - math.acos(r / a) - math.acos(r / b)))
+    return (
+        math.sqrt(a * a - r * r)
+        + math.sqrt(b * b - r * r)
+        + r * (math.pi - math.acos(r / a) - math.acos(r / b))
+    )
 
 
 class TestShortestPath:
@@ -192,8 +203,8 @@ class TestShortestPath:
         # dips to y = -0.7, outside a workspace that ends at y = -0.5.
         sc = scene([(2.0, 0.3, 1.0)], bounds=((-1.0, 5.0), (-0.5, 5.0)))
         d = math.hypot(2.0, 0.3)
-        phi = math.pi + math.atan2(0.3, 2.0)          # direction centre -> start
-        top = phi - math.acos(1.0 / d)                # tangent point angles
+        phi = math.pi + math.atan2(0.3, 2.0)  # direction centre -> start
+        top = phi - math.acos(1.0 / d)  # tangent point angles
         bottom = phi + math.acos(1.0 / d)
         over = 2 * math.sqrt(d * d - 1) + 2 * (top - math.pi / 2)
         under = 2 * math.sqrt(d * d - 1) + 2 * (3 * math.pi / 2 - bottom)
@@ -221,10 +232,10 @@ class TestShortestPath:
     def test_overlapping_discs_are_refused(self):
         sc = scene([(2.0, 0.0, 1.0), (3.5, 0.0, 1.0)], goal=(6.0, 0.0))
         assert sc.overlapping_obstacles() == [(0, 1)]
-        with pytest.raises(ValueError, match="disjoint.*obstacles 0 and 1"):
+        with pytest.raises(ValueError, match=r"disjoint.*obstacles 0 and 1"):
             shortest_path_length(sc)
         with pytest.raises(ValueError, match="disjoint"):
-            shortest_path_length(scene([(2.0, 0.0, 1.0), (4.0, 0.0, 1.0)], goal=(6.0, 3.0)))   # touching
+            shortest_path_length(scene([(2.0, 0.0, 1.0), (4.0, 0.0, 1.0)], goal=(6.0, 3.0)))  # touching
 
 
 def detour_length_offset(h, r=1.0):
@@ -239,6 +250,7 @@ def detour_length_offset(h, r=1.0):
 # Scenes
 # --------------------------------------------------------------------------
 
+
 class TestScene:
     def test_arrays_are_read_only(self):
         sc = SCENES["yarpiz3"]
@@ -252,9 +264,9 @@ class TestScene:
             scene([(5.0, 5.0, 1.0), (1.0, 1.0, 1.5)])
 
     def test_goal_outside_the_bounds(self):
-        with pytest.raises(SceneError, match="'goal'.*outside the workspace"):
+        with pytest.raises(SceneError, match=r"'goal'.*outside the workspace"):
             scene([], goal=(7.0, 0.0), bounds=((0, 6), (0, 6)))
-        scene([], goal=(6.0, 6.0), bounds=((0, 6), (0, 6)))              # the edge is inside
+        scene([], goal=(6.0, 6.0), bounds=((0, 6), (0, 6)))  # the edge is inside
 
     def test_non_positive_radius(self):
         with pytest.raises(SceneError, match="obstacle 0 has non-positive radius 0"):
@@ -266,19 +278,22 @@ class TestScene:
         with pytest.raises(SceneError, match="'bounds': ymin must be < ymax"):
             scene([], bounds=((-5, 5), (2, 2)))
 
-    @pytest.mark.parametrize("change, message", [
-        ({"goal": None}, "missing required field 'goal'"),
-        ({"start": "origin"}, "'start' must be a point"),
-        ({"start": [0, 0, 0]}, "'start' must be a point"),
-        ({"obstacles": [[1, 2]]}, "'obstacles' must be a list of"),
-        ({"obstacles": [[1, 2, "big"]]}, "'obstacles' must be a list of"),
-        ({"obstacles": [[1, 2, 3], [4, 5]]}, "'obstacles'"),
-        ({"bounds": [0, 6]}, "'bounds' must be"),
-        ({"name": 3}, "'name' must be a string"),
-        ({"obstacle": []}, "unknown field 'obstacle'"),
-        ({"start": [0, float("nan")]}, "'start' must be finite"),
-        ({"start": [True, False]}, "'start' must be a point"),
-    ])
+    @pytest.mark.parametrize(
+        "change, message",
+        [
+            ({"goal": None}, "missing required field 'goal'"),
+            ({"start": "origin"}, "'start' must be a point"),
+            ({"start": [0, 0, 0]}, "'start' must be a point"),
+            ({"obstacles": [[1, 2]]}, "'obstacles' must be a list of"),
+            ({"obstacles": [[1, 2, "big"]]}, "'obstacles' must be a list of"),
+            ({"obstacles": [[1, 2, 3], [4, 5]]}, "'obstacles'"),
+            ({"bounds": [0, 6]}, "'bounds' must be"),
+            ({"name": 3}, "'name' must be a string"),
+            ({"obstacle": []}, "unknown field 'obstacle'"),
+            ({"start": [0, float("nan")]}, "'start' must be finite"),
+            ({"start": [True, False]}, "'start' must be a point"),
+        ],
+    )
     def test_malformed_dict_names_the_field(self, change, message):
         data = SCENES["paper4"].to_dict()
         for key, value in change.items():
@@ -303,7 +318,7 @@ class TestScene:
             sc.save(path)
             assert Scene.load(path) == sc
             assert json.loads(path.read_text())["name"] == name
-        assert sorted(os.listdir(tmp_path)) == sorted(f"{n}.json" for n in SCENES)   # no temp files left
+        assert sorted(os.listdir(tmp_path)) == sorted(f"{n}.json" for n in SCENES)  # no temp files left
 
     def test_save_replaces_atomically(self, tmp_path, monkeypatch):
         path = tmp_path / "scene.json"
@@ -316,8 +331,8 @@ class TestScene:
         monkeypatch.setattr(os, "replace", broken_replace)
         with pytest.raises(OSError, match="disk full"):
             SCENES["paper7"].save(path)
-        assert path.read_text() == before                 # the old file is untouched
-        assert os.listdir(tmp_path) == ["scene.json"]      # and the temp file is gone
+        assert path.read_text() == before  # the old file is untouched
+        assert os.listdir(tmp_path) == ["scene.json"]  # and the temp file is gone
 
     def test_invalid_json_names_file_and_line(self, tmp_path):
         path = tmp_path / "bad.json"
@@ -356,7 +371,7 @@ class TestScene:
             c = sc.centres[wrapped]
             u = (sc.goal - sc.start) / sc.straight_length
             v = best.nodes[1] - c
-            side = np.sign(u[0] * v[1] - u[1] * v[0])                # which way round the optimum goes
+            side = np.sign(u[0] * v[1] - u[1] * v[0])  # which way round the optimum goes
             normal = side * np.array([-u[1], u[0]])
             other = shortest_path(sc, barriers=[[c, c + 20 * normal]])
             assert best.length < other.length <= 1.02 * best.length, name
@@ -373,10 +388,11 @@ class TestScene:
 # Cost
 # --------------------------------------------------------------------------
 
+
 class TestCost:
     def test_encoding_layout_and_round_trip(self):
         bounds = ((0.0, 6.0), (-1.0, 1.0))
-        z = np.array([0.5, 0.0, 1.0, 0.25])          # [x1, x2, y1, y2]
+        z = np.array([0.5, 0.0, 1.0, 0.25])  # [x1, x2, y1, y2]
         np.testing.assert_allclose(decode_waypoints(z, bounds), [[3.0, 1.0], [0.0, -0.5]])
         rng = np.random.default_rng(0)
         Z = rng.random((5, 8))
@@ -389,13 +405,13 @@ class TestCost:
         # Spline of data sampled from a cubic reproduces it (not-a-knot ends).
         t = np.linspace(0, 1, 5)
         ts = np.linspace(0, 1, 50)
-        np.testing.assert_allclose(B @ (t ** 3 - t), ts ** 3 - ts, atol=1e-12)
+        np.testing.assert_allclose(B @ (t**3 - t), ts**3 - ts, atol=1e-12)
 
     def test_straight_line_without_obstacles_costs_its_length(self):
         cost = PathCost(scene([], goal=(4.0, 3.0)), waypoints=3, samples=100)
         z = straight_z(cost)
         assert cost(z[None])[0] == pytest.approx(5.0, rel=1e-12)
-        length, obstacle, outside = cost.terms(z[None])
+        _length, obstacle, outside = cost.terms(z[None])
         assert obstacle[0] == 0.0 and outside[0] == 0.0
 
     def test_through_costs_more_than_around(self):
@@ -414,7 +430,7 @@ class TestCost:
         for offset in [1.5, 1.0, 0.75, 0.5, 0.25, 0.0]:
             cost = PathCost(scene([(2.0, offset, 1.0)]), waypoints=3, clearance=0.0, encoding="workspace")
             penalties.append(cost.terms(straight_z(cost)[None])[1][0])
-        assert penalties[0] == 0.0 and penalties[1] == 0.0           # clear, then tangent
+        assert penalties[0] == 0.0 and penalties[1] == 0.0  # clear, then tangent
         assert all(b > a for a, b in zip(penalties[1:], penalties[2:]))
 
     def test_paper_penalty_sign_is_wrong_and_ours_is_not(self):
@@ -422,8 +438,8 @@ class TestCost:
         cost = PathCost(scene([(2.0, 0.0, 1.0)]), waypoints=3, clearance=0.0, encoding="workspace")
         pts = cost.sample_paths(straight_z(cost)[None])[0]
         d = np.hypot(*(pts - [2.0, 0.0]).T) / 1.0 - 1
-        assert np.mean(np.minimum(d, 0)) < 0                          # the paper's term lowers the cost
-        assert cost.terms(straight_z(cost)[None])[1][0] > 0           # ours raises it
+        assert np.mean(np.minimum(d, 0)) < 0  # the paper's term lowers the cost
+        assert cost.terms(straight_z(cost)[None])[1][0] > 0  # ours raises it
 
     def test_penalty_sees_a_segment_cutting_between_samples(self):
         # Three samples along the line (0,0)-(4,0): (0,0), (2,0), (4,0); a small
@@ -432,7 +448,7 @@ class TestCost:
         cost = PathCost(sc, waypoints=1, samples=3)
         z = cost.encode([[2.0, 0.0]])
         pts = cost.sample_paths(z[None])[0]
-        assert np.all(np.hypot(*(pts - [1.0, 0.05]).T) > 0.2)        # every sample is outside
+        assert np.all(np.hypot(*(pts - [1.0, 0.05]).T) > 0.2)  # every sample is outside
         length, obstacle, _ = cost.terms(z[None])
         assert obstacle[0] > 0
         assert cost(z[None])[0] > length[0]
@@ -449,9 +465,9 @@ class TestCost:
 
     def test_matches_brute_force_and_rows_are_independent(self):
         rng = np.random.default_rng(5)
-        for name, sc in SCENES.items():
+        for _name, sc in SCENES.items():
             cost = PathCost(sc, waypoints=4, samples=80, omega=7.0, clearance=0.0, encoding="workspace")
-            Z = rng.uniform(-0.3, 1.3, size=(60, cost.dim))            # some paths leave the workspace
+            Z = rng.uniform(-0.3, 1.3, size=(60, cost.dim))  # some paths leave the workspace
             length, obstacle, outside = cost.terms(Z)
             ref_length, ref_obstacle, ref_outside = reference_terms(cost, Z)
             np.testing.assert_allclose(length, ref_length, rtol=1e-12)
@@ -469,7 +485,7 @@ class TestCost:
         sc = scene([], bounds=((-1.0, 5.0), (-1.0, 1.0)))
         cost = PathCost(sc, waypoints=2, clearance=0.0, encoding="workspace")
         inside = cost.encode([[4 / 3, 0.5], [8 / 3, 0.5]])
-        outside = cost.encode([[4 / 3, 0.95], [8 / 3, 0.95]])   # the cubic peaks at y = 1.07
+        outside = cost.encode([[4 / 3, 0.95], [8 / 3, 0.95]])  # the cubic peaks at y = 1.07
         assert cost.path(inside).inside_workspace and cost.terms(inside[None])[2][0] == 0
         assert not cost.path(outside).inside_workspace and cost.terms(outside[None])[2][0] > 0
 

@@ -98,14 +98,15 @@ def test_a_violation_however_slight_doubles_the_cost():
 
 
 def test_path_study_in_processes_equals_serial():
-    from island_aoa.experiments.paths import run_path_study
+    from benchmarks.paths import run_path_study
 
     kwargs = dict(scenes=["paper4"], methods=["apaoa", "pso"], seeds=[0, 1], maxiter=10)
     seen = []
     serial = run_path_study(processes=1, **kwargs)
     pooled = run_path_study(processes=2, progress=seen.append, **kwargs)
     assert len(seen) == 4
-    assert [(r["method"], r["seed"], r["length"]) for r in pooled] == \
-        [(r["method"], r["seed"], r["length"]) for r in serial]
+    assert [(r["method"], r["seed"], r["length"]) for r in pooled] == [
+        (r["method"], r["seed"], r["length"]) for r in serial
+    ]
     for a, b in zip(serial, pooled):
         np.testing.assert_array_equal(a["points"], b["points"])

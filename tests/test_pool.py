@@ -7,8 +7,8 @@ import socket
 import multiprocess
 import pytest
 
+from benchmarks.pool import WorkerPool, map_in_processes
 from island_aoa import WorkerDied
-from island_aoa.experiments.pool import WorkerPool, map_in_processes
 
 
 class Boom(Exception):
@@ -54,7 +54,7 @@ def test_an_item_whose_worker_keeps_dying_raises_worker_died_and_the_others_fini
         assert pool.restarts == 2  # the first attempt and one retry
     assert [outcomes[i].value for i in (0, 2, 3)] == [0, 2, 3]
     assert isinstance(outcomes[1].error, WorkerDied) and outcomes[1].error.exitcode == -signal.SIGKILL
-    with pytest.raises(WorkerDied, match="died 1 times .* running item 1"):
+    with pytest.raises(WorkerDied, match=r"died 1 times .* running item 1"):
         map_in_processes(die_on_one, [0, 1], processes=2, retries=0)
     assert not multiprocess.active_children()
 

@@ -29,8 +29,8 @@ EPOCH_TIMEOUT = 30.0
 
 # Lambdas, so that dill sends them by value and a worker need not import this
 # test module (and pytest with it); test_function_sent_by_reference covers a def.
-sphere = lambda x: float(np.sum(x ** 2))  # noqa: E731
-sphere_rows = lambda X: (X ** 2).sum(axis=1)  # noqa: E731
+sphere = lambda x: float(np.sum(x**2))  # noqa: E731
+sphere_rows = lambda X: (X**2).sum(axis=1)  # noqa: E731
 
 
 def rosenbrock_rows(X):
@@ -171,6 +171,7 @@ def test_closure_and_callable_instance():
     def shifted(c):
         def f(X):
             return ((X - c) ** 2).sum(axis=1)
+
         return f
 
     class Weighted:
@@ -178,9 +179,12 @@ def test_closure_and_callable_instance():
             self.w = np.asarray(w)
 
         def __call__(self, x):
-            return float(np.sum(self.w * x ** 2))
+            return float(np.sum(self.w * x**2))
 
-    for fun, vectorized in ((shifted(np.array([1.0, -2.0, 0.5, 3.0])), True), (Weighted([1, 2, 3, 4]), False)):
+    for fun, vectorized in (
+        (shifted(np.array([1.0, -2.0, 0.5, 3.0])), True),
+        (Weighted([1, 2, 3, 4]), False),
+    ):
         kw = dict(vectorized=vectorized, seed=2, **RUN)
         same_result(minimize(fun, BOUNDS, **kw), minimize(fun, BOUNDS, workers=2, **kw))
 
@@ -196,9 +200,11 @@ def test_objective_with_args():
 def test_unpicklable_objective_fails_at_once_naming_the_culprit():
     sock = socket.socket()
     try:
-        f = lambda x: float(np.sum(x ** 2)) + 0 * sock.fileno()  # noqa: E731
+        f = lambda x: float(np.sum(x**2)) + 0 * sock.fileno()  # noqa: E731
         start = time.perf_counter()
-        with pytest.raises(pickle.PicklingError, match=r"closure variable 'sock'\) is a socket.socket") as info:
+        with pytest.raises(
+            pickle.PicklingError, match=r"closure variable 'sock'\) is a socket.socket"
+        ) as info:
             minimize(f, BOUNDS, workers=2, **RUN)
         assert time.perf_counter() - start < 1.0
         assert "workers=1" in str(info.value)
@@ -249,7 +255,9 @@ def test_exception_comes_back_as_its_own_type_with_island_and_traceback():
         assert f"island {exc.island}" in notes and "raise Boom" in notes
         # the pool is still usable after a fault in the objective
         assert not pool.closed
-        same_result(minimize(sphere, BOUNDS, seed=1, **RUN), minimize(sphere, BOUNDS, seed=1, workers=pool, **RUN))
+        same_result(
+            minimize(sphere, BOUNDS, seed=1, **RUN), minimize(sphere, BOUNDS, seed=1, workers=pool, **RUN)
+        )
 
 
 def test_exception_in_the_initial_population():

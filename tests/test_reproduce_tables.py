@@ -20,13 +20,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from island_aoa.experiments import tables
-from island_aoa.experiments.cache import Cell, CellCache
-from island_aoa.experiments.cells import DETERMINISTIC_FIELDS, mealpy_result, run_cell
-from island_aoa.experiments.parallel import Task, plan_tasks, run_cells, run_task
-from island_aoa.experiments.pool import WorkerPool
-from island_aoa.experiments.peers import BudgetRecorder, available, evaluation_grid, run_scipy_de
-from island_aoa.experiments.tables import QUICK, friedman, rank_sum_p, seed_of
+from benchmarks import tables
+from benchmarks.cache import Cell, CellCache
+from benchmarks.cells import DETERMINISTIC_FIELDS, mealpy_result, run_cell
+from benchmarks.parallel import Task, plan_tasks, run_cells, run_task
+from benchmarks.peers import BudgetRecorder, available, evaluation_grid, run_scipy_de
+from benchmarks.pool import WorkerPool
+from benchmarks.tables import QUICK, friedman, rank_sum_p, seed_of
 from island_aoa.benchmarks import get_benchmark
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,8 +41,14 @@ def run_script(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
     env["MPLBACKEND"] = "Agg"
     if not MEALPY_ENV:
         env.pop("ISLAND_AOA_MEALPY_ENV", None)
-    return subprocess.run([sys.executable, str(SCRIPT), *args, "--no-progress"], capture_output=True,
-                          text=True, timeout=timeout, env=env, cwd=ROOT)
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *args, "--no-progress"],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+        cwd=ROOT,
+    )
 
 
 def runs_line(stdout: str) -> tuple[int, int, int, int]:
@@ -138,12 +144,12 @@ def test_table_8_ranks_and_friedman(quick):
         assert all(1 <= r <= k for r in ranks)
         assert 1 <= fr["mean_rank"][label] <= k
         assert 1 <= fr["final_rank"][label] <= k
-        for f, s in t8["methods"][label]["functions"].items():
+        for _f, s in t8["methods"][label]["functions"].items():
             assert math.isfinite(s["mean"]) and s["n"] == t8["methods"][label]["runs"]
     for j in range(n_f):  # each function's ranks are a permutation of 1..k (ties averaged)
         assert sum(fr["ranks"][m][j] for m in fr["methods"]) == pytest.approx(k * (k + 1) / 2)
     assert _in_unit(fr["p"]) and fr["statistic"] >= 0
-    for label, m in t8["methods"].items():
+    for m in t8["methods"].values():
         assert min(m["nfev"]) >= QUICK.budget - QUICK.pop and max(m["nfev"]) <= QUICK.budget + QUICK.pop
 
 
@@ -192,26 +198,37 @@ def test_the_short_reading_follows_the_numbers(quick):
     assert "Moving the optimum off the centre" in short
 
 
-@pytest.mark.parametrize("counts, verdict", [
-    ((5, 12, 4, 10), "does not hold"),  # worse more often, and significantly so
-    ((9, 8, 7, 8), "is mixed"),  # better more often, but not significantly
-    ((10, 8, 7, 2), "holds"),
-    ((8, 10, 6, 2), "is mixed"),
-])
+@pytest.mark.parametrize(
+    "counts, verdict",
+    [
+        ((5, 12, 4, 10), "does not hold"),  # worse more often, and significantly so
+        ((9, 8, 7, 8), "is mixed"),  # better more often, but not significantly
+        ((10, 8, 7, 2), "holds"),
+        ((8, 10, 6, 2), "is mixed"),
+    ],
+)
 def test_verdict_needs_the_count_and_the_significant_count_to_agree(counts, verdict):
-    from island_aoa.experiments.report import _verdict
+    from benchmarks.report import _verdict
 
     better, worse, sig_better, sig_worse = counts
-    assert _verdict({"better": better, "worse": worse, "sig_better": sig_better, "sig_worse": sig_worse}) == verdict
+    assert (
+        _verdict({"better": better, "worse": worse, "sig_better": sig_better, "sig_worse": sig_worse})
+        == verdict
+    )
 
 
 def test_scheduler_without_dask_is_a_clear_error(tmp_path, monkeypatch):
-    import island_aoa.experiments.parallel as parallel
+    import benchmarks.parallel as parallel
 
     real = parallel.importlib.util.find_spec
-    monkeypatch.setattr(parallel.importlib.util, "find_spec",
-                        lambda name, *a: None if name == "distributed" else real(name, *a))
-    cells = [Cell("island_aoa", "AOA", "F1", 5, seed=s, maxiter=5, options=(("method", "aoa"),)) for s in (0, 1)]
+    monkeypatch.setattr(
+        parallel.importlib.util,
+        "find_spec",
+        lambda name, *a: None if name == "distributed" else real(name, *a),
+    )
+    cells = [
+        Cell("island_aoa", "AOA", "F1", 5, seed=s, maxiter=5, options=(("method", "aoa"),)) for s in (0, 1)
+    ]
     with pytest.raises(RuntimeError, match="Dask extra"):
         run_cells(cells, CellCache(tmp_path), processes=1, scheduler="tcp://127.0.0.1:1", progress=False)
     assert not list(tmp_path.rglob("*.json"))
@@ -219,7 +236,10 @@ def test_scheduler_without_dask_is_a_clear_error(tmp_path, monkeypatch):
 
 def test_cells_on_a_dask_scheduler_equal_local_runs(tmp_path):
     distributed = pytest.importorskip("distributed")
-    cells = [Cell("island_aoa", "AOA", "F1", 5, seed=s, maxiter=20, options=(("method", "aoa"),)) for s in (0, 1, 2)]
+    cells = [
+        Cell("island_aoa", "AOA", "F1", 5, seed=s, maxiter=20, options=(("method", "aoa"),))
+        for s in (0, 1, 2)
+    ]
     local = CellCache(tmp_path / "local")
     run_cells(cells, local, processes=1, progress=False)
     with distributed.LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster:
@@ -263,8 +283,9 @@ def test_equal_budget_cells_are_shared_between_tables():
     shared = set(plan["tables_4_6"]) & set(plan["ablation"]) & set(plan["sensitivity"])
     assert {c.method for c in shared} == {"APAOA"}  # APAOA at the default T, one migrant
     both = set(QUICK.functions_30d) & set(QUICK.functions_ablation)
-    assert set(plan["tables_4_6"]) >= {c for c in plan["ablation"]
-                                       if c.method in ("AOA", "APAOA") and c.function in both}
+    assert set(plan["tables_4_6"]) >= {
+        c for c in plan["ablation"] if c.method in ("AOA", "APAOA") and c.function in both
+    }
 
 
 def test_cache_rejects_a_file_of_another_cell(tmp_path):
@@ -304,8 +325,16 @@ def test_scipy_de_spends_exactly_the_budget():
 
 
 def test_mealpy_history_goes_on_the_evaluation_grid():
-    cell = Cell("mealpy", "mealpy-DA", "F1", 10, seed=1, pop_size=4, maxiter=3,
-                options=(("algorithm", "DA"), ("grid_maxiter", 6)))
+    cell = Cell(
+        "mealpy",
+        "mealpy-DA",
+        "F1",
+        10,
+        seed=1,
+        pop_size=4,
+        maxiter=3,
+        options=(("algorithm", "DA"), ("grid_maxiter", 6)),
+    )
     # DA: 2 * pop evaluations at the start and per epoch: epochs end at 16, 24, 32 evaluations
     raw = {"history": [9.0, 5.0, 2.0], "nfev": 32, "best_fitness": 2.0, "solve_time": 0.1, "mealpy_nfe": 32}
     out = mealpy_result(cell, raw, evaluation_grid(4, 6))  # grid 8, 12, ..., 28
@@ -315,8 +344,11 @@ def test_mealpy_history_goes_on_the_evaluation_grid():
 
 def test_mealpy_cells_are_batched_by_algorithm_longest_first():
     s = tables.QUICK
-    cells = (tables.MEALPY_PEERS["SSA"].cells("F1", 100, 2, s) + tables.MEALPY_PEERS["ALO"].cells("F1", 100, 2, s)
-             + tables.APAOA.cells("F1", 30, 1, s))
+    cells = (
+        tables.MEALPY_PEERS["SSA"].cells("F1", 100, 2, s)
+        + tables.MEALPY_PEERS["ALO"].cells("F1", 100, 2, s)
+        + tables.APAOA.cells("F1", 30, 1, s)
+    )
     tasks = plan_tasks(cells, mealpy_env="/nowhere")
     mealpy_tasks = [t for t in tasks if t.mealpy_env]
     assert all(len({c.option["algorithm"] for c in t.cells}) == 1 for t in mealpy_tasks)

@@ -12,8 +12,9 @@ SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 
 
 def run_script(name, *args, timeout=120):
-    proc = subprocess.run([sys.executable, str(SCRIPTS / name), *args], capture_output=True, text=True,
-                          timeout=timeout)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPTS / name), *args], capture_output=True, text=True, timeout=timeout
+    )
     assert proc.returncode == 0, proc.stderr
     return proc.stdout
 
@@ -34,8 +35,20 @@ def test_migration_interval_study_quick_prints_a_ranked_table():
 
 
 def test_plan_path_script_prints_and_writes_the_figure(tmp_path):
-    out = run_script("plan_path.py", "--scene", "yarpiz3", "--workers", "1", "--maxiter", "60", "--seed", "2",
-                     "--quiet", "--out", str(tmp_path))
+    out = run_script(
+        "plan_path.py",
+        "--scene",
+        "yarpiz3",
+        "--workers",
+        "1",
+        "--maxiter",
+        "60",
+        "--seed",
+        "2",
+        "--quiet",
+        "--out",
+        str(tmp_path),
+    )
     assert re.search(r"ratio\s+1\.\d+", out)
     assert "collision" in out and "time" in out
     assert (tmp_path / "path-yarpiz3-apaoa-seed2.png").stat().st_size > 10_000
@@ -45,17 +58,41 @@ def test_plan_path_script_prints_and_writes_the_figure(tmp_path):
 
 def test_plan_path_script_rejects_a_bad_scene_file(tmp_path):
     bad = tmp_path / "bad.json"
-    bad.write_text('{"start": [0, 0], "goal": [1, 1], "obstacles": [[0.5, 0.5, -1]], '
-                   '"bounds": [[0, 2], [0, 2]]}')
-    proc = subprocess.run([sys.executable, str(SCRIPTS / "plan_path.py"), "--scene-file", str(bad),
-                           "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=60)
+    bad.write_text(
+        '{"start": [0, 0], "goal": [1, 1], "obstacles": [[0.5, 0.5, -1]], "bounds": [[0, 2], [0, 2]]}'
+    )
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(SCRIPTS / "plan_path.py"),
+            "--scene-file",
+            str(bad),
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 2 and "radius" in proc.stderr
     assert not (tmp_path / "out").exists()
 
 
 def test_reproduce_paths_quick_writes_tables_and_figures(tmp_path):
-    out = run_script("reproduce_paths.py", "--quick", "--scenes", "paper4", "--methods", "apaoa", "pso",
-                     "--processes", "1", "--out", str(tmp_path), timeout=300)
+    out = run_script(
+        "reproduce_paths.py",
+        "--quick",
+        "--scenes",
+        "paper4",
+        "--methods",
+        "apaoa",
+        "pso",
+        "--processes",
+        "1",
+        "--out",
+        str(tmp_path),
+        timeout=300,
+    )
     md = (tmp_path / "results-pathplanning.md").read_text()
     rows = [line for line in md.splitlines() if line.startswith("| apaoa") or line.startswith("| pso")]
     assert len(rows) == 2

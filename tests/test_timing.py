@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from island_aoa.experiments import timing
+from benchmarks import timing
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_busy_objective_costs_a_fixed_amount_of_work():
     problem = timing.busy_problem(1e-4, timing.calibrate(repeats=2))
     X = np.ones((3, timing.DIM))
-    np.testing.assert_array_equal(problem.evaluate(X), (X ** 2).sum(axis=1))
+    np.testing.assert_array_equal(problem.evaluate(X), (X**2).sum(axis=1))
     assert problem.function.loops >= 1
     assert timing.cost_per_evaluation(problem) > 2e-5  # work, not an empty loop
 
@@ -53,18 +53,28 @@ def test_quick_run_and_report(tmp_path, quick_result):
     assert png == tmp_path / "performance-speedup.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     text = md.read_text()
-    for heading in ("## Targets", "## Wall time and speedup by objective cost", "## Coordination overhead per epoch",
-                    "## Start-up", "## Faults", "## Beside pygmo's mp_island", "performance-speedup.png"):
+    for heading in (
+        "## Targets",
+        "## Wall time and speedup by objective cost",
+        "## Coordination overhead per epoch",
+        "## Start-up",
+        "## Faults",
+        "## Beside pygmo's mp_island",
+        "performance-speedup.png",
+    ):
         assert heading in text
     assert f"{os.cpu_count()} cores" in text and "multiprocess" in text and "numpy" in text
     assert "| 1 ms |" in text and "--quick" in text
-    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]  # atomic writes leave nothing behind
+    assert not [
+        p for p in tmp_path.iterdir() if p.name.endswith(".tmp")
+    ]  # atomic writes leave nothing behind
 
 
 def test_pygmo_comparison_when_installed():
     pytest.importorskip("pygmo")
-    out = timing.time_pygmo([timing.COSTS["sphere"]], timing.calibrate(repeats=2), repeats=1, quick=True,
-                            workers=(1, 2))
+    out = timing.time_pygmo(
+        [timing.COSTS["sphere"]], timing.calibrate(repeats=2), repeats=1, quick=True, workers=(1, 2)
+    )
     (row,) = out["rows"]
     assert row["name"] == "sphere" and set(row["workers"]) == {1, 2} and row["workers"][1]["speedup"] == 1.0
     assert out["overhead"]["pool"] == 2 and out["overhead"]["rounds"] == 20
@@ -82,8 +92,22 @@ def test_script_is_a_thin_wrapper(tmp_path, monkeypatch, capsys, quick_result):
 
     monkeypatch.setattr(script, "run_timing", fake_run_timing)
     out = tmp_path / "perf.md"
-    assert script.main(["--quick", "--no-pygmo", "--costs", "sphere", "1 ms", "--out", str(out),
-                        "--json", str(tmp_path / "perf.json")]) == 0
+    assert (
+        script.main(
+            [
+                "--quick",
+                "--no-pygmo",
+                "--costs",
+                "sphere",
+                "1 ms",
+                "--out",
+                str(out),
+                "--json",
+                str(tmp_path / "perf.json"),
+            ]
+        )
+        == 0
+    )
     assert asked["quick"] and asked["pygmo"] is False and asked["costs"] == ["sphere", "1 ms"]
     assert "coordination overhead per epoch" in capsys.readouterr().out
     assert out.exists() and (tmp_path / "perf-speedup.png").exists()

@@ -8,7 +8,7 @@ them in synchronous epochs, and returns per island only what migration needs
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -40,10 +40,10 @@ class Backend(ABC):
     def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
         """Apply ``immigrants``, run every island ``iterations`` iterations; reports in island order."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 (optional hook: most backends hold nothing)
         """Release whatever the backend holds (processes, connections)."""
 
-    def __enter__(self) -> "Backend":
+    def __enter__(self) -> Backend:
         return self
 
     def __exit__(self, *exc_info) -> None:

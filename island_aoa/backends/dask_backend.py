@@ -36,7 +36,8 @@ import re
 import sys
 import time
 import uuid
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -45,10 +46,10 @@ from ..problem import Problem
 from .base import Backend
 
 __all__ = [
-    "DaskBackend",
     "DEFAULT_CHECKPOINT_SECONDS",
     "DEFAULT_TIMEOUT",
     "INSTALL_HINT",
+    "DaskBackend",
     "advance_island",
     "connect",
     "import_distributed",
@@ -128,6 +129,7 @@ def _probe(distributed: Any, address: str, timeout: float) -> None:
 
 # ---- the tasks: module-level pure functions of their inputs -----------------------
 
+
 def _loads(payload: bytes) -> Any:
     """Unpickle what the coordinator pickled (on a worker)."""
     import cloudpickle
@@ -136,8 +138,10 @@ def _loads(payload: bytes) -> Any:
         return cloudpickle.loads(payload)
     except Exception as exc:
         if hasattr(exc, "add_note"):
-            exc.add_note("while loading the problem or strategy on a Dask worker: the objective's "
-                         "module and island_aoa must be importable on every worker")
+            exc.add_note(
+                "while loading the problem or strategy on a Dask worker: the objective's "
+                "module and island_aoa must be importable on every worker"
+            )
         raise
 
 
@@ -175,6 +179,7 @@ def advance_island(
 
 
 # ---- the backend ---------------------------------------------------------------------
+
 
 class DaskBackend(Backend):
     """Islands as chains of tasks on a Dask cluster.
@@ -301,8 +306,13 @@ class DaskBackend(Backend):
         ]
         n = len(seeds)
         steps = self.client.map(
-            init_island, *_each(n, *self._setup), range(n), seeds, *_each(n, island_size, maxiter, migrants),
-            key=self._keys("init", n), retries=self.retries,
+            init_island,
+            *_each(n, *self._setup),
+            range(n),
+            seeds,
+            *_each(n, island_size, maxiter, migrants),
+            key=self._keys("init", n),
+            retries=self.retries,
         )
         return self._split(steps)
 
@@ -313,8 +323,14 @@ class DaskBackend(Backend):
         n = len(self._states)
         mine = [{i: list(immigrants[i])} if i in immigrants else None for i in range(n)]
         steps = self.client.map(
-            advance_island, self._states, *_each(n, *self._setup), [iterations] * n, mine, [self.migrants] * n,
-            key=self._keys("advance", n), retries=self.retries,
+            advance_island,
+            self._states,
+            *_each(n, *self._setup),
+            [iterations] * n,
+            mine,
+            [self.migrants] * n,
+            key=self._keys("advance", n),
+            retries=self.retries,
         )
         return self._split(steps)
 
@@ -338,8 +354,10 @@ class DaskBackend(Backend):
         # scheduler's graph as the lineage of the new ones.
         self._states = states
         results = gather_in_order(self.client, reports)
-        if self.checkpoint_seconds is not None and \
-                time.monotonic() - self._last_checkpoint >= self.checkpoint_seconds:
+        if (
+            self.checkpoint_seconds is not None
+            and time.monotonic() - self._last_checkpoint >= self.checkpoint_seconds
+        ):
             self.checkpoint()
         return results
 

@@ -47,8 +47,9 @@ import time
 import traceback
 import types
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import dill
 import multiprocess
@@ -68,12 +69,12 @@ from ..problem import Problem
 from .base import Backend
 
 __all__ = [
+    "DEFAULT_START_METHOD",
     "IslandPool",
     "WorkerDied",
     "WorkerError",
-    "DEFAULT_START_METHOD",
-    "split_islands",
     "resolve_workers",
+    "split_islands",
 ]
 
 #: the start method used unless one is asked for (see the module docstring)
@@ -110,8 +111,9 @@ class WorkerDied(RuntimeError):
         The first dead worker's process id.
     """
 
-    def __init__(self, message: str, islands: Sequence[int] = (), exitcode: int | None = None,
-                 pid: int | None = None):
+    def __init__(
+        self, message: str, islands: Sequence[int] = (), exitcode: int | None = None, pid: int | None = None
+    ):
         super().__init__(message)
         self.islands = tuple(islands)
         self.island = self.islands[0] if self.islands else None
@@ -127,8 +129,9 @@ class WorkerError(RuntimeError):
     ``remote_traceback`` the worker's formatted traceback.
     """
 
-    def __init__(self, message: str, exc_type: str = "", island: int | None = None,
-                 remote_traceback: str = ""):
+    def __init__(
+        self, message: str, exc_type: str = "", island: int | None = None, remote_traceback: str = ""
+    ):
         super().__init__(message)
         self.exc_type = exc_type
         self.island = island
@@ -175,8 +178,14 @@ def _encode_reports(reports: Sequence[IslandReport]) -> bytes:
         [r.best_x.ravel() for r in reports] + [r.best_f for r in reports] + [r.history for r in reports]
     )
     nfev = np.array([r.nfev for r in reports], dtype=np.int64)
-    return b"".join((_REPORTS_TAG, _HEADER.pack(len(reports), k, d, len(reports[0].history)),
-                     floats.tobytes(), nfev.tobytes()))
+    return b"".join(
+        (
+            _REPORTS_TAG,
+            _HEADER.pack(len(reports), k, d, len(reports[0].history)),
+            floats.tobytes(),
+            nfev.tobytes(),
+        )
+    )
 
 
 def _decode_reports(data: bytes, ids: Sequence[int]) -> list[IslandReport]:
@@ -216,7 +225,7 @@ def _describe_error(exc: BaseException, stage: str, iteration: int) -> dict:
         # dill pickles a class the worker got by value (one defined in
         # __main__ or in a function) by value again; the caller maps it back
         info["exception"] = dill.dumps(exc, recurse=True)
-    except Exception as err:  # noqa: BLE001 - any failure just means "send the text only"
+    except Exception as err:
         info["pickle_error"] = f"{type(err).__name__}: {err}"
     return info
 
@@ -252,14 +261,15 @@ def _worker_main(conn: Any, index: int) -> None:
                 _, iterations, immigrants = request
                 iteration = run.stack.iteration + 1
                 try:
-                    reports = advance_stack(run.stack, run.problem, run.strategy, iterations, immigrants,
-                                            run.migrants)
+                    reports = advance_stack(
+                        run.stack, run.problem, run.strategy, iterations, immigrants, run.migrants
+                    )
                 finally:
                     iteration = run.stack.iteration + 1  # the iteration that failed, if one did
             else:
                 raise RuntimeError(f"unknown request {kind!r}")
             reply = _encode_reports(reports)
-        except BaseException as exc:  # noqa: BLE001 - every fault goes back as a value
+        except BaseException as exc:
             run = None
             reply = pickle.dumps(("error", _describe_error(exc, stage, iteration)), protocol=_PROTOCOL)
         try:
@@ -303,7 +313,11 @@ def resolve_workers(workers: Any, islands: int | None = None) -> int:
     if workers == -1:
         return cpus if islands is None else max(1, min(islands, cpus))
     if workers < 1:
-        allowed = "1, an integer up to the number of islands" if islands is None else f"1 to {islands} (the number of islands)"
+        allowed = (
+            "1, an integer up to the number of islands"
+            if islands is None
+            else f"1 to {islands} (the number of islands)"
+        )
         raise ValueError(
             f"workers must be {allowed}, or -1 for one per island up to the {cpus} CPUs; got {workers}"
         )
@@ -330,7 +344,7 @@ def _children(obj: Any) -> list[tuple[str, Any]]:
                 pass
         try:
             used = dill.detect.globalvars(obj, recurse=False)
-        except Exception:  # noqa: BLE001 - best effort only
+        except Exception:
             used = {}
         parts += [(f" (global {name!r})", value) for name, value in used.items()]
         parts += [(f" (default {i})", value) for i, value in enumerate(obj.__defaults__ or ())]
@@ -350,7 +364,7 @@ def _find_unpicklable(obj: Any, label: str, depth: int = 8) -> tuple[str, Any, B
     try:
         dill.dumps(obj, recurse=True)
         return None
-    except Exception as exc:  # noqa: BLE001 - the failure is what we look for
+    except Exception as exc:
         error = exc
     if depth > 0:
         for sub, part in _children(obj):
@@ -371,7 +385,7 @@ def pickle_run(problem: Problem, strategy: Strategy) -> bytes:
     """The problem and strategy as the bytes sent to every worker; a clear error if they do not pickle."""
     try:
         return dill.dumps((problem, strategy), recurse=True)
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:
         for root, name in ((problem, "problem"), (strategy, "strategy")):
             found = _find_unpicklable(root, name)
             if found is not None:
@@ -381,7 +395,9 @@ def pickle_run(problem: Problem, strategy: Strategy) -> bytes:
             label, part, error = "the problem and strategy", (problem, strategy), exc
         function = getattr(problem, "function", None)
         user_fun = getattr(function, "fun", function)
-        label = label.replace("problem.function.fun", f"fun ({getattr(user_fun, '__qualname__', 'the objective')})")
+        label = label.replace(
+            "problem.function.fun", f"fun ({getattr(user_fun, '__qualname__', 'the objective')})"
+        )
         raise pickle.PicklingError(
             f"cannot send the run to the worker processes: {label} is a {_describe_type(part)}, which "
             f"cannot be pickled ({type(error).__name__}: {error}). Objectives run in worker processes must "
@@ -415,7 +431,7 @@ def _resolve_class(module: str, qualname: str, search: Any) -> type | None:
                 obj = getattr(obj, part)
             if isinstance(obj, type):
                 return obj
-        except Exception:  # noqa: BLE001 - fall back to the search
+        except Exception:
             pass
     for cls in _classes_reachable(search):
         if cls.__module__ == module and cls.__qualname__ == qualname:
@@ -423,16 +439,20 @@ def _resolve_class(module: str, qualname: str, search: Any) -> type | None:
     return None
 
 
-def _rebuild_error(info: dict, worker: "_Worker", search: Any) -> BaseException:
+def _rebuild_error(info: dict, worker: _Worker, search: Any) -> BaseException:
     """The worker's exception as an exception of this process, annotated with where it came from."""
     qualname = f"{info['type_module']}.{info['type_qualname']}".removeprefix("builtins.")
     island = info["island"]
-    where = f"island {island}" if island is not None else f"worker process {worker.index} (islands {_ids(worker.ids)})"
+    where = (
+        f"island {island}"
+        if island is not None
+        else f"worker process {worker.index} (islands {_ids(worker.ids)})"
+    )
     remote, reason = None, info["pickle_error"]
     if info["exception"] is not None:
         try:
             remote = dill.loads(info["exception"])
-        except Exception as err:  # noqa: BLE001
+        except Exception as err:
             reason = f"{type(err).__name__}: {err}"
     if remote is not None:
         cls = _resolve_class(info["type_module"], info["type_qualname"], search)
@@ -442,22 +462,30 @@ def _rebuild_error(info: dict, worker: "_Worker", search: Any) -> BaseException:
                 rebuilt.args = remote.args
                 rebuilt.__dict__.update(vars(remote))
                 remote = rebuilt
-            except Exception:  # noqa: BLE001 - keep the look-alike class
+            except Exception:
                 pass
     if remote is None:
         remote = WorkerError(
             f"{qualname} raised in {where}: {info['message']} (it could not be re-raised here as "
             f"{qualname}: {reason})",
-            exc_type=qualname, island=island, remote_traceback=info["traceback"],
+            exc_type=qualname,
+            island=island,
+            remote_traceback=info["traceback"],
         )
-    for name, value in (("island", island), ("remote_traceback", info["traceback"]), ("worker_pid", info["pid"])):
+    for name, value in (
+        ("island", island),
+        ("remote_traceback", info["traceback"]),
+        ("worker_pid", info["pid"]),
+    ):
         try:
             setattr(remote, name, value)
         except AttributeError:  # some built-in exceptions take no attributes
             pass
     if hasattr(remote, "add_note"):
-        stage = {"load": " while loading the problem", "start": " while evaluating the initial population"}.get(
-            info["stage"], f" at iteration {info['iteration']}")
+        stage = {
+            "load": " while loading the problem",
+            "start": " while evaluating the initial population",
+        }.get(info["stage"], f" at iteration {info['iteration']}")
         remote.add_note(
             f"{where} ran in worker process {worker.index} (pid {info['pid']}); it raised{stage}. "
             f"The worker's traceback:\n{info['traceback'].rstrip()}"
@@ -602,7 +630,7 @@ class IslandPool(Backend):
         """Process ids of the running workers (empty before they start)."""
         return [w.pid for w in self._workers]
 
-    def __enter__(self) -> "IslandPool":
+    def __enter__(self) -> IslandPool:
         self._ensure_workers()
         return self
 
@@ -623,7 +651,10 @@ class IslandPool(Backend):
             for index in range(self.size):
                 parent_end, child_end = self._context.Pipe(duplex=True)
                 process = self._context.Process(
-                    target=_worker_main, args=(child_end, index), name=f"island-aoa-worker-{index}", daemon=True
+                    target=_worker_main,
+                    args=(child_end, index),
+                    name=f"island-aoa-worker-{index}",
+                    daemon=True,
                 )
                 try:
                     process.start()
@@ -714,15 +745,19 @@ class IslandPool(Backend):
         if errors:
             self._active = []
             # the fault the serial backend would raise first: earliest iteration, then lowest island
-            info, worker = min(errors, key=lambda e: (e[0]["iteration"],
-                                                      e[0]["island"] if e[0]["island"] is not None else -1))
+            info, worker = min(
+                errors,
+                key=lambda e: (e[0]["iteration"], e[0]["island"] if e[0]["island"] is not None else -1),
+            )
             raise _rebuild_error(info, worker, self._search)
         reports = []
         for w in requests:
             reports += replies[w.index][1]
         return reports
 
-    def _collect(self, workers: list[_Worker], timeout: float | None, starting: bool = False) -> dict[int, tuple]:
+    def _collect(
+        self, workers: list[_Worker], timeout: float | None, starting: bool = False
+    ) -> dict[int, tuple]:
         """One reply from each of ``workers``, by worker index, watching that they stay alive."""
         pending = {w.conn: w for w in workers}
         replies: dict[int, tuple] = {}
@@ -767,13 +802,15 @@ class IslandPool(Backend):
         parts = []
         for w in dead:
             hosted = f", hosting islands {_ids(w.ids)}," if w.ids else ""
-            parts.append(f"worker process {w.index} (pid {w.pid or w.process.pid}){hosted} ended with "
-                         f"{_exit_description(w.process.exitcode)}")
+            parts.append(
+                f"worker process {w.index} (pid {w.pid or w.process.pid}){hosted} ended with "
+                f"{_exit_description(w.process.exitcode)}"
+            )
         first = dead[0]
         if starting:
             what = (
                 "a worker process failed to start (its traceback, if any, is on stderr; a script that starts "
-                "workers must keep its top-level code under `if __name__ == \"__main__\":`, since every worker "
+                'workers must keep its top-level code under `if __name__ == "__main__":`, since every worker '
                 "imports the main module, as with any spawn or forkserver start)"
             )
         else:

@@ -47,7 +47,7 @@ import numpy as np
 from ..island import IslandStack, Strategy
 from .ga import keep_best
 
-__all__ = ["ACOR", "acor_weights", "acor_sigma", "acor_select", "acor_sample"]
+__all__ = ["ACOR", "acor_sample", "acor_select", "acor_sigma", "acor_weights"]
 
 
 def acor_weights(k: int, q: float) -> np.ndarray:
@@ -61,7 +61,7 @@ def acor_weights(k: int, q: float) -> np.ndarray:
     """
     rank = np.arange(k, dtype=float)  # l - 1
     qk = q * k
-    return np.exp(-(rank ** 2) / (2.0 * qk ** 2)) / (qk * np.sqrt(2.0 * np.pi))
+    return np.exp(-(rank**2) / (2.0 * qk**2)) / (qk * np.sqrt(2.0 * np.pi))
 
 
 def acor_sigma(archive: np.ndarray, xi: float) -> np.ndarray:

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..island import IslandStack, Strategy
 
-__all__ = ["GA", "tournament", "blx_crossover", "gaussian_mutation", "mutation_scale"]
+__all__ = ["GA", "blx_crossover", "gaussian_mutation", "mutation_scale", "tournament"]
 
 
 def tournament(fitness: np.ndarray, contestants: np.ndarray) -> np.ndarray:
@@ -158,7 +158,11 @@ class GA(Strategy):
             raise ValueError(f"blx_alpha must be >= 0; got {self.blx_alpha!r}")
         if not self.mutation_sigma >= 0:
             raise ValueError(f"mutation_sigma must be >= 0; got {self.mutation_sigma!r}")
-        if isinstance(self.tournament_size, bool) or not isinstance(self.tournament_size, int) or self.tournament_size < 1:
+        if (
+            isinstance(self.tournament_size, bool)
+            or not isinstance(self.tournament_size, int)
+            or self.tournament_size < 1
+        ):
             raise ValueError(f"tournament_size must be an integer >= 1; got {self.tournament_size!r}")
 
     def ask(self, stack: IslandStack, t: int) -> np.ndarray:
@@ -176,7 +180,9 @@ class GA(Strategy):
             rng.random(out=u[i])
             rng.random(out=mutate[i])
             rng.standard_normal(out=z[i])
-        parents = np.take_along_axis(stack.population, tournament(stack.fitness, contestants)[..., None], axis=1)
+        parents = np.take_along_axis(
+            stack.population, tournament(stack.fitness, contestants)[..., None], axis=1
+        )
         p1, p2 = parents[:, :pairs], parents[:, pairs:]
         crossed = (cross < self.pc)[..., None]
         c1 = np.where(crossed, blx_crossover(p1, p2, u[:, 0], self.blx_alpha), p1)

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..island import IslandStack, Migrants, Strategy
 
-__all__ = ["PSO", "pso_update", "inertia_weight"]
+__all__ = ["PSO", "inertia_weight", "pso_update"]
 
 
 def inertia_weight(t: int, w: float, w_damp: float) -> float:

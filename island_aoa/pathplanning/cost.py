@@ -50,13 +50,13 @@ from .geometry import polyline_collides, segment_sq_distances
 from .scene import Scene
 
 __all__ = [
-    "spline_basis",
-    "decode_waypoints",
-    "encode_waypoints",
     "PathCost",
     "PathEvaluation",
-    "path_problem",
+    "decode_waypoints",
+    "encode_waypoints",
     "evaluate_path",
+    "path_problem",
+    "spline_basis",
 ]
 
 
@@ -261,8 +261,15 @@ class PathCost:
     (4,)
     """
 
-    def __init__(self, scene: Scene, waypoints: int = 3, samples: int = 100, omega: float = 10.0,
-                 clearance: float = DEFAULT_CLEARANCE, encoding: str = "hull"):
+    def __init__(
+        self,
+        scene: Scene,
+        waypoints: int = 3,
+        samples: int = 100,
+        omega: float = 10.0,
+        clearance: float = DEFAULT_CLEARANCE,
+        encoding: str = "hull",
+    ):
         if not isinstance(scene, Scene):
             raise TypeError(f"scene must be a Scene; got {type(scene).__name__}")
         omega = float(omega)
@@ -282,15 +289,19 @@ class PathCost:
         self.basis = basis
         m, k = self.samples, self.n_waypoints
         lower, span = _bounds_arrays(self.box)
-        inner = basis[:, 1:-1]                                            # (m, k)
+        inner = basis[:, 1:-1]  # (m, k)
         # All sample coordinates in one product: [X | Y] = Z @ matrix + offset,
         # an (n, 2m) array whose first m columns are x and last m are y.
         matrix = np.zeros((2 * k, 2 * m))
         matrix[:k, :m] = span[0] * inner.T
         matrix[k:, m:] = span[1] * inner.T
-        offset = np.concatenate([scene.start[a] * basis[:, 0] + scene.goal[a] * basis[:, -1]
-                                 + lower[a] * inner.sum(axis=1) for a in (0, 1)])
-        offset[[0, m]] = scene.start          # the ends are start and goal exactly
+        offset = np.concatenate(
+            [
+                scene.start[a] * basis[:, 0] + scene.goal[a] * basis[:, -1] + lower[a] * inner.sum(axis=1)
+                for a in (0, 1)
+            ]
+        )
+        offset[[0, m]] = scene.start  # the ends are start and goal exactly
         offset[[m - 1, 2 * m - 1]] = scene.goal
         self._matrix, self._offset = matrix, offset
         obstacles = scene.obstacles
@@ -307,13 +318,19 @@ class PathCost:
         # segment, 2 M.c + r^2 - |c|^2 + 2 r h with h a per-path number: all of
         # it is one product [Z | 1 | h] @ cull_matrix of shape (n, b * (m - 1)).
         s = m - 1
-        mid_matrix = 0.5 * (matrix[:, :-1] + matrix[:, 1:])               # (2k, 2m - 1)
+        mid_matrix = 0.5 * (matrix[:, :-1] + matrix[:, 1:])  # (2k, 2m - 1)
         mid_offset = 0.5 * (offset[:-1] + offset[1:])
         centre_sq = self._cx**2 + self._cy**2
-        blocks = [np.vstack([2 * (cx * mid_matrix[:, :s] + cy * mid_matrix[:, m:]),
-                             2 * (cx * mid_offset[:s] + cy * mid_offset[m:]) + (r * r - c2),
-                             np.full(s, 2 * r)])
-                  for cx, cy, r, c2 in zip(self._cx, self._cy, self._r, centre_sq)]
+        blocks = [
+            np.vstack(
+                [
+                    2 * (cx * mid_matrix[:, :s] + cy * mid_matrix[:, m:]),
+                    2 * (cx * mid_offset[:s] + cy * mid_offset[m:]) + (r * r - c2),
+                    np.full(s, 2 * r),
+                ]
+            )
+            for cx, cy, r, c2 in zip(self._cx, self._cy, self._r, centre_sq)
+        ]
         self._cull_matrix = np.hstack(blocks) if blocks else np.zeros((2 * k + 2, 0))
         self._scale_sq = float((centre_sq + self._r2).max()) if obstacles.size else 0.0
         self._r_min = float(self._r.min()) if obstacles.size else 1.0
@@ -323,7 +340,7 @@ class PathCost:
         self._span = ws_span.copy()
         self._lower_xy = np.repeat(ws_lower, m)
         self._upper_xy = np.repeat(scene.upper, m)
-        self._outside_weights = np.repeat(1.0 / (ws_span * m), m)   # mean over samples, per unit span
+        self._outside_weights = np.repeat(1.0 / (ws_span * m), m)  # mean over samples, per unit span
 
     @property
     def dim(self) -> int:
@@ -331,9 +348,11 @@ class PathCost:
         return 2 * self.n_waypoints
 
     def __repr__(self) -> str:
-        return (f"PathCost(scene={self.scene.name!r}, waypoints={self.n_waypoints}, "
-                f"samples={self.samples}, omega={self.omega:g}, clearance={self.clearance:g}, "
-                f"encoding={self.encoding!r})")
+        return (
+            f"PathCost(scene={self.scene.name!r}, waypoints={self.n_waypoints}, "
+            f"samples={self.samples}, omega={self.omega:g}, clearance={self.clearance:g}, "
+            f"encoding={self.encoding!r})"
+        )
 
     # ---- encoding -----------------------------------------------------------
     def decode(self, z) -> np.ndarray:
@@ -348,8 +367,10 @@ class PathCost:
         Z = np.asarray(Z, dtype=float)
         if (Z.ndim != 2 and not (allow_1d and Z.ndim == 1)) or Z.shape[-1] != self.dim:
             want = f"(n, {self.dim})" + (f" or ({self.dim},)" if allow_1d else "")
-            raise ValueError(f"decision vectors must have shape {want} for {self.n_waypoints} "
-                             f"waypoints; got shape {Z.shape}")
+            raise ValueError(
+                f"decision vectors must have shape {want} for {self.n_waypoints} "
+                f"waypoints; got shape {Z.shape}"
+            )
         return Z
 
     # ---- paths and cost -----------------------------------------------------
@@ -375,7 +396,7 @@ class PathCost:
         s = m - 1
         b = self._r.size
         # Segment vectors; column s of `step` (y_0 - x_last) is not a segment.
-        step = XY[:, 1:] - XY[:, :-1]                                     # (n, 2m - 1)
+        step = XY[:, 1:] - XY[:, :-1]  # (n, 2m - 1)
         sq = step * step
         len2 = sq[:, :s] + sq[:, m:]
         seg = np.sqrt(len2)
@@ -391,11 +412,11 @@ class PathCost:
             # the left side from one matrix product.  The margin, worth a radius
             # increase delta far above the rounding error of either side, makes
             # the test conservative: a dropped pair is certainly clear.
-            half = 0.5 * np.sqrt(len2.max(axis=1))                        # h, (n,)
-            mid = XY[:, :-1] + XY[:, 1:]                                  # 2 M
+            half = 0.5 * np.sqrt(len2.max(axis=1))  # h, (n,)
+            mid = XY[:, :-1] + XY[:, 1:]  # 2 M
             mid *= mid
             mid_sq = mid[:, :s] + mid[:, m:]
-            mid_sq *= 0.25                                                # |M|^2, (n, s)
+            mid_sq *= 0.25  # |M|^2, (n, s)
             h_max = float(half.max())
             scale_sq = 2.0 * float(np.abs(XY).max()) ** 2 + h_max * h_max + self._scale_sq
             delta = 1e-9 * scale_sq / self._r_min
@@ -409,11 +430,16 @@ class PathCost:
             if candidates.size:
                 row, rest = np.divmod(candidates, b * s)
                 obstacle, col = np.divmod(rest, s)
-                at = row * (2 * m) + col                                  # x of P in XY
-                at_step = row * (2 * m - 1) + col                          # x of Q - P in step
-                d2 = segment_sq_distances(XY.take(at), XY.take(at + m), step.take(at_step),
-                                          step.take(at_step + m), self._cx.take(obstacle),
-                                          self._cy.take(obstacle))
+                at = row * (2 * m) + col  # x of P in XY
+                at_step = row * (2 * m - 1) + col  # x of Q - P in step
+                d2 = segment_sq_distances(
+                    XY.take(at),
+                    XY.take(at + m),
+                    step.take(at_step),
+                    step.take(at_step + m),
+                    self._cx.take(obstacle),
+                    self._cy.take(obstacle),
+                )
                 r2 = self._r2.take(obstacle)
                 # (r^2 - d^2) > 0 exactly when d^2 < r^2: zero penalty <=> no collision.
                 depth = np.maximum(r2 - d2, 0.0)
@@ -460,7 +486,7 @@ class PathCost:
         terms = self._terms(Z, XY)
         cost = float(self._cost(*terms)[0])
         length, obstacle_penalty, workspace_penalty = (float(v[0]) for v in terms[:3])
-        points = np.stack([XY[0, :self.samples], XY[0, self.samples:]], axis=-1)
+        points = np.stack([XY[0, : self.samples], XY[0, self.samples :]], axis=-1)
         inside = bool(np.all((points >= self._lower) & (points <= self._upper)))
         return PathEvaluation(
             points=points,
@@ -474,8 +500,14 @@ class PathCost:
         )
 
 
-def path_problem(scene: Scene, waypoints: int = 3, samples: int = 100, omega: float = 10.0,
-                 clearance: float = DEFAULT_CLEARANCE, encoding: str = "hull") -> Problem:
+def path_problem(
+    scene: Scene,
+    waypoints: int = 3,
+    samples: int = 100,
+    omega: float = 10.0,
+    clearance: float = DEFAULT_CLEARANCE,
+    encoding: str = "hull",
+) -> Problem:
     """The path-planning problem of ``scene`` as a :class:`~island_aoa.problem.Problem`.
 
     Bounds are ``[0, 1]^(2k)`` (see the module notes for the encoding); the
@@ -501,8 +533,9 @@ def path_problem(scene: Scene, waypoints: int = 3, samples: int = 100, omega: fl
     >>> problem.evaluate(np.full((2, 6), 0.5)).shape
     (2,)
     """
-    cost = PathCost(scene, waypoints=waypoints, samples=samples, omega=omega, clearance=clearance,
-                    encoding=encoding)
+    cost = PathCost(
+        scene, waypoints=waypoints, samples=samples, omega=omega, clearance=clearance, encoding=encoding
+    )
     return Problem(cost, bounds=(np.zeros(cost.dim), np.ones(cost.dim)), name=f"path-{scene.name}")
 
 

@@ -27,14 +27,14 @@ if TYPE_CHECKING:  # pragma: no cover
     from .scene import Scene
 
 __all__ = [
-    "segment_sq_distances",
-    "segment_disc_distances",
-    "segments_hit_discs",
-    "polyline_collides",
-    "paths_collision_free",
-    "polyline_length",
-    "overlapping_obstacles",
     "ShortestPath",
+    "overlapping_obstacles",
+    "paths_collision_free",
+    "polyline_collides",
+    "polyline_length",
+    "segment_disc_distances",
+    "segment_sq_distances",
+    "segments_hit_discs",
     "shortest_path",
     "shortest_path_length",
 ]
@@ -95,8 +95,7 @@ def _segment_sq_distances_to_discs(P, Q, obstacles):
     P = np.asarray(P, dtype=float)[..., None, :]
     Q = np.asarray(Q, dtype=float)[..., None, :]
     d = Q - P
-    return segment_sq_distances(P[..., 0], P[..., 1], d[..., 0], d[..., 1],
-                                obstacles[:, 0], obstacles[:, 1])
+    return segment_sq_distances(P[..., 0], P[..., 1], d[..., 0], d[..., 1], obstacles[:, 0], obstacles[:, 1])
 
 
 def segment_disc_distances(P, Q, centres) -> np.ndarray:
@@ -331,17 +330,28 @@ def _segments_intersect(A, B, P, Q) -> np.ndarray:
     P, Q = P[None, :, :], Q[None, :, :]
 
     def orient(o, a, b):
-        return np.sign(_cross2(a[..., 0] - o[..., 0], a[..., 1] - o[..., 1],
-                               b[..., 0] - o[..., 0], b[..., 1] - o[..., 1]))
+        return np.sign(
+            _cross2(
+                a[..., 0] - o[..., 0], a[..., 1] - o[..., 1], b[..., 0] - o[..., 0], b[..., 1] - o[..., 1]
+            )
+        )
 
     def within(o, a, b):  # b collinear with o-a: inside its bounding box
-        return ((np.minimum(o[..., 0], a[..., 0]) <= b[..., 0]) & (b[..., 0] <= np.maximum(o[..., 0], a[..., 0]))
-                & (np.minimum(o[..., 1], a[..., 1]) <= b[..., 1]) & (b[..., 1] <= np.maximum(o[..., 1], a[..., 1])))
+        return (
+            (np.minimum(o[..., 0], a[..., 0]) <= b[..., 0])
+            & (b[..., 0] <= np.maximum(o[..., 0], a[..., 0]))
+            & (np.minimum(o[..., 1], a[..., 1]) <= b[..., 1])
+            & (b[..., 1] <= np.maximum(o[..., 1], a[..., 1]))
+        )
 
     o1, o2, o3, o4 = orient(A, B, P), orient(A, B, Q), orient(P, Q, A), orient(P, Q, B)
     proper = (o1 * o2 < 0) & (o3 * o4 < 0)
-    touching = (((o1 == 0) & within(A, B, P)) | ((o2 == 0) & within(A, B, Q))
-                | ((o3 == 0) & within(P, Q, A)) | ((o4 == 0) & within(P, Q, B)))
+    touching = (
+        ((o1 == 0) & within(A, B, P))
+        | ((o2 == 0) & within(A, B, Q))
+        | ((o3 == 0) & within(P, Q, A))
+        | ((o4 == 0) & within(P, Q, B))
+    )
     return proper | touching
 
 
@@ -364,8 +374,9 @@ def _arcs_intersect(centres, radii, start, sweep, P, Q) -> np.ndarray:
     return hit
 
 
-def shortest_path(scene: "Scene", *, respect_bounds: bool = True, barriers=None,
-                  arc_step: float = np.radians(3.0)) -> ShortestPath:
+def shortest_path(
+    scene: Scene, *, respect_bounds: bool = True, barriers=None, arc_step: float = np.radians(3.0)
+) -> ShortestPath:
     """Exact shortest collision-free path from start to goal among disjoint discs.
 
     The shortest path in the plane minus open discs is a chain of straight
@@ -434,8 +445,10 @@ def shortest_path(scene: "Scene", *, respect_bounds: bool = True, barriers=None,
         inside = np.flatnonzero(np.hypot(*(p - centres).T) < radii) if len(radii) else []
         if len(inside):
             k = int(inside[0])
-            raise ValueError(f"{label} {tuple(p.tolist())} lies inside obstacle {k} "
-                             f"(centre {tuple(centres[k].tolist())}, radius {radii[k]:g})")
+            raise ValueError(
+                f"{label} {tuple(p.tolist())} lies inside obstacle {k} "
+                f"(centre {tuple(centres[k].tolist())}, radius {radii[k]:g})"
+            )
 
     b = len(radii)
     node_xy = [start[None, :], goal[None, :]]
@@ -482,8 +495,11 @@ def shortest_path(scene: "Scene", *, respect_bounds: bool = True, barriers=None,
             # Inner: opposite normals, n.(cj - ci) = ri + rj; the point on j is at -n.
             ang_i = np.stack([base + outer, base - outer, base + inner, base - inner], axis=1)
             ang_j = np.stack([base + outer, base - outer, base + inner + np.pi, base - inner + np.pi], axis=1)
-            lengths = np.stack([np.sqrt(dist**2 - (radii[i] - radii[j]) ** 2)] * 2
-                               + [np.sqrt(dist**2 - (radii[i] + radii[j]) ** 2)] * 2, axis=1)
+            lengths = np.stack(
+                [np.sqrt(dist**2 - (radii[i] - radii[j]) ** 2)] * 2
+                + [np.sqrt(dist**2 - (radii[i] + radii[j]) ** 2)] * 2,
+                axis=1,
+            )
             di = np.repeat(i, 4)
             dj = np.repeat(j, 4)
             ids_i = add_nodes(di, ang_i)
@@ -538,16 +554,20 @@ def shortest_path(scene: "Scene", *, respect_bounds: bool = True, barriers=None,
     node_inside = np.all((node_xy >= lower - eps) & (node_xy <= upper + eps), axis=1)
     arc_inside = np.ones(arc_u.size, dtype=bool)
     for e in range(arc_u.size):
-        x0, x1, y0, y1 = _arc_bounding_box(centres[arc_disc[e]], radii[arc_disc[e]], arc_start[e], arc_sweep[e])
-        arc_inside[e] = (x0 >= lower[0] - eps and x1 <= upper[0] + eps
-                         and y0 >= lower[1] - eps and y1 <= upper[1] + eps)
+        x0, x1, y0, y1 = _arc_bounding_box(
+            centres[arc_disc[e]], radii[arc_disc[e]], arc_start[e], arc_sweep[e]
+        )
+        arc_inside[e] = (
+            x0 >= lower[0] - eps and x1 <= upper[0] + eps and y0 >= lower[1] - eps and y1 <= upper[1] + eps
+        )
 
     # Edge table: segments then arcs; the graph is undirected.
     edge_u = np.concatenate([seg_u, arc_u])
     edge_v = np.concatenate([seg_v, arc_v])
     edge_len = np.concatenate([seg_len, arc_len])
-    edge_inside = np.concatenate([node_inside[seg_u] & node_inside[seg_v],
-                                  arc_inside & node_inside[arc_u] & node_inside[arc_v]])
+    edge_inside = np.concatenate(
+        [node_inside[seg_u] & node_inside[seg_v], arc_inside & node_inside[arc_u] & node_inside[arc_v]]
+    )
     n_seg = seg_u.size
 
     def solve(keep):
@@ -555,8 +575,9 @@ def shortest_path(scene: "Scene", *, respect_bounds: bool = True, barriers=None,
         # entries, so the matrix is built from COO without summing duplicates
         # (each node pair appears once by construction).
         u, v, w = edge_u[keep], edge_v[keep], edge_len[keep]
-        graph = coo_matrix((np.concatenate([w, w]), (np.concatenate([u, v]), np.concatenate([v, u]))),
-                           shape=(n, n)).tocsr()
+        graph = coo_matrix(
+            (np.concatenate([w, w]), (np.concatenate([u, v]), np.concatenate([v, u]))), shape=(n, n)
+        ).tocsr()
         dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
         return dist[1], pred
 
@@ -566,13 +587,16 @@ def shortest_path(scene: "Scene", *, respect_bounds: bool = True, barriers=None,
         P, Q = barriers[:, 0], barriers[:, 1]
         everything[:n_seg] = ~_segments_intersect(node_xy[seg_u], node_xy[seg_v], P, Q).any(axis=1)
         if arc_u.size:
-            everything[n_seg:] = ~_arcs_intersect(centres[arc_disc], radii[arc_disc], arc_start,
-                                                  arc_sweep, P, Q).any(axis=1)
+            everything[n_seg:] = ~_arcs_intersect(
+                centres[arc_disc], radii[arc_disc], arc_start, arc_sweep, P, Q
+            ).any(axis=1)
         edge_inside &= everything
     free_length, pred = solve(everything)
     if not np.isfinite(free_length):
-        raise ValueError("no collision-free path from start to goal"
-                         + (" that crosses none of the barriers" if barriers is not None else ""))
+        raise ValueError(
+            "no collision-free path from start to goal"
+            + (" that crosses none of the barriers" if barriers is not None else "")
+        )
 
     def node_path(pred):
         seq = [1]
@@ -627,11 +651,16 @@ def shortest_path(scene: "Scene", *, respect_bounds: bool = True, barriers=None,
     nodes = node_xy[[seq[i] for i in keep]]
     points.setflags(write=False)
     nodes.setflags(write=False)
-    return ShortestPath(length=length, points=points, nodes=nodes, bounds_active=bounds_active,
-                        unconstrained_length=float(free_length))
+    return ShortestPath(
+        length=length,
+        points=points,
+        nodes=nodes,
+        bounds_active=bounds_active,
+        unconstrained_length=float(free_length),
+    )
 
 
-def shortest_path_length(scene: "Scene", *, respect_bounds: bool = True) -> float:
+def shortest_path_length(scene: Scene, *, respect_bounds: bool = True) -> float:
     """Exact length of the shortest collision-free start-goal path of ``scene``.
 
     See :func:`shortest_path` for the method, the workspace handling and the

@@ -84,8 +84,9 @@ def plan(
     (True, (100, 2), True)
     """
     scene = resolve_scene(scene)
-    problem = path_problem(scene, waypoints=waypoints, samples=samples, omega=omega,
-                           clearance=clearance, encoding=encoding)
+    problem = path_problem(
+        scene, waypoints=waypoints, samples=samples, omega=omega, clearance=clearance, encoding=encoding
+    )
     best_possible = shortest_path(scene)
     start = time.perf_counter()
     res = minimize(problem, method=method, seed=seed, workers=workers, **minimize_options)

@@ -36,16 +36,27 @@ def plot_plan(result, title: str | None = None):
     fig, (ax, conv) = plt.subplots(1, 2, figsize=(11, 5), gridspec_kw={"width_ratios": [1.1, 1]})
     for cx, cy, r in scene.obstacles:
         ax.add_patch(Circle((cx, cy), r, facecolor="0.75", edgecolor="0.35", lw=1))
-    ax.plot(*result.optimal_points.T, color="tab:green", lw=1.5, ls="--",
-            label=f"exact optimum ({result.optimum:.4f})")
+    ax.plot(
+        *result.optimal_points.T,
+        color="tab:green",
+        lw=1.5,
+        ls="--",
+        label=f"exact optimum ({result.optimum:.4f})",
+    )
     status = "collision-free" if result.collision_free else "COLLIDES"
-    ax.plot(*result.points.T, color="tab:blue", lw=2,
-            label=f"{result.method} path ({result.length:.4f}, {result.ratio:.4f}x, {status})")
+    ax.plot(
+        *result.points.T,
+        color="tab:blue",
+        lw=2,
+        label=f"{result.method} path ({result.length:.4f}, {result.ratio:.4f}x, {status})",
+    )
     ax.plot(*result.waypoints.T, "o", color="tab:orange", ms=6, label="waypoints")
     ax.plot(*scene.start, "ks", ms=8, label="start")
     ax.plot(*scene.goal, "k*", ms=12, label="goal")
-    lo, hi = np.min(np.vstack([result.points, result.optimal_points]), axis=0), \
-        np.max(np.vstack([result.points, result.optimal_points]), axis=0)
+    lo, hi = (
+        np.min(np.vstack([result.points, result.optimal_points]), axis=0),
+        np.max(np.vstack([result.points, result.optimal_points]), axis=0),
+    )
     (xmin, xmax), (ymin, ymax) = scene.bounds
     pad = 0.05 * max(hi - lo)
     ax.set_xlim(max(xmin, lo[0] - pad - 1), min(xmax, hi[0] + pad + 1))

@@ -17,15 +17,16 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from ..atomic import write_text
 
-__all__ = ["Scene", "SceneError", "SCENES"]
+__all__ = ["SCENES", "Scene", "SceneError"]
 
 _FIELDS = ("start", "goal", "obstacles", "bounds")
 _OPTIONAL_FIELDS = ("name",)
@@ -98,19 +99,22 @@ class Scene:
     def __post_init__(self) -> None:
         start = _numeric_array(self.start, "start", (2,), "a point [x, y]")
         goal = _numeric_array(self.goal, "goal", (2,), "a point [x, y]")
-        obstacles = _numeric_array(self.obstacles, "obstacles", (-1, 3),
-                                   "a list of [cx, cy, r] triples")
+        obstacles = _numeric_array(self.obstacles, "obstacles", (-1, 3), "a list of [cx, cy, r] triples")
         bounds = _numeric_array(self.bounds, "bounds", (2, 2), "[[xmin, xmax], [ymin, ymax]]")
         if not isinstance(self.name, str):
             raise SceneError(f"scene field 'name' must be a string; got {self.name!r}")
         for axis, (low, high) in zip("xy", bounds):
             if not low < high:
-                raise SceneError(f"scene field 'bounds': {axis}min must be < {axis}max; got [{low:g}, {high:g}]")
+                raise SceneError(
+                    f"scene field 'bounds': {axis}min must be < {axis}max; got [{low:g}, {high:g}]"
+                )
         bad = np.flatnonzero(obstacles[:, 2] <= 0)
         if bad.size:
             k = int(bad[0])
-            raise SceneError(f"scene field 'obstacles': obstacle {k} has non-positive radius "
-                             f"{obstacles[k, 2]:g} (centre {_fmt(obstacles[k, :2])}); radii must be > 0")
+            raise SceneError(
+                f"scene field 'obstacles': obstacle {k} has non-positive radius "
+                f"{obstacles[k, 2]:g} (centre {_fmt(obstacles[k, :2])}); radii must be > 0"
+            )
         for label, p in (("start", start), ("goal", goal)):
             if np.any(p < bounds[:, 0]) or np.any(p > bounds[:, 1]):
                 raise SceneError(
@@ -164,10 +168,13 @@ class Scene:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Scene):
             return NotImplemented
-        return (self.name == other.name and np.array_equal(self.start, other.start)
-                and np.array_equal(self.goal, other.goal)
-                and np.array_equal(self.obstacles, other.obstacles)
-                and np.array_equal(self.bounds, other.bounds))
+        return (
+            self.name == other.name
+            and np.array_equal(self.start, other.start)
+            and np.array_equal(self.goal, other.goal)
+            and np.array_equal(self.obstacles, other.obstacles)
+            and np.array_equal(self.bounds, other.bounds)
+        )
 
     __hash__ = None  # type: ignore[assignment]  # holds arrays
 
@@ -183,7 +190,7 @@ class Scene:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "Scene":
+    def from_dict(cls, data: Mapping[str, Any]) -> Scene:
         """Build and validate a scene from a dict with keys start, goal, obstacles, bounds (name optional).
 
         Raises
@@ -201,17 +208,24 @@ class Scene:
             raise SceneError(f"a scene must be a dict (JSON object); got {type(data).__name__}")
         missing = [k for k in _FIELDS if k not in data]
         if missing:
-            raise SceneError(f"scene is missing required field {missing[0]!r} "
-                             f"(a scene needs {', '.join(_FIELDS)})")
+            raise SceneError(
+                f"scene is missing required field {missing[0]!r} (a scene needs {', '.join(_FIELDS)})"
+            )
         unknown = sorted(set(data) - set(_FIELDS) - set(_OPTIONAL_FIELDS))
         if unknown:
-            raise SceneError(f"scene has unknown field {unknown[0]!r} "
-                             f"(allowed: {', '.join(_FIELDS + _OPTIONAL_FIELDS)})")
-        return cls(start=data["start"], goal=data["goal"], obstacles=data["obstacles"],
-                   bounds=data["bounds"], name=data.get("name", "scene"))
+            raise SceneError(
+                f"scene has unknown field {unknown[0]!r} (allowed: {', '.join(_FIELDS + _OPTIONAL_FIELDS)})"
+            )
+        return cls(
+            start=data["start"],
+            goal=data["goal"],
+            obstacles=data["obstacles"],
+            bounds=data["bounds"],
+            name=data.get("name", "scene"),
+        )
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "Scene":
+    def load(cls, path: str | os.PathLike) -> Scene:
         """Read a scene from a JSON file.
 
         Raises
@@ -225,7 +239,9 @@ class Scene:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise SceneError(f"{path}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}") from exc
+            raise SceneError(
+                f"{path}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
+            ) from exc
         try:
             return cls.from_dict(data)
         except SceneError as exc:
@@ -263,11 +279,16 @@ _PAPER4_OBSTACLES = [
 #: of the widely used Yarpiz path-planning demo.
 SCENES: dict[str, Scene] = {
     "paper4": _scene("paper4", _PAPER4_OBSTACLES),
-    "paper7": _scene("paper7", _PAPER4_OBSTACLES + [
-        (4.01, 2.22, 0.45),
-        (2.97, 0.78, 0.43),
-        (0.71, 1.52, 0.30),
-    ]),
-    "yarpiz3": _scene("yarpiz3", [(1.5, 4.5, 1.5), (4.0, 3.0, 1.0), (1.2, 1.5, 0.8)],
-                      bounds=((-10.0, 10.0), (-10.0, 10.0))),
+    "paper7": _scene(
+        "paper7",
+        _PAPER4_OBSTACLES
+        + [
+            (4.01, 2.22, 0.45),
+            (2.97, 0.78, 0.43),
+            (0.71, 1.52, 0.30),
+        ],
+    ),
+    "yarpiz3": _scene(
+        "yarpiz3", [(1.5, 4.5, 1.5), (4.0, 3.0, 1.0), (1.2, 1.5, 0.8)], bounds=((-10.0, 10.0), (-10.0, 10.0))
+    ),
 }

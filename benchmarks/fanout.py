@@ -12,7 +12,7 @@ in the same order, whether it runs the tasks one after another, in local
 worker processes or as tasks on a Dask cluster.  Each run itself is
 in-process (``workers=1``): here the parallelism is across runs.
 
->>> from island_aoa.experiments.fanout import make_tasks, run_many
+>>> from benchmarks.fanout import make_tasks, run_many
 >>> tasks = make_tasks(["apaoa"], ["F1"], seeds=[0, 1], dim=5, maxiter=20)
 >>> [r.nfev for r in run_many(tasks)]
 [840, 840]
@@ -25,18 +25,19 @@ import contextlib
 import itertools
 import numbers
 import uuid
-from typing import Any, Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from typing import Any
 
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from ..backends.dask_backend import DEFAULT_TIMEOUT, connect, gather_in_order
-from ..benchmarks import get_benchmark
-from ..optimize import minimize
-from ..problem import Problem
-from .pool import map_in_processes
+from benchmarks.pool import map_in_processes
+from island_aoa.backends.dask_backend import DEFAULT_TIMEOUT, connect, gather_in_order
+from island_aoa.benchmarks import get_benchmark
+from island_aoa.optimize import minimize
+from island_aoa.problem import Problem
 
-__all__ = ["run_one", "run_many", "make_tasks", "check_task", "open_client", "add_parallel_arguments"]
+__all__ = ["add_parallel_arguments", "check_task", "make_tasks", "open_client", "run_many", "run_one"]
 
 TASK_KEYS = frozenset({"method", "problem", "dim", "seed", "options"})
 #: minimize arguments a task may not set in ``options``: each run is in-process and seeded by the task
@@ -53,14 +54,20 @@ def check_task(task: Any) -> dict:
     if "problem" not in task or "seed" not in task:
         raise ValueError(f"a task needs 'problem' and 'seed'; got keys {sorted(task)}")
     seed = task["seed"]
-    if not (isinstance(seed, np.random.SeedSequence)
-            or isinstance(seed, numbers.Integral) and not isinstance(seed, bool) and seed >= 0):
-        raise ValueError(f"a task's seed must be a non-negative integer or a SeedSequence (runs must be "
-                         f"reproducible wherever they run); got {seed!r}")
+    if not (
+        isinstance(seed, np.random.SeedSequence)
+        or (isinstance(seed, numbers.Integral) and not isinstance(seed, bool) and seed >= 0)
+    ):
+        raise ValueError(
+            f"a task's seed must be a non-negative integer or a SeedSequence (runs must be "
+            f"reproducible wherever they run); got {seed!r}"
+        )
     problem = task["problem"]
     if not isinstance(problem, (str, Problem)) and not callable(problem):
-        raise TypeError(f"a task's problem must be a benchmark name, a Problem or a function; "
-                        f"got {type(problem).__name__}")
+        raise TypeError(
+            f"a task's problem must be a benchmark name, a Problem or a function; "
+            f"got {type(problem).__name__}"
+        )
     if task.get("dim") is not None and not isinstance(problem, str):
         raise ValueError("'dim' applies only to a benchmark given by name")
     options = task.get("options", {})
@@ -68,8 +75,10 @@ def check_task(task: Any) -> dict:
         raise TypeError(f"a task's options must be a dict; got {type(options).__name__}")
     reserved = RESERVED_OPTIONS & set(options)
     if reserved:
-        raise ValueError(f"options may not set {sorted(reserved)}: a task runs in one process, "
-                         f"seeded and with the method given by the task itself")
+        raise ValueError(
+            f"options may not set {sorted(reserved)}: a task runs in one process, "
+            f"seeded and with the method given by the task itself"
+        )
     return task
 
 
@@ -93,8 +102,15 @@ def make_tasks(
     seeds = list(seeds)
     problems = list(problems)
     return [
-        check_task({"method": m, "problem": p, "dim": dim if isinstance(p, str) else None,
-                    "seed": s, "options": dict(options)})
+        check_task(
+            {
+                "method": m,
+                "problem": p,
+                "dim": dim if isinstance(p, str) else None,
+                "seed": s,
+                "options": dict(options),
+            }
+        )
         for m, p, s in itertools.product(methods, problems, seeds)
     ]
 
@@ -110,7 +126,7 @@ def run_many(tasks: Sequence[dict], client: Any = None, processes: int | None = 
         Run each task as a Dask task on this client's cluster.
     processes : int, optional
         Without a client: run in this many local worker processes
-        (:func:`~island_aoa.experiments.pool.map_in_processes`: spawned, one
+        (:func:`~benchmarks.pool.map_in_processes`: spawned, one
         run each at a time, all shut down before returning).  None or 1: one after another
         in this process.
 
@@ -156,8 +172,17 @@ def open_client(scheduler: str | None, timeout: float = DEFAULT_TIMEOUT) -> Iter
 def add_parallel_arguments(parser: argparse.ArgumentParser) -> None:
     """``--scheduler ADDRESS`` and ``--processes N``, for scripts built on :func:`run_many`."""
     group = parser.add_argument_group("where the runs go")
-    group.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                       help='run on the Dask scheduler at ADDRESS, e.g. tcp://10.0.0.5:8786 '
-                            '(needs: pip install "island_aoa[dask]")')
-    group.add_argument("--processes", metavar="N", type=int, default=None,
-                       help="without --scheduler: run in N local worker processes")
+    group.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="run on the Dask scheduler at ADDRESS, e.g. tcp://10.0.0.5:8786 "
+        '(needs: pip install "island_aoa[dask]")',
+    )
+    group.add_argument(
+        "--processes",
+        metavar="N",
+        type=int,
+        default=None,
+        help="without --scheduler: run in N local worker processes",
+    )

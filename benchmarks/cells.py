@@ -1,6 +1,6 @@
 """Running one experiment cell, whoever runs it.
 
-:func:`run_cell` turns a :class:`~island_aoa.experiments.cache.Cell` into a
+:func:`run_cell` turns a :class:`~benchmarks.cache.Cell` into a
 result record::
 
     {"fun": final best value, "nfev": evaluations spent,
@@ -13,7 +13,7 @@ own environment in batches (:func:`run_mealpy_batch`).  A cell's result depends
 only on the cell: every run is seeded by the cell's seed, so it is the same
 whichever process, and in whatever order, it ran.
 
->>> from island_aoa.experiments.cache import Cell
+>>> from benchmarks.cache import Cell
 >>> cell = Cell("island_aoa", "AOA", "F1", 5, seed=1000, maxiter=20, options=(("method", "aoa"),))
 >>> out = run_cell(cell)
 >>> out["nfev"], len(out["history"])
@@ -24,17 +24,18 @@ from __future__ import annotations
 
 import json
 import time
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-from ..aoa import AOAParams
-from ..benchmarks import BENCHMARK_INFO, get_benchmark, random_shift
-from ..island import AOA
-from ..optimize import DEFAULT_MIGRATION_INTERVAL, minimize
-from ..problem import Problem
-from .cache import Cell
-from .peers import evaluation_grid, run_cma, run_pygmo, run_scipy_de
+from benchmarks.cache import Cell
+from benchmarks.peers import evaluation_grid, run_cma, run_pygmo, run_scipy_de
+from island_aoa.aoa import AOAParams
+from island_aoa.benchmarks import BENCHMARK_INFO, get_benchmark, random_shift
+from island_aoa.island import AOA
+from island_aoa.optimize import DEFAULT_MIGRATION_INTERVAL, minimize
+from island_aoa.problem import Problem
 
 __all__ = [
     "DETERMINISTIC_FIELDS",
@@ -77,17 +78,24 @@ def make_problem(function: str, dim: int, shift_seed: int | None = None) -> Prob
 def _island_strategy(options: Mapping[str, Any]) -> Any:
     """The ``method`` argument of :func:`minimize` for an ``island_aoa`` cell."""
     if "adaptive_alpha" in options:
-        return AOA(AOAParams(adaptive_alpha=bool(options["adaptive_alpha"]),
-                             alpha=float(options.get("alpha", 5.0))))
+        return AOA(
+            AOAParams(adaptive_alpha=bool(options["adaptive_alpha"]), alpha=float(options.get("alpha", 5.0)))
+        )
     return options["method"]
 
 
 def _run_island_aoa(cell: Cell, problem: Problem) -> dict[str, Any]:
     opt = cell.option
-    res = minimize(problem, method=_island_strategy(opt), islands=opt.get("islands"),
-                   pop_size=cell.pop_size, maxiter=cell.maxiter,
-                   migration_interval=opt.get("migration_interval", DEFAULT_MIGRATION_INTERVAL),
-                   migrants=opt.get("migrants", 1), seed=cell.seed)
+    res = minimize(
+        problem,
+        method=_island_strategy(opt),
+        islands=opt.get("islands"),
+        pop_size=cell.pop_size,
+        maxiter=cell.maxiter,
+        migration_interval=opt.get("migration_interval", DEFAULT_MIGRATION_INTERVAL),
+        migrants=opt.get("migrants", 1),
+        seed=cell.seed,
+    )
     return {"fun": float(res.fun), "nfev": int(res.nfev), "history": np.asarray(res.history, float).tolist()}
 
 
@@ -121,7 +129,7 @@ def run_cell(cell: Cell) -> dict[str, Any]:
 
 
 def mealpy_job(cell: Cell) -> dict[str, Any]:
-    """The :func:`~island_aoa.experiments.mealpy_bridge.run_mealpy` job of a mealpy cell.
+    """The :func:`~benchmarks.mealpy_bridge.run_mealpy` job of a mealpy cell.
 
     ``cell.maxiter`` is mealpy's number of epochs; options ``algorithm`` (a
     key of ``MEALPY_ALGORITHMS``) and ``params`` (JSON text of the
@@ -130,9 +138,15 @@ def mealpy_job(cell: Cell) -> dict[str, Any]:
     if cell.runner != "mealpy" or cell.shift_seed is not None:
         raise ValueError(f"not an unshifted mealpy cell: {cell}")
     opt = cell.option
-    return {"algorithm": opt["algorithm"], "function": cell.function, "dim": cell.dim,
-            "pop_size": cell.pop_size, "epochs": cell.maxiter, "seed": cell.seed,
-            "params": json.loads(opt.get("params", "{}"))}
+    return {
+        "algorithm": opt["algorithm"],
+        "function": cell.function,
+        "dim": cell.dim,
+        "pop_size": cell.pop_size,
+        "epochs": cell.maxiter,
+        "seed": cell.seed,
+        "params": json.loads(opt.get("params", "{}")),
+    }
 
 
 def mealpy_result(cell: Cell, raw: Mapping[str, Any], grid: np.ndarray) -> dict[str, Any]:
@@ -152,9 +166,15 @@ def mealpy_result(cell: Cell, raw: Mapping[str, Any], grid: np.ndarray) -> dict[
     ends = nfev - per_epoch * epochs + per_epoch * np.arange(1, hist.size + 1)
     idx = np.searchsorted(ends, np.asarray(grid), side="right") - 1
     on_grid = np.where(idx >= 0, hist[np.clip(idx, 0, None)], np.nan)
-    return {"fun": float(raw["best_fitness"]), "nfev": nfev, "history": on_grid.tolist(),
-            "seconds": float(raw["solve_time"]), "cpu_seconds": None,
-            "mealpy_nfe": int(raw["mealpy_nfe"]), "versions": dict(raw.get("versions", {}))}
+    return {
+        "fun": float(raw["best_fitness"]),
+        "nfev": nfev,
+        "history": on_grid.tolist(),
+        "seconds": float(raw["solve_time"]),
+        "cpu_seconds": None,
+        "mealpy_nfe": int(raw["mealpy_nfe"]),
+        "versions": dict(raw.get("versions", {})),
+    }
 
 
 def run_mealpy_batch(cells: Sequence[Cell], env_path: str) -> list[dict[str, Any]]:
@@ -165,8 +185,10 @@ def run_mealpy_batch(cells: Sequence[Cell], env_path: str) -> list[dict[str, Any
     number of epochs; the dragonfly algorithm runs half the epochs of the
     others on the same grid).
     """
-    from .mealpy_bridge import run_mealpy
+    from benchmarks.mealpy_bridge import run_mealpy
 
     raws = run_mealpy([mealpy_job(c) for c in cells], env_path)
-    return [mealpy_result(c, r, evaluation_grid(c.pop_size, c.option.get("grid_maxiter", c.maxiter)))
-            for c, r in zip(cells, raws)]
+    return [
+        mealpy_result(c, r, evaluation_grid(c.pop_size, c.option.get("grid_maxiter", c.maxiter)))
+        for c, r in zip(cells, raws)
+    ]

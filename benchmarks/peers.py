@@ -22,36 +22,51 @@ are imported only inside the functions that use them.
 from __future__ import annotations
 
 import importlib
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
-from ..problem import Problem
+from island_aoa.problem import Problem
 
 __all__ = [
+    "CMA_SETTINGS",
     "DE_SETTINGS",
+    "PYGMO_ALGORITHMS",
     "BudgetRecorder",
     "available",
     "evaluation_grid",
-    "run_scipy_de",
     "run_cma",
     "run_pygmo",
-    "PYGMO_ALGORITHMS",
-    "CMA_SETTINGS",
+    "run_scipy_de",
 ]
 
 #: pygmo algorithms used, with the settings we pass (pygmo's defaults otherwise).
 #: ftol = xtol = 0 switch off SADE's own stopping tests, so it spends the whole budget.
 PYGMO_ALGORITHMS: dict[str, dict[str, Any]] = {
     "sade": {"variant": 2, "variant_adptv": 1, "ftol": 0.0, "xtol": 0.0},
-    "pso": {"omega": 0.7298, "eta1": 2.05, "eta2": 2.05, "max_vel": 0.5, "variant": 5,
-            "neighb_type": 2, "neighb_param": 4},
+    "pso": {
+        "omega": 0.7298,
+        "eta1": 2.05,
+        "eta2": 2.05,
+        "max_vel": 0.5,
+        "variant": 5,
+        "neighb_type": 2,
+        "neighb_param": 4,
+    },
 }
 
 #: scipy DE settings besides the population (``init``) and the iterations.
-DE_SETTINGS: dict[str, Any] = {"strategy": "best1bin", "mutation": [0.5, 1.0], "recombination": 0.7,
-                               "updating": "immediate", "polish": False, "tol": 0.0, "atol": 0.0,
-                               "init": "latinhypercube"}
+DE_SETTINGS: dict[str, Any] = {
+    "strategy": "best1bin",
+    "mutation": [0.5, 1.0],
+    "recombination": 0.7,
+    "updating": "immediate",
+    "polish": False,
+    "tol": 0.0,
+    "atol": 0.0,
+    "init": "latinhypercube",
+}
 
 #: CMA-ES settings: the library's defaults (population 4 + 3 ln d) with box bounds
 #: handled by cma's BoundTransform, started at a uniform random point with
@@ -65,7 +80,10 @@ def available(library: str) -> tuple[bool, str]:
     try:
         module = importlib.import_module(library)
     except Exception as exc:  # ImportError, or a broken binary extension
-        return False, f"{library} is not available ({type(exc).__name__}: {exc}); install it with pip install {library}"
+        return (
+            False,
+            f"{library} is not available ({type(exc).__name__}: {exc}); install it with pip install {library}",
+        )
     return True, f"{library} {getattr(module, '__version__', '?')}"
 
 
@@ -171,12 +189,15 @@ def run_scipy_de(problem: Problem, pop_size: int = 40, maxiter: int = 500, seed:
     recorder = BudgetRecorder(problem, pop_size * (maxiter + 1), _noise_rng(problem, seed))
     kw = {k: v for k, v in DE_SETTINGS.items() if k != "init"}
     kw["mutation"] = tuple(kw["mutation"])
-    differential_evolution(recorder.scalar, list(zip(lower, upper)), init=init, maxiter=maxiter, rng=rng, **kw)
+    differential_evolution(
+        recorder.scalar, list(zip(lower, upper)), init=init, maxiter=maxiter, rng=rng, **kw
+    )
     return recorder.result(evaluation_grid(pop_size, maxiter))
 
 
-def run_cma(problem: Problem, pop_size: int = 40, maxiter: int = 500, seed: int = 0,
-            popsize: int | None = None) -> dict[str, Any]:
+def run_cma(
+    problem: Problem, pop_size: int = 40, maxiter: int = 500, seed: int = 0, popsize: int | None = None
+) -> dict[str, Any]:
     """CMA-ES (``cma``) at the budget ``pop_size * (maxiter + 1)`` evaluations.
 
     ``pop_size`` sets only the budget: CMA-ES runs with its own default
@@ -202,7 +223,9 @@ def run_cma(problem: Problem, pop_size: int = 40, maxiter: int = 500, seed: int 
             "randn": lambda *shape: rng.standard_normal(shape),
             "seed": np.nan,  # with our randn cma uses no seed; NaN also keeps it from seeding numpy
             "maxfevals": recorder.remaining,
-            "verbose": -9, "verb_log": 0, "verb_disp": 0,
+            "verbose": -9,
+            "verb_log": 0,
+            "verb_disp": 0,
         }
         if popsize is not None:
             opts["popsize"] = popsize
@@ -212,7 +235,7 @@ def run_cma(problem: Problem, pop_size: int = 40, maxiter: int = 500, seed: int 
         while recorder.remaining > 0 and not es.stop():
             X = np.asarray(es.ask())
             if X.shape[0] > recorder.remaining:
-                recorder.batch(X[:recorder.remaining])
+                recorder.batch(X[: recorder.remaining])
                 break
             f = recorder.batch(X)
             es.tell(list(X), f.tolist())
@@ -237,8 +260,9 @@ class _PygmoProblem:
         return self.recorder.problem.name
 
 
-def run_pygmo(problem: Problem, algorithm: str, pop_size: int = 40, maxiter: int = 500,
-              seed: int = 0) -> dict[str, Any]:
+def run_pygmo(
+    problem: Problem, algorithm: str, pop_size: int = 40, maxiter: int = 500, seed: int = 0
+) -> dict[str, Any]:
     """pygmo's ``sade`` or ``pso`` (:data:`PYGMO_ALGORITHMS`) for ``maxiter`` generations.
 
     The population of ``pop_size`` is drawn by pygmo from ``seed`` and

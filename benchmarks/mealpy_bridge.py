@@ -5,7 +5,7 @@ so the two never share an interpreter.  :func:`ensure_mealpy_env` builds a
 virtual environment holding mealpy (once; later calls are instant) and
 :func:`run_mealpy` sends it a list of jobs as a JSON file and reads the
 results back from another, written by
-:mod:`island_aoa.experiments._mealpy_runner` inside that environment.
+:mod:`benchmarks._mealpy_runner` inside that environment.
 
 How the environment sees our benchmarks
 ---------------------------------------
@@ -35,25 +35,26 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any
 
-from ..atomic import write_json
+from island_aoa.atomic import write_json
 
 __all__ = [
-    "MEALPY_VERSION",
     "ENV_REQUIREMENTS",
-    "MealpyAlgorithm",
     "MEALPY_ALGORITHMS",
+    "MEALPY_VERSION",
     "PAPER_PEERS",
+    "MealpyAlgorithm",
     "ensure_mealpy_env",
-    "read_env_marker",
     "inspect_mealpy_algorithms",
+    "read_env_marker",
+    "resolve_algorithm",
     "run_mealpy",
     "validate_job",
-    "resolve_algorithm",
 ]
 
 MEALPY_VERSION = "3.0.3"
@@ -62,7 +63,7 @@ ENV_REQUIREMENTS: tuple[str, ...] = (f"mealpy=={MEALPY_VERSION}", "multiprocess>
 #: Written last, so an interrupted install is never taken for a finished one.
 MARKER_NAME = "island-aoa-mealpy-env.json"
 MARKER_FORMAT = 1
-RUNNER_MODULE = "island_aoa.experiments._mealpy_runner"
+RUNNER_MODULE = "benchmarks._mealpy_runner"
 _TAIL_LINES = 40
 
 
@@ -99,7 +100,8 @@ class MealpyAlgorithm:
 #: Our names for the mealpy optimisers used in the comparisons.
 MEALPY_ALGORITHMS: dict[str, MealpyAlgorithm] = {
     "AOA": MealpyAlgorithm(
-        "mealpy.math_based.AOA", "OriginalAOA",
+        "mealpy.math_based.AOA",
+        "OriginalAOA",
         {"alpha": 5, "miu": 0.5, "moa_min": 0.2, "moa_max": 0.9},
         "mealpy's defaults. With miu=0.5 and bounds symmetric about 0, "
         "(ub - lb) * miu + lb is exactly 0, so every candidate coordinate is 0 or the "
@@ -110,34 +112,45 @@ MEALPY_ALGORITHMS: dict[str, MealpyAlgorithm] = {
     ),
     "ALO": MealpyAlgorithm("mealpy.swarm_based.ALO", "OriginalALO", {}, "ant lion optimiser"),
     "SSA": MealpyAlgorithm(
-        "mealpy.swarm_based.SSO", "OriginalSSO", {},
+        "mealpy.swarm_based.SSO",
+        "OriginalSSO",
+        {},
         "salp swarm algorithm; mealpy's own SSA module is the sparrow search",
     ),
     "MVO": MealpyAlgorithm(
-        "mealpy.physics_based.MVO", "OriginalMVO", {"wep_min": 0.2, "wep_max": 1.0},
+        "mealpy.physics_based.MVO",
+        "OriginalMVO",
+        {"wep_min": 0.2, "wep_max": 1.0},
         "multi-verse optimiser",
     ),
     "SCA": MealpyAlgorithm("mealpy.math_based.SCA", "OriginalSCA", {}, "sine cosine algorithm"),
     "MFO": MealpyAlgorithm("mealpy.swarm_based.MFO", "OriginalMFO", {}, "moth-flame optimisation"),
     "DA": MealpyAlgorithm(
-        "mealpy.swarm_based.DO", "OriginalDO", {},
+        "mealpy.swarm_based.DO",
+        "OriginalDO",
+        {},
         "dragonfly algorithm (mealpy calls it DO); it also evaluates every step "
         "vector as if it were a position, so it makes 2 * pop_size evaluations an "
         "epoch: compare it at equal nfev, not equal epochs",
     ),
     "IMODE": MealpyAlgorithm(
-        "mealpy.sota_based.IMODE", "OriginalIMODE", {"memory_size": 5, "archive_size": 20},
+        "mealpy.sota_based.IMODE",
+        "OriginalIMODE",
+        {"memory_size": 5, "archive_size": 20},
         "improved multi-operator DE: three mutation operators whose shares of the "
         "population follow their recent success, the nearest mealpy has to MTDE's "
         "three trial-vector producers with a winner-based distribution",
     ),
     "L-SHADE": MealpyAlgorithm(
-        "mealpy.evolutionary_based.SHADE", "L_SHADE", {"miu_f": 0.5, "miu_cr": 0.5},
+        "mealpy.evolutionary_based.SHADE",
+        "L_SHADE",
+        {"miu_f": 0.5, "miu_cr": 0.5},
         "success-history adaptive DE; mealpy 3.0.3 computes the linearly reduced "
         "population size but goes on making pop_size trial vectors an epoch",
     ),
     "JADE": MealpyAlgorithm(
-        "mealpy.evolutionary_based.DE", "JADE",
+        "mealpy.evolutionary_based.DE",
+        "JADE",
         {"miu_f": 0.5, "miu_cr": 0.5, "pt": 0.1, "ap": 0.1},
         "adaptive DE with an optional archive",
     ),
@@ -145,8 +158,13 @@ MEALPY_ALGORITHMS: dict[str, MealpyAlgorithm] = {
 
 #: The peers of the paper's comparison table and the entry that stands in for each.
 PAPER_PEERS: dict[str, str] = {
-    "ALO": "ALO", "SSA": "SSA", "MVO": "MVO", "SCA": "SCA",
-    "MFO": "MFO", "DA": "DA", "MTDE": "IMODE",
+    "ALO": "ALO",
+    "SSA": "SSA",
+    "MVO": "MVO",
+    "SCA": "SCA",
+    "MFO": "MFO",
+    "DA": "DA",
+    "MTDE": "IMODE",
 }
 
 _JOB_REQUIRED = ("algorithm", "function", "pop_size", "epochs", "seed")
@@ -318,12 +336,17 @@ def _env_lock(env_path: Path) -> Iterator[None]:
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
-def _run_step(cmd: Sequence[str], what: str, log: list[str], timeout: float | None,
-              hint: str = "") -> str:
+def _run_step(cmd: Sequence[str], what: str, log: list[str], timeout: float | None, hint: str = "") -> str:
     log.append(f"$ {' '.join(cmd)}")
     try:
-        proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                              text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+        proc = subprocess.run(
+            cmd,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            timeout=timeout,
+            stdin=subprocess.DEVNULL,
+        )
     except subprocess.TimeoutExpired as exc:
         out = exc.output if isinstance(exc.output, str) else (exc.output or b"").decode(errors="replace")
         raise RuntimeError(
@@ -334,8 +357,7 @@ def _run_step(cmd: Sequence[str], what: str, log: list[str], timeout: float | No
     log.append(proc.stdout)
     if proc.returncode != 0:
         raise RuntimeError(
-            f"could not {what} (exit code {proc.returncode}){hint}\n"
-            f"--- output tail ---\n{_tail(proc.stdout)}"
+            f"could not {what} (exit code {proc.returncode}){hint}\n--- output tail ---\n{_tail(proc.stdout)}"
         )
     return proc.stdout
 
@@ -428,15 +450,22 @@ def ensure_mealpy_env(
             (env_path / MARKER_NAME).unlink()
 
         log: list[str] = []
-        _run_step([base_python, "-m", "venv", "--clear", str(env_path)],
-                  f"create a virtual environment at {env_path} with {base_python}", log, timeout)
+        _run_step(
+            [base_python, "-m", "venv", "--clear", str(env_path)],
+            f"create a virtual environment at {env_path} with {base_python}",
+            log,
+            timeout,
+        )
         py = str(_venv_python(env_path))
         _run_step(
-            [py, "-m", "pip", "install", "--no-input", "--disable-pip-version-check",
-             *ENV_REQUIREMENTS],
-            f"pip install {' '.join(ENV_REQUIREMENTS)} into {env_path}", log, timeout,
-            hint=(" -- mealpy 3.0.3 needs numpy<=1.26.0, which has wheels for "
-                  "Python 3.9-3.12 only; pass python= such an interpreter if this one is newer"),
+            [py, "-m", "pip", "install", "--no-input", "--disable-pip-version-check", *ENV_REQUIREMENTS],
+            f"pip install {' '.join(ENV_REQUIREMENTS)} into {env_path}",
+            log,
+            timeout,
+            hint=(
+                " -- mealpy 3.0.3 needs numpy<=1.26.0, which has wheels for "
+                "Python 3.9-3.12 only; pass python= such an interpreter if this one is newer"
+            ),
         )
         paths = json.dumps(sorted({a.path for a in MEALPY_ALGORITHMS.values()}))
         out = _run_step([py, "-c", _PROBE, paths], f"import mealpy in {env_path}", log, timeout)
@@ -447,8 +476,7 @@ def ensure_mealpy_env(
             raise RuntimeError(f"could not read the versions probe in {env_path}:\n{_tail(out)}") from None
         if probe["missing"]:
             raise RuntimeError(
-                f"mealpy in {env_path} lacks optimisers of MEALPY_ALGORITHMS:\n"
-                + "\n".join(probe["missing"])
+                f"mealpy in {env_path} lacks optimisers of MEALPY_ALGORITHMS:\n" + "\n".join(probe["missing"])
             )
         marker = {
             "format": MARKER_FORMAT,
@@ -476,38 +504,48 @@ def _ready_python(env_path: str | os.PathLike) -> Path:
 
 
 def _expose_package(into: Path) -> Path:
-    """A directory that holds only this ``island_aoa`` package, for the child's path."""
+    """A directory that holds only the ``island_aoa`` package and this harness, for the child's path."""
     import island_aoa
 
-    package_dir = Path(island_aoa.__file__).resolve().parent
     root = into / "pkgroot"
     root.mkdir()
-    try:
-        os.symlink(package_dir, root / "island_aoa", target_is_directory=True)
-    except OSError:  # links not permitted here
-        shutil.copytree(package_dir, root / "island_aoa",
-                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    for package_dir in (Path(island_aoa.__file__).resolve().parent, Path(__file__).resolve().parent):
+        target = root / package_dir.name
+        try:
+            os.symlink(package_dir, target, target_is_directory=True)
+        except OSError:  # links not permitted here
+            shutil.copytree(package_dir, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     return root
 
 
 def _child_environment(package_root: Path) -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP", "PYTHONSAFEPATH")}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP", "PYTHONSAFEPATH")
+    }
     env["PYTHONPATH"] = str(package_root)
     env["PYTHONNOUSERSITE"] = "1"  # the user's numpy 2 must not shadow mealpy's
     env["PYTHONDONTWRITEBYTECODE"] = "1"  # leave the caller's source tree untouched
     return env
 
 
-def _run_runner(env_path: str | os.PathLike, args: Sequence[str], timeout: float | None,
-                workdir: Path) -> None:
+def _run_runner(
+    env_path: str | os.PathLike, args: Sequence[str], timeout: float | None, workdir: Path
+) -> None:
     py = _ready_python(env_path)
     package_root = _expose_package(workdir)
     cmd = [str(py), "-m", RUNNER_MODULE, *args]
     try:
-        proc = subprocess.run(cmd, cwd=workdir, env=_child_environment(package_root),
-                              stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True, timeout=timeout)
+        proc = subprocess.run(
+            cmd,
+            cwd=workdir,
+            env=_child_environment(package_root),
+            stdin=subprocess.DEVNULL,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
     except subprocess.TimeoutExpired as exc:
         err = exc.stderr if isinstance(exc.stderr, str) else (exc.stderr or b"").decode(errors="replace")
         raise RuntimeError(
@@ -587,8 +625,9 @@ def run_mealpy(
     return results
 
 
-def inspect_mealpy_algorithms(env_path: str | os.PathLike,
-                              timeout: float | None = 120) -> dict[str, dict[str, Any]]:
+def inspect_mealpy_algorithms(
+    env_path: str | os.PathLike, timeout: float | None = 120
+) -> dict[str, dict[str, Any]]:
     """Import every entry of :data:`MEALPY_ALGORITHMS` in the environment.
 
     Returns

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -95,10 +95,16 @@ def convergence_figure(
         ax.set_ylabel("best error  f - f_min", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(True, which="major", alpha=0.3)
-    for ax in list(axes.flat)[len(functions):]:
+    for ax in list(axes.flat)[len(functions) :]:
         ax.axis("off")
-    fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=min(len(handles), 6),
-               fontsize=8, frameon=False)
+    fig.legend(
+        list(handles.values()),
+        list(handles),
+        loc="lower center",
+        ncol=min(len(handles), 6),
+        fontsize=8,
+        frameon=False,
+    )
     fig.suptitle(title, fontsize=11)
     legend_rows = math.ceil(len(handles) / 6)
     fig.tight_layout(rect=(0, 0.035 * legend_rows + 0.02 / rows, 1, 0.97))

@@ -9,22 +9,32 @@ out over the experiments' worker processes.
 from __future__ import annotations
 
 import time
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from ..pathplanning import SCENES, plan
-from .pool import map_in_processes
+from benchmarks.pool import map_in_processes
+from island_aoa.pathplanning import SCENES, plan
 
-__all__ = ["PATH_METHODS", "PAPER_TABLES", "run_path_study", "summarise", "format_table"]
+__all__ = ["PAPER_TABLES", "PATH_METHODS", "format_table", "run_path_study", "summarise"]
 
 PATH_METHODS = ("apaoa", "aoa", "pso", "ga", "aco")
 #: The paper's Tables 9 (environment 1, 4 obstacles) and 10 (environment 2, 7 obstacles): (mean, best).
 PAPER_TABLES = {
-    "paper4": {"pso": (9.32, 9.08), "aco": (8.32, 8.10), "ga": (9.80, 9.53), "aoa": (9.49, 9.46),
-               "apaoa": (7.55, 7.40)},
-    "paper7": {"pso": (10.39, 9.79), "aco": (8.06, 7.65), "ga": (11.46, 9.51), "aoa": (11.11, 9.51),
-               "apaoa": (7.64, 7.60)},
+    "paper4": {
+        "pso": (9.32, 9.08),
+        "aco": (8.32, 8.10),
+        "ga": (9.80, 9.53),
+        "aoa": (9.49, 9.46),
+        "apaoa": (7.55, 7.40),
+    },
+    "paper7": {
+        "pso": (10.39, 9.79),
+        "aco": (8.06, 7.65),
+        "ga": (11.46, 9.51),
+        "aoa": (11.11, 9.51),
+        "apaoa": (7.64, 7.60),
+    },
 }
 
 
@@ -33,10 +43,17 @@ def _one(cell: tuple) -> dict:
     start = time.perf_counter()
     res = plan(scene, method=method, seed=seed, **options)
     return {
-        "scene": scene, "method": method, "seed": seed, "length": float(res.length),
-        "ratio": float(res.ratio), "optimum": float(res.optimum), "collision_free": bool(res.collision_free),
-        "inside_workspace": bool(res.inside_workspace), "nfev": int(res.nfev),
-        "seconds": time.perf_counter() - start, "history": np.asarray(res.history),
+        "scene": scene,
+        "method": method,
+        "seed": seed,
+        "length": float(res.length),
+        "ratio": float(res.ratio),
+        "optimum": float(res.optimum),
+        "collision_free": bool(res.collision_free),
+        "inside_workspace": bool(res.inside_workspace),
+        "nfev": int(res.nfev),
+        "seconds": time.perf_counter() - start,
+        "history": np.asarray(res.history),
         "points": np.asarray(res.points),
     }
 
@@ -52,7 +69,7 @@ def run_path_study(
     """Plan every (scene, method, seed); ``options`` go to :func:`~island_aoa.pathplanning.plan`.
 
     ``processes`` > 1 runs cells in that many worker processes
-    (:func:`~island_aoa.experiments.pool.map_in_processes`; each plan itself
+    (:func:`~benchmarks.pool.map_in_processes`; each plan itself
     in-process); the results, in cell order, do not depend on it.
     ``progress`` is called with each finished cell, as it finishes.
     """
@@ -73,10 +90,16 @@ def summarise(results: list[dict]) -> dict[tuple[str, str], dict]:
         lengths = np.array([r["length"] for r in runs])
         ratios = np.array([r["ratio"] for r in runs])
         out[key] = {
-            "runs": len(runs), "best": lengths.min(), "mean": lengths.mean(), "std": lengths.std(ddof=1) if len(runs) > 1 else 0.0,
-            "worst": lengths.max(), "ratio_mean": ratios.mean(), "ratio_worst": ratios.max(),
+            "runs": len(runs),
+            "best": lengths.min(),
+            "mean": lengths.mean(),
+            "std": lengths.std(ddof=1) if len(runs) > 1 else 0.0,
+            "worst": lengths.max(),
+            "ratio_mean": ratios.mean(),
+            "ratio_worst": ratios.max(),
             "collision_free": sum(r["collision_free"] and r["inside_workspace"] for r in runs),
-            "seconds": float(np.mean([r["seconds"] for r in runs])), "optimum": runs[0]["optimum"],
+            "seconds": float(np.mean([r["seconds"] for r in runs])),
+            "optimum": runs[0]["optimum"],
             "nfev": runs[0]["nfev"],
         }
     return out
@@ -85,17 +108,21 @@ def summarise(results: list[dict]) -> dict[tuple[str, str], dict]:
 def format_table(summary: dict, scene: str, methods: Iterable[str] = PATH_METHODS) -> str:
     """One markdown table per scene, with the paper's figures beside ours where it has them."""
     paper = PAPER_TABLES.get(scene, {})
-    head = ("| method | runs | best | mean | std | worst | mean / optimum | worst / optimum | "
-            "collision-free | mean time (s) |" + (" paper mean | paper best |" if paper else ""))
+    head = (
+        "| method | runs | best | mean | std | worst | mean / optimum | worst / optimum | "
+        "collision-free | mean time (s) |" + (" paper mean | paper best |" if paper else "")
+    )
     rule = "|" + " --- |" * (10 + (2 if paper else 0))
     rows = [head, rule]
     for m in methods:
         s = summary.get((scene, m))
         if s is None:
             continue
-        row = (f"| {m} | {s['runs']} | {s['best']:.4f} | {s['mean']:.4f} | {s['std']:.4f} | {s['worst']:.4f} | "
-               f"{s['ratio_mean']:.4f} | {s['ratio_worst']:.4f} | {s['collision_free']}/{s['runs']} | "
-               f"{s['seconds']:.2f} |")
+        row = (
+            f"| {m} | {s['runs']} | {s['best']:.4f} | {s['mean']:.4f} | {s['std']:.4f} | {s['worst']:.4f} | "
+            f"{s['ratio_mean']:.4f} | {s['ratio_worst']:.4f} | {s['collision_free']}/{s['runs']} | "
+            f"{s['seconds']:.2f} |"
+        )
         if paper:
             pm, pb = paper.get(m, (float("nan"), float("nan")))
             row += f" {pm:.2f} | {pb:.2f} |"

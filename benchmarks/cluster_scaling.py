@@ -31,24 +31,24 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
-from ..atomic import write_bytes
-
-from ..optimize import minimize
-from ..problem import Problem
+from island_aoa.atomic import write_bytes
+from island_aoa.optimize import minimize
+from island_aoa.problem import Problem
 
 __all__ = [
     "BusyRows",
-    "calibrate",
-    "measure",
-    "fit_models",
     "break_even",
+    "calibrate",
+    "fit_models",
     "format_report",
+    "measure",
     "plot_scaling",
     "refit",
     "run_study",
@@ -77,7 +77,7 @@ class BusyRows:
         if self.units:
             for _ in range(X.shape[0]):
                 _spin(self.units)
-        return (X ** 2).sum(axis=1)
+        return (X**2).sum(axis=1)
 
 
 def calibrate(repeats: int = 5) -> float:
@@ -136,8 +136,13 @@ def measure(
     rows = []
     for cfg in configs:
         problem = Problem(BusyRows(cfg.units), (np.full(DIM, -5.0), np.full(DIM, 5.0)), name="busy-sphere")
-        kw = dict(islands=cfg.islands, pop_size=cfg.islands * ISLAND_SIZE, maxiter=cfg.maxiter,
-                  migration_interval=INTERVAL, seed=0)
+        kw = dict(
+            islands=cfg.islands,
+            pop_size=cfg.islands * ISLAND_SIZE,
+            maxiter=cfg.maxiter,
+            migration_interval=INTERVAL,
+            seed=0,
+        )
         times: dict[str, list[float]] = {"serial": [], "cluster": []}
         cpu: dict[str, list[float]] = {"serial": [], "cluster": []}
         for _ in range(repeats):
@@ -150,15 +155,24 @@ def measure(
                 cpu[name].append(cpu_after - cpu_before)
         epochs = -(-cfg.maxiter // INTERVAL)
         row = {
-            "islands": cfg.islands, "units": cfg.units, "t_eval": cfg.t_eval, "maxiter": cfg.maxiter,
-            "epochs": epochs, "rounds": epochs + 1, "evaluations": int(res.nfev),
-            "serial": times["serial"], "cluster": times["cluster"],
-            "serial_cpu": cpu["serial"], "cluster_cpu": cpu["cluster"],
+            "islands": cfg.islands,
+            "units": cfg.units,
+            "t_eval": cfg.t_eval,
+            "maxiter": cfg.maxiter,
+            "epochs": epochs,
+            "rounds": epochs + 1,
+            "evaluations": int(res.nfev),
+            "serial": times["serial"],
+            "cluster": times["cluster"],
+            "serial_cpu": cpu["serial"],
+            "cluster_cpu": cpu["cluster"],
         }
         rows.append(row)
         if log is not None:
-            log(f"islands {cfg.islands}, t_eval {cfg.t_eval * 1e3:.3g} ms, {epochs} epochs: "
-                f"in-process {min(times['serial']):.3f} s, cluster {min(times['cluster']):.3f} s (best of {repeats})")
+            log(
+                f"islands {cfg.islands}, t_eval {cfg.t_eval * 1e3:.3g} ms, {epochs} epochs: "
+                f"in-process {min(times['serial']):.3f} s, cluster {min(times['cluster']):.3f} s (best of {repeats})"
+            )
     return rows
 
 
@@ -179,8 +193,14 @@ def fit_models(rows: Sequence[dict]) -> dict:
     cluster = np.array([min(r["cluster"]) for r in rows])
     a, s0 = _wls(np.column_stack([E * t, R]), serial)
     c0, c1, inv_w = _wls(np.column_stack([R, R * islands, E * t]), cluster)
-    model = {"a": float(a), "s0": float(s0), "c0": float(c0), "c1": float(c1), "w": float(1 / inv_w),
-             "p": float(a / inv_w)}
+    model = {
+        "a": float(a),
+        "s0": float(s0),
+        "c0": float(c0),
+        "c1": float(c1),
+        "w": float(1 / inv_w),
+        "p": float(a / inv_w),
+    }
     model["serial_pred"] = (a * E * t + R * s0).tolist()
     model["cluster_pred"] = (R * (c0 + c1 * islands) + E * t * inv_w).tolist()
     return model
@@ -191,7 +211,9 @@ def break_even(model: dict, islands: int, island_size: int = ISLAND_SIZE, interv
     gain = 1 - 1 / model["p"]
     if gain <= 0:
         return float("inf")
-    return max(0.0, (model["c0"] + model["c1"] * islands - model["s0"]) / (islands * island_size * interval * gain))
+    return max(
+        0.0, (model["c0"] + model["c1"] * islands - model["s0"]) / (islands * island_size * interval * gain)
+    )
 
 
 def per_epoch_overhead(rows: Sequence[dict], islands: int = 4) -> dict | None:
@@ -201,13 +223,22 @@ def per_epoch_overhead(rows: Sequence[dict], islands: int = 4) -> dict | None:
         return None
     r = min(cheap, key=lambda r: r["t_eval"])
     d = [(c - s) / r["epochs"] for c, s in zip(sorted(r["cluster"]), sorted(r["serial"]))]
-    cpu = [(c - s) / r["epochs"] for c, s in zip(sorted(r.get("cluster_cpu", [])), sorted(r.get("serial_cpu", [])))]
+    cpu = [
+        (c - s) / r["epochs"]
+        for c, s in zip(sorted(r.get("cluster_cpu", [])), sorted(r.get("serial_cpu", [])))
+    ]
     return {
-        "cpu_per_epoch_best": min(cpu, default=None), "cpu_per_epoch_worst": max(cpu, default=None),
-        "islands": islands, "t_eval": r["t_eval"], "epochs": r["epochs"],
-        "serial_best": min(r["serial"]), "serial_worst": max(r["serial"]),
-        "cluster_best": min(r["cluster"]), "cluster_worst": max(r["cluster"]),
-        "per_epoch_best": min(d), "per_epoch_worst": max(d),
+        "cpu_per_epoch_best": min(cpu, default=None),
+        "cpu_per_epoch_worst": max(cpu, default=None),
+        "islands": islands,
+        "t_eval": r["t_eval"],
+        "epochs": r["epochs"],
+        "serial_best": min(r["serial"]),
+        "serial_worst": max(r["serial"]),
+        "cluster_best": min(r["cluster"]),
+        "cluster_worst": max(r["cluster"]),
+        "per_epoch_best": min(d),
+        "per_epoch_worst": max(d),
         "serial_per_epoch": min(r["serial"]) / r["epochs"],
     }
 
@@ -218,9 +249,12 @@ def format_report(study: dict) -> str:
     out = [
         f"workers: {study['workers']} (threads_per_worker=1), island size {ISLAND_SIZE}, T = {INTERVAL}, "
         f"d = {DIM}, best of {study['repeats']} (spread = worst / best - 1)"
-        + ("" if "load_average" not in study else
-           f"; {study['cpus']} CPUs, load average {study['load_average']['before'][0]:.1f} before and "
-           f"{study['load_average']['after'][0]:.1f} after"),
+        + (
+            ""
+            if "load_average" not in study
+            else f"; {study['cpus']} CPUs, load average {study['load_average']['before'][0]:.1f} before and "
+            f"{study['load_average']['after'][0]:.1f} after"
+        ),
         "",
         "| islands | calibrated t_eval (ms) | epochs | in-process (s) | spread | cluster (s) | spread | "
         "model in-process (s) | model cluster (s) |",
@@ -234,13 +268,19 @@ def format_report(study: dict) -> str:
         )
     ov = study.get("overhead")
     if ov:
-        out += ["", f"per-epoch overhead, {ov['islands']} islands, t_eval {ov['t_eval'] * 1e3:.3g} ms, "
-                    f"{ov['epochs']} epochs: {ov['per_epoch_best'] * 1e3:.1f} ms best, "
-                    f"{ov['per_epoch_worst'] * 1e3:.1f} ms worst (in-process: "
-                    f"{ov['serial_per_epoch'] * 1e3:.2f} ms per epoch in all)"
-                    + ("" if ov["cpu_per_epoch_best"] is None else
-                       f"; CPU time it adds, summed over the coordinator, the scheduler and the workers: "
-                       f"{ov['cpu_per_epoch_best'] * 1e3:.1f} to {ov['cpu_per_epoch_worst'] * 1e3:.1f} ms per epoch")]
+        out += [
+            "",
+            f"per-epoch overhead, {ov['islands']} islands, t_eval {ov['t_eval'] * 1e3:.3g} ms, "
+            f"{ov['epochs']} epochs: {ov['per_epoch_best'] * 1e3:.1f} ms best, "
+            f"{ov['per_epoch_worst'] * 1e3:.1f} ms worst (in-process: "
+            f"{ov['serial_per_epoch'] * 1e3:.2f} ms per epoch in all)"
+            + (
+                ""
+                if ov["cpu_per_epoch_best"] is None
+                else f"; CPU time it adds, summed over the coordinator, the scheduler and the workers: "
+                f"{ov['cpu_per_epoch_best'] * 1e3:.1f} to {ov['cpu_per_epoch_worst'] * 1e3:.1f} ms per epoch"
+            ),
+        ]
     m = model
     out += [
         "",
@@ -267,7 +307,9 @@ def plot_scaling(study: dict) -> bytes:
 
     rows, m = study["rows"], study["model"]
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
-    colors = dict(zip(sorted({r["islands"] for r in rows}), ["tab:blue", "tab:orange", "tab:green", "tab:red"]))
+    colors = dict(
+        zip(sorted({r["islands"] for r in rows}), ["tab:blue", "tab:orange", "tab:green", "tab:red"])
+    )
     for I, color in colors.items():
         mine = sorted((r for r in rows if r["islands"] == I), key=lambda r: r["t_eval"])
         t = np.array([r["t_eval"] for r in mine]) * m["a"]  # in-process cost per evaluation
@@ -278,11 +320,21 @@ def plot_scaling(study: dict) -> bytes:
         grid = np.geomspace(t.min(), t.max(), 50)
         E_per, R_per = I * ISLAND_SIZE * INTERVAL, 1.0  # one epoch
         left.plot(grid * 1e3, E_per * grid + R_per * m["s0"], "--", color=color, lw=1)
-        left.plot(grid * 1e3, R_per * (m["c0"] + m["c1"] * I) + E_per * grid / m["p"], "-", color=color, lw=1,
-                  label=f"{I} islands: break-even {break_even(m, I) * 1e3:.2g} ms")
-    left.set(xscale="log", yscale="log", xlabel="in-process cost per evaluation (ms)",
-             ylabel="wall time per epoch (s)",
-             title="in-process (circles, dashed) vs cluster (squares, solid)")
+        left.plot(
+            grid * 1e3,
+            R_per * (m["c0"] + m["c1"] * I) + E_per * grid / m["p"],
+            "-",
+            color=color,
+            lw=1,
+            label=f"{I} islands: break-even {break_even(m, I) * 1e3:.2g} ms",
+        )
+    left.set(
+        xscale="log",
+        yscale="log",
+        xlabel="in-process cost per evaluation (ms)",
+        ylabel="wall time per epoch (s)",
+        title="in-process (circles, dashed) vs cluster (squares, solid)",
+    )
     left.legend()
     measured = np.array([min(r[k]) for k in ("serial", "cluster") for r in rows])
     predicted = np.array(m["serial_pred"] + m["cluster_pred"])
@@ -291,11 +343,20 @@ def plot_scaling(study: dict) -> bytes:
     right.plot(measured[n:], predicted[n:], "s", label="cluster")
     lim = [min(measured.min(), predicted.min()) * 0.8, max(measured.max(), predicted.max()) * 1.25]
     right.plot(lim, lim, "k:", lw=1)
-    right.set(xscale="log", yscale="log", xlim=lim, ylim=lim, xlabel="measured (s)", ylabel="model (s)",
-              title="model against measurement, every run")
+    right.set(
+        xscale="log",
+        yscale="log",
+        xlim=lim,
+        ylim=lim,
+        xlabel="measured (s)",
+        ylabel="model (s)",
+        title="model against measurement, every run",
+    )
     right.legend()
-    fig.suptitle(f"APAOA on a Dask LocalCluster of {study['workers']} workers "
-                 f"(island size {ISLAND_SIZE}, T = {INTERVAL}); best of {study['repeats']}")
+    fig.suptitle(
+        f"APAOA on a Dask LocalCluster of {study['workers']} workers "
+        f"(island size {ISLAND_SIZE}, T = {INTERVAL}); best of {study['repeats']}"
+    )
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
@@ -321,7 +382,7 @@ def run_study(
     speed = calibrate()
     configs = []
     for ms in costs_ms:
-        units = int(round(ms * 1e-3 * speed))
+        units = round(ms * 1e-3 * speed)
         t_eval = eval_cost(units)
         for I in islands:
             wanted = eval_budget_s / max(t_eval * I * ISLAND_SIZE, 1e-12)
@@ -332,9 +393,15 @@ def run_study(
     # warm up: the workers import the package and the objective's module on first use
     measure(client, [Config(min(islands), 0, 0.0, min_iterations)], repeats=1)
     rows = measure(client, configs, repeats, log=log)
-    study = {"workers": workers, "repeats": repeats, "rows": rows, "break_even_islands": sorted(set(islands)),
-             "spin_steps_per_second": speed, "cpus": os.cpu_count(),
-             "load_average": {"before": load_before, "after": os.getloadavg()}}
+    study = {
+        "workers": workers,
+        "repeats": repeats,
+        "rows": rows,
+        "break_even_islands": sorted(set(islands)),
+        "spin_steps_per_second": speed,
+        "cpus": os.cpu_count(),
+        "load_average": {"before": load_before, "after": os.getloadavg()},
+    }
     return refit(study)
 
 

@@ -25,11 +25,12 @@ import hashlib
 import json
 import os
 import re
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
-from ..atomic import write_json
+from island_aoa.atomic import write_json
 
 __all__ = ["CACHE_FORMAT", "Cell", "CellCache", "write_json_atomic"]
 
@@ -61,7 +62,7 @@ class Cell:
         Runner-specific settings, sorted by name (JSON-serialisable values).
     shift_seed : int or None
         ``None`` for the benchmark as defined; otherwise the seed of the
-        shift vector (see :func:`island_aoa.experiments.tables.shift_vector`).
+        shift vector (see :func:`benchmarks.tables.shift_vector`).
     """
 
     runner: str
@@ -89,7 +90,7 @@ class Cell:
         return data
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "Cell":
+    def from_dict(cls, data: Mapping[str, Any]) -> Cell:
         data = dict(data)
         data["options"] = tuple(tuple(pair) for pair in data.get("options", ()))
         return cls(**data)
@@ -139,8 +140,9 @@ class CellCache:
 
     def put(self, cell: Cell, result: Mapping[str, Any]) -> None:
         """Store ``cell``'s result (atomically)."""
-        write_json_atomic(self.path(cell), {"format": CACHE_FORMAT, "cell": cell.as_dict(),
-                                            "result": dict(result)})
+        write_json_atomic(
+            self.path(cell), {"format": CACHE_FORMAT, "cell": cell.as_dict(), "result": dict(result)}
+        )
 
     def missing(self, cells: Iterable[Cell]) -> list[Cell]:
         """The cells of ``cells`` that have no stored result, in order, without repeats."""

@@ -9,17 +9,17 @@ from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
-from ..benchmarks import get_benchmark
-from ..island import advance_stack, init_stack
-from ..methods import METHODS
-from ..optimize import minimize
+from island_aoa.benchmarks import get_benchmark
+from island_aoa.island import advance_stack, init_stack
+from island_aoa.methods import METHODS
+from island_aoa.optimize import minimize
 
-__all__ = ["StepTiming", "time_step", "time_full_run", "compare_with_mealpy"]
+__all__ = ["StepTiming", "compare_with_mealpy", "time_full_run", "time_step"]
 
 #: mealpy's OriginalAOA at the paper's settings, as near as mealpy allows
 #: (it rejects moa_max = 1.0 and takes alpha as an integer).
@@ -40,8 +40,15 @@ class StepTiming:
         return statistics.median(self.seconds)
 
 
-def time_step(method: str = "apaoa", function: str = "F1", dim: int = 30, pop_size: int = 40,
-              iterations: int = 500, repeats: int = 5, seed: int = 0) -> StepTiming:
+def time_step(
+    method: str = "apaoa",
+    function: str = "F1",
+    dim: int = 30,
+    pop_size: int = 40,
+    iterations: int = 500,
+    repeats: int = 5,
+    seed: int = 0,
+) -> StepTiming:
     """Seconds per iteration of ``method`` (islands as in ``METHODS``), stepped in-process."""
     problem = get_benchmark(function, dim)
     spec = METHODS[method]
@@ -62,8 +69,14 @@ def _one_run(method: str, problem, pop_size: int, maxiter: int, seed: int) -> tu
     return time.perf_counter() - start, res.fun
 
 
-def time_full_run(method: str = "apaoa", function: str = "F1", dim: int = 30, pop_size: int = 40,
-                  maxiter: int = 500, seeds: Sequence[int] = range(5)) -> StepTiming:
+def time_full_run(
+    method: str = "apaoa",
+    function: str = "F1",
+    dim: int = 30,
+    pop_size: int = 40,
+    maxiter: int = 500,
+    seeds: Sequence[int] = range(5),
+) -> StepTiming:
     """Wall seconds of whole ``minimize`` calls at the paper's budget."""
     problem = get_benchmark(function, dim)
     timing = StepTiming(method)
@@ -72,15 +85,21 @@ def time_full_run(method: str = "apaoa", function: str = "F1", dim: int = 30, po
     return timing
 
 
-def compare_with_mealpy(env_path, function: str = "F1", dim: int = 30, pop_size: int = 40,
-                        maxiter: int = 500, seeds: Sequence[int] = range(3)) -> dict:
+def compare_with_mealpy(
+    env_path,
+    function: str = "F1",
+    dim: int = 30,
+    pop_size: int = 40,
+    maxiter: int = 500,
+    seeds: Sequence[int] = range(3),
+) -> dict:
     """Interleave our AOA/APAOA runs with mealpy OriginalAOA runs at the same budget.
 
     mealpy's time is that of its ``solve()`` (measured inside its own
     environment, so its interpreter start-up is not counted against it);
     ours is that of ``minimize``.
     """
-    from .mealpy_bridge import run_mealpy
+    from benchmarks.mealpy_bridge import run_mealpy
 
     problem = get_benchmark(function, dim)
     ours = {m: StepTiming(m) for m in ("apaoa", "aoa")}
@@ -91,10 +110,28 @@ def compare_with_mealpy(env_path, function: str = "F1", dim: int = 30, pop_size:
             seconds, fun = _one_run(m, problem, pop_size, maxiter, seed)
             ours[m].seconds.append(seconds)
             finals[m].append(fun)
-        [res] = run_mealpy([{"algorithm": "AOA", "function": function, "dim": dim, "pop_size": pop_size,
-                             "epochs": maxiter, "seed": int(seed), "params": MEALPY_AOA_PARAMS}], env_path)
+        [res] = run_mealpy(
+            [
+                {
+                    "algorithm": "AOA",
+                    "function": function,
+                    "dim": dim,
+                    "pop_size": pop_size,
+                    "epochs": maxiter,
+                    "seed": int(seed),
+                    "params": MEALPY_AOA_PARAMS,
+                }
+            ],
+            env_path,
+        )
         mealpy.seconds.append(res["solve_time"])
         finals["mealpy"].append(res["best_fitness"])
         versions = res["versions"]
-    return {"ours": ours, "mealpy": mealpy, "finals": finals, "versions": versions,
-            "nfev_mealpy": res["nfev"], "nfev_ours": pop_size * (maxiter + 1)}
+    return {
+        "ours": ours,
+        "mealpy": mealpy,
+        "finals": finals,
+        "versions": versions,
+        "nfev_mealpy": res["nfev"],
+        "nfev_ours": pop_size * (maxiter + 1),
+    }

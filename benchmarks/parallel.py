@@ -5,7 +5,7 @@ stores each result as soon as it arrives, so an interrupted reproduction loses
 only the cells that were running.  Work is split into *tasks*: one cell of
 ours (every run uses ``workers=1`` inside), or a batch of mealpy cells that one
 call of the mealpy runner computes in its own environment.  Tasks go, longest
-first, to the experiments' process pool (:class:`~island_aoa.experiments.pool.WorkerPool`:
+first, to the experiments' process pool (:class:`~benchmarks.pool.WorkerPool`:
 spawned workers that ignore SIGINT, one task each at a time, the task of a
 worker that died sent again), or to a Dask scheduler.
 A task that fails comes back as a value with its cells and traceback; the
@@ -17,21 +17,38 @@ from __future__ import annotations
 import importlib.util
 import time
 import traceback
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
-from .cache import Cell, CellCache
-from .cells import run_cell, run_mealpy_batch
-from .pool import WorkerPool
+from benchmarks.cache import Cell, CellCache
+from benchmarks.cells import run_cell, run_mealpy_batch
+from benchmarks.pool import WorkerPool
 
-__all__ = ["Task", "RunReport", "plan_tasks", "run_task", "run_cells", "estimated_seconds",
-           "check_scheduler", "progress_bar"]
+__all__ = [
+    "RunReport",
+    "Task",
+    "check_scheduler",
+    "estimated_seconds",
+    "plan_tasks",
+    "progress_bar",
+    "run_cells",
+    "run_task",
+]
 
 #: Rough seconds of one run at 100D, pop 40, 500 iterations, on one free core (for ordering
 #: tasks and sizing mealpy batches only; nothing else depends on them).
 _COST_100D = {"island_aoa": 0.5, "scipy_de": 1.5, "cma": 5.5, "pygmo": 0.5}
-_MEALPY_COST_100D = {"ALO": 70.0, "SCA": 20.0, "MVO": 16.0, "AOA": 6.0, "DA": 8.0,
-                     "IMODE": 1.5, "MFO": 1.0, "SSA": 0.7}
+_MEALPY_COST_100D = {
+    "ALO": 70.0,
+    "SCA": 20.0,
+    "MVO": 16.0,
+    "AOA": 6.0,
+    "DA": 8.0,
+    "IMODE": 1.5,
+    "MFO": 1.0,
+    "SSA": 0.7,
+}
 #: A mealpy batch is sized to about this many seconds: long enough to amortise
 #: the runner's start-up (importing mealpy takes seconds), short enough that an
 #: interruption loses little.
@@ -84,8 +101,12 @@ class RunReport:
 SLOW_MEALPY = ("ALO", "SCA", "MVO")
 
 
-def plan_tasks(cells: Sequence[Cell], mealpy_env: str | None = None,
-               batch_seconds: float = MEALPY_BATCH_SECONDS, min_batches: int = 2) -> list[Task]:
+def plan_tasks(
+    cells: Sequence[Cell],
+    mealpy_env: str | None = None,
+    batch_seconds: float = MEALPY_BATCH_SECONDS,
+    min_batches: int = 2,
+) -> list[Task]:
     """Group ``cells`` into tasks, longest first.
 
     Cells of ours are one task each.  mealpy cells are grouped by algorithm
@@ -107,8 +128,11 @@ def plan_tasks(cells: Sequence[Cell], mealpy_env: str | None = None,
         slow = algorithm in SLOW_MEALPY
         batch: list[Cell] = []
         for c in group:
-            if batch and (slow or len(batch) >= MEALPY_BATCH_CELLS
-                          or sum(estimated_seconds(b) for b in batch) + estimated_seconds(c) > target):
+            if batch and (
+                slow
+                or len(batch) >= MEALPY_BATCH_CELLS
+                or sum(estimated_seconds(b) for b in batch) + estimated_seconds(c) > target
+            ):
                 tasks.append(Task(tuple(batch), mealpy_env, lane=0 if slow else 1))
                 batch = []
             batch.append(c)
@@ -176,11 +200,13 @@ def _dask_results(tasks: list[Task], scheduler: str) -> Iterable[tuple[Task, Any
 
     from distributed import as_completed  # part of the Dask extra
 
-    from .fanout import open_client
+    from benchmarks.fanout import open_client
 
     with open_client(scheduler) as client:
         token = uuid.uuid4().hex  # keys unique to this call: Dask never merges two calls' tasks
-        futures = client.map(run_task, tasks, key=[f"island-aoa-cells-{token}-{i}" for i in range(len(tasks))])
+        futures = client.map(
+            run_task, tasks, key=[f"island-aoa-cells-{token}-{i}" for i in range(len(tasks))]
+        )
         for future in as_completed(futures, loop=client.loop):
             yield future.result()
 
@@ -209,7 +235,7 @@ def run_cells(
         The mealpy environment, needed if there are mealpy cells.
     scheduler : str, optional
         Address of a Dask scheduler: fan the tasks out with
-        ``island_aoa.experiments.fanout.run_many`` instead of the pool.
+        ``benchmarks.fanout.run_many`` instead of the pool.
     progress : bool
         Show a tqdm bar (if tqdm is installed).
 

@@ -1,8 +1,8 @@
 """The reproduction of the paper's Tables 4-8, with statistics, figures and checks.
 
 What is run (:func:`plan`), each as seeded cells stored one file each in a
-cache (:mod:`~island_aoa.experiments.cache`) and computed in parallel across
-runs (:mod:`~island_aoa.experiments.parallel`):
+cache (:mod:`~benchmarks.cache`) and computed in parallel across
+runs (:mod:`~benchmarks.parallel`):
 
 * **Tables 4-6**: APAOA against AOA on F1-F18 at 30D (F14-F18 at their own
   dimension), pop 40, 500 iterations, twice: at an equal evaluation budget
@@ -37,33 +37,34 @@ import math
 import os
 import platform
 import sys
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-from ..benchmarks import BENCHMARK_INFO
-from ..optimize import DEFAULT_MIGRATION_INTERVAL
-from .cache import Cell
-from .cells import function_index, make_problem
-from .mealpy_bridge import MEALPY_ALGORITHMS, PAPER_PEERS
-from .paper import PAPER_TABLE_8, PAPER_TABLE_8_MEAN_RANK, PAPER_TABLES_4_6, paper_float
-from .peers import CMA_SETTINGS, DE_SETTINGS, PYGMO_ALGORITHMS, evaluation_grid
+from benchmarks.cache import Cell
+from benchmarks.cells import function_index, make_problem
+from benchmarks.mealpy_bridge import MEALPY_ALGORITHMS, PAPER_PEERS
+from benchmarks.paper import PAPER_TABLE_8, PAPER_TABLE_8_MEAN_RANK, PAPER_TABLES_4_6, paper_float
+from benchmarks.peers import CMA_SETTINGS, DE_SETTINGS, PYGMO_ALGORITHMS, evaluation_grid
+from island_aoa.benchmarks import BENCHMARK_INFO
+from island_aoa.optimize import DEFAULT_MIGRATION_INTERVAL
 
 __all__ = [
+    "FULL",
+    "MEALPY_AOA_PARAMS",
+    "METHODS_30D",
+    "QUICK",
     "Method",
     "Settings",
-    "FULL",
-    "QUICK",
-    "METHODS_30D",
+    "analyse",
+    "friedman",
     "plan",
+    "rank_sum_p",
     "seed_of",
     "shift_seed_of",
-    "analyse",
-    "rank_sum_p",
-    "friedman",
     "summary",
-    "MEALPY_AOA_PARAMS",
 ]
 
 #: mealpy's OriginalAOA at the paper's settings, as near as mealpy allows (it
@@ -109,8 +110,9 @@ class Method:
     requires: str | None = None
     note: str = ""
 
-    def cells(self, function: str, dim: int, runs: int, settings: "Settings",
-              shift: bool = False) -> list[Cell]:
+    def cells(
+        self, function: str, dim: int, runs: int, settings: Settings, shift: bool = False
+    ) -> list[Cell]:
         info = BENCHMARK_INFO[function]
         d = dim if info.scalable else info.dim
         maxiter = max(1, round(settings.maxiter * self.epoch_factor))
@@ -118,58 +120,120 @@ class Method:
         if maxiter != settings.maxiter:
             options = options + (("grid_maxiter", settings.maxiter),)
         return [
-            Cell(self.runner, self.name, function, int(d), seed_of(function, r),
-                 pop_size=settings.pop * self.pop_factor, maxiter=maxiter, options=options,
-                 shift_seed=shift_seed_of(function) if shift else None)
+            Cell(
+                self.runner,
+                self.name,
+                function,
+                int(d),
+                seed_of(function, r),
+                pop_size=settings.pop * self.pop_factor,
+                maxiter=maxiter,
+                options=options,
+                shift_seed=shift_seed_of(function) if shift else None,
+            )
             for r in range(runs)
         ]
 
 
-def _island(name: str, label: str, *, interval: int = DEFAULT_MIGRATION_INTERVAL, migrants: int = 1,
-            pop_factor: int = 1, **options: Any) -> Method:
+def _island(
+    name: str,
+    label: str,
+    *,
+    interval: int = DEFAULT_MIGRATION_INTERVAL,
+    migrants: int = 1,
+    pop_factor: int = 1,
+    **options: Any,
+) -> Method:
     opts = {"migration_interval": interval, "migrants": migrants, **options}
     return Method(label, name, "island_aoa", tuple(sorted(opts.items())), pop_factor=pop_factor)
 
 
-APAOA = replace(_island("APAOA", "APAOA", method="apaoa", islands=4),
-                note=f"island_aoa: adaptive α (eqs. 5–6) on 4 islands of 10, T = {DEFAULT_MIGRATION_INTERVAL}, "
-                     "one migrant")
-APAOA_PAPER_BUDGET = replace(_island("APAOA", "APAOA 4×40", method="apaoa", islands=4, pop_factor=4),
-                             note="four groups of 40 (pop_size = 160): four times AOA's evaluations")
-AOA_OURS = replace(_island("AOA", "AOA", method="aoa", islands=1), note="island_aoa: α = 5, μ = 0.499, one population")
-PSO = replace(_island("PSO", "PSO", method="pso", islands=1), note="island_aoa baseline, Table 7 settings (docs/baselines.md)")
-GA = replace(_island("GA", "GA", method="ga", islands=1), note="island_aoa baseline, Table 7 settings (docs/baselines.md)")
-ACO = replace(_island("ACO", "ACO_R", method="aco", islands=1), note="island_aoa baseline, ACO_R (docs/baselines.md)")
+APAOA = replace(
+    _island("APAOA", "APAOA", method="apaoa", islands=4),
+    note=f"island_aoa: adaptive α (eqs. 5–6) on 4 islands of 10, T = {DEFAULT_MIGRATION_INTERVAL}, "
+    "one migrant",
+)
+APAOA_PAPER_BUDGET = replace(
+    _island("APAOA", "APAOA 4×40", method="apaoa", islands=4, pop_factor=4),
+    note="four groups of 40 (pop_size = 160): four times AOA's evaluations",
+)
+AOA_OURS = replace(
+    _island("AOA", "AOA", method="aoa", islands=1), note="island_aoa: α = 5, μ = 0.499, one population"
+)
+PSO = replace(
+    _island("PSO", "PSO", method="pso", islands=1),
+    note="island_aoa baseline, Table 7 settings (docs/baselines.md)",
+)
+GA = replace(
+    _island("GA", "GA", method="ga", islands=1),
+    note="island_aoa baseline, Table 7 settings (docs/baselines.md)",
+)
+ACO = replace(
+    _island("ACO", "ACO_R", method="aco", islands=1), note="island_aoa baseline, ACO_R (docs/baselines.md)"
+)
 ALPHA_ONLY = _island("AOA-adaptive-alpha", "adaptive α, 1 island", adaptive_alpha=True, alpha=5.0, islands=1)
 ISLANDS_ONLY = _island("AOA-islands", "α = 5, 4 islands", adaptive_alpha=False, alpha=5.0, islands=4)
+
+
 def _settings(values: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
     # what ran is part of a cell's identity: changed settings make new cells, never stale hits
     return (("settings", json.dumps(dict(values), sort_keys=True)),)
 
 
-DE = Method("DE (scipy)", "DE-scipy", "scipy_de", _settings(DE_SETTINGS),
-            note="scipy.optimize.differential_evolution, best1bin, 40 points (Latin hypercube init), "
-                 "polish=False, tol=atol=0")
-CMAES = Method("CMA-ES", "CMA-ES", "cma", _settings(CMA_SETTINGS), requires="cma",
-               note="cma, default population 4 + 3 ln d, sigma0 = 0.3 of the box, BoundTransform, IPOP restarts")
-SADE = Method("SADE (pygmo)", "SADE-pygmo", "pygmo", (("algorithm", "sade"),) + _settings(PYGMO_ALGORITHMS["sade"]),
-              requires="pygmo",
-              note="pygmo.sade defaults (variant 2, jDE adaptation), ftol = xtol = 0")
-PSO_PYGMO = Method("PSO (pygmo)", "PSO-pygmo", "pygmo", (("algorithm", "pso"),) + _settings(PYGMO_ALGORITHMS["pso"]),
-                   requires="pygmo",
-                   note="pygmo.pso defaults (constriction variant 5, lbest ring of 4)")
+DE = Method(
+    "DE (scipy)",
+    "DE-scipy",
+    "scipy_de",
+    _settings(DE_SETTINGS),
+    note="scipy.optimize.differential_evolution, best1bin, 40 points (Latin hypercube init), "
+    "polish=False, tol=atol=0",
+)
+CMAES = Method(
+    "CMA-ES",
+    "CMA-ES",
+    "cma",
+    _settings(CMA_SETTINGS),
+    requires="cma",
+    note="cma, default population 4 + 3 ln d, sigma0 = 0.3 of the box, BoundTransform, IPOP restarts",
+)
+SADE = Method(
+    "SADE (pygmo)",
+    "SADE-pygmo",
+    "pygmo",
+    (("algorithm", "sade"),) + _settings(PYGMO_ALGORITHMS["sade"]),
+    requires="pygmo",
+    note="pygmo.sade defaults (variant 2, jDE adaptation), ftol = xtol = 0",
+)
+PSO_PYGMO = Method(
+    "PSO (pygmo)",
+    "PSO-pygmo",
+    "pygmo",
+    (("algorithm", "pso"),) + _settings(PYGMO_ALGORITHMS["pso"]),
+    requires="pygmo",
+    note="pygmo.pso defaults (constriction variant 5, lbest ring of 4)",
+)
 
 
-def _mealpy_method(paper_name: str, key: str, params: Mapping[str, Any] | None = None,
-                   label: str | None = None) -> Method:
+def _mealpy_method(
+    paper_name: str, key: str, params: Mapping[str, Any] | None = None, label: str | None = None
+) -> Method:
     algorithm = MEALPY_ALGORITHMS[key]
     # the full constructor arguments, so that the cell says what ran
-    options = (("algorithm", key), ("params", json.dumps({**algorithm.params, **(params or {})}, sort_keys=True)))
+    options = (
+        ("algorithm", key),
+        ("params", json.dumps({**algorithm.params, **(params or {})}, sort_keys=True)),
+    )
     if label is None:
         label = paper_name if paper_name == key else f"{paper_name} ({key})"
-    return Method(label, f"mealpy-{key}" + ("-paper-params" if params else ""), "mealpy", options,
-                  epoch_factor=0.5 if key == "DA" else 1.0, requires="mealpy",
-                  note=f"mealpy {algorithm.path}: {algorithm.note}")
+    return Method(
+        label,
+        f"mealpy-{key}" + ("-paper-params" if params else ""),
+        "mealpy",
+        options,
+        epoch_factor=0.5 if key == "DA" else 1.0,
+        requires="mealpy",
+        note=f"mealpy {algorithm.path}: {algorithm.note}",
+    )
 
 
 #: The paper's Table 8 peers as run by mealpy, keyed by the paper's name.
@@ -235,12 +299,21 @@ FULL = Settings(
 
 #: A few functions, few runs and 50 iterations, for the tests and for development.
 QUICK = Settings(
-    mode="quick", runs=3, maxiter=50,
-    functions_30d=("F1", "F9", "F15"), functions_table8=("F1", "F9", "F10"),
-    functions_ablation=("F1", "F9", "F10"), intervals=(1, 10, 50), migrants=(1, 2),
-    runs_sensitivity=3, functions_centre=("F1", "F9"), runs_centre=3,
-    functions_crosscheck=("F1", "F9"), runs_crosscheck=2,
-    mealpy_peers=("SSA", "MFO"), runs_by_method=(("SSA", 2),),
+    mode="quick",
+    runs=3,
+    maxiter=50,
+    functions_30d=("F1", "F9", "F15"),
+    functions_table8=("F1", "F9", "F10"),
+    functions_ablation=("F1", "F9", "F10"),
+    intervals=(1, 10, 50),
+    migrants=(1, 2),
+    runs_sensitivity=3,
+    functions_centre=("F1", "F9"),
+    runs_centre=3,
+    functions_crosscheck=("F1", "F9"),
+    runs_crosscheck=2,
+    mealpy_peers=("SSA", "MFO"),
+    runs_by_method=(("SSA", 2),),
 )
 
 
@@ -260,10 +333,14 @@ def table8_methods(settings: Settings, mealpy: bool) -> list[Method]:
 
 def sensitivity_methods(settings: Settings) -> dict[str, list[tuple[str, Method]]]:
     """The APAOA variants of the sensitivity study: T with one migrant, then migrants at the default T."""
-    by_interval = [(f"T = {t}", _island("APAOA", f"T = {t}", method="apaoa", islands=4, interval=t))
-                   for t in settings.intervals]
-    by_migrants = [(f"migrants = {m}", _island("APAOA", f"migrants = {m}", method="apaoa", islands=4,
-                                               migrants=m)) for m in settings.migrants]
+    by_interval = [
+        (f"T = {t}", _island("APAOA", f"T = {t}", method="apaoa", islands=4, interval=t))
+        for t in settings.intervals
+    ]
+    by_migrants = [
+        (f"migrants = {m}", _island("APAOA", f"migrants = {m}", method="apaoa", islands=4, migrants=m))
+        for m in settings.migrants
+    ]
     return {"migration_interval": by_interval, "migrants": by_migrants}
 
 
@@ -274,21 +351,50 @@ def plan(settings: Settings, *, mealpy: bool, available: Mapping[str, bool]) -> 
     run; methods needing a missing one, or mealpy when ``mealpy`` is False,
     are left out (the tables say so).
     """
+
     def ok(m: Method) -> bool:
         return usable(m, mealpy, available)
 
     s = settings
     out: dict[str, list[Cell]] = {}
-    out["tables_4_6"] = [c for f in s.functions_30d for m in METHODS_30D for c in m.cells(f, s.dim, s.runs, s)]
-    out["table_8"] = [c for f in s.functions_table8 for m in table8_methods(s, mealpy) if ok(m)
-                      for c in m.cells(f, s.dim_table8, s.runs_of(m), s)]
-    out["crosscheck"] = ([c for f in s.functions_crosscheck for m in (AOA_OURS, AOA_MEALPY)
-                          for c in m.cells(f, s.dim, s.runs_crosscheck, s)] if mealpy else [])
-    out["ablation"] = [c for f in s.functions_ablation for m in ABLATION for c in m.cells(f, s.dim, s.runs, s)]
-    out["sensitivity"] = [c for f in s.functions_ablation for group in sensitivity_methods(s).values()
-                          for _, m in group for c in m.cells(f, s.dim, s.runs_sensitivity, s)]
-    out["centre_bias"] = [c for f in s.functions_centre for m in CENTRE_METHODS if ok(m)
-                          for shift in (False, True) for c in m.cells(f, s.dim, s.runs_centre, s, shift=shift)]
+    out["tables_4_6"] = [
+        c for f in s.functions_30d for m in METHODS_30D for c in m.cells(f, s.dim, s.runs, s)
+    ]
+    out["table_8"] = [
+        c
+        for f in s.functions_table8
+        for m in table8_methods(s, mealpy)
+        if ok(m)
+        for c in m.cells(f, s.dim_table8, s.runs_of(m), s)
+    ]
+    out["crosscheck"] = (
+        [
+            c
+            for f in s.functions_crosscheck
+            for m in (AOA_OURS, AOA_MEALPY)
+            for c in m.cells(f, s.dim, s.runs_crosscheck, s)
+        ]
+        if mealpy
+        else []
+    )
+    out["ablation"] = [
+        c for f in s.functions_ablation for m in ABLATION for c in m.cells(f, s.dim, s.runs, s)
+    ]
+    out["sensitivity"] = [
+        c
+        for f in s.functions_ablation
+        for group in sensitivity_methods(s).values()
+        for _, m in group
+        for c in m.cells(f, s.dim, s.runs_sensitivity, s)
+    ]
+    out["centre_bias"] = [
+        c
+        for f in s.functions_centre
+        for m in CENTRE_METHODS
+        if ok(m)
+        for shift in (False, True)
+        for c in m.cells(f, s.dim, s.runs_centre, s, shift=shift)
+    ]
     return out
 
 
@@ -378,20 +484,26 @@ def _histories(lookup: Callable[[Cell], dict], cells: Sequence[Cell]) -> np.ndar
 # ---------------------------------------------------------------------------- analysis
 
 
-def analyse(settings: Settings, lookup: Callable[[Cell], dict], *, mealpy: bool,
-            available: Mapping[str, bool]) -> dict[str, Any]:
+def analyse(
+    settings: Settings, lookup: Callable[[Cell], dict], *, mealpy: bool, available: Mapping[str, bool]
+) -> dict[str, Any]:
     """Every table's numbers from the cells' results (``lookup(cell) -> result``).
 
     The returned structure is plain JSON data (written as ``results.json``);
-    :mod:`island_aoa.experiments.report` renders it.
+    :mod:`benchmarks.report` renders it.
     """
     s = settings
 
     def ok(m: Method) -> bool:
         return usable(m, mealpy, available)
 
-    out: dict[str, Any] = {"mode": s.mode, "budget": s.budget, "pop": s.pop, "maxiter": s.maxiter,
-                           "migration_interval": DEFAULT_MIGRATION_INTERVAL}
+    out: dict[str, Any] = {
+        "mode": s.mode,
+        "budget": s.budget,
+        "pop": s.pop,
+        "maxiter": s.maxiter,
+        "migration_interval": DEFAULT_MIGRATION_INTERVAL,
+    }
 
     # Tables 4-6 ------------------------------------------------------------------
     rows = []
@@ -413,8 +525,12 @@ def analyse(settings: Settings, lookup: Callable[[Cell], dict], *, mealpy: bool,
     # Table 8 -----------------------------------------------------------------------
     methods = [m for m in table8_methods(s, mealpy) if ok(m)]
     skipped = [{"label": m.label, "requires": m.requires} for m in table8_methods(s, True) if not ok(m)]
-    t8: dict[str, Any] = {"functions": list(s.functions_table8), "dim": s.dim_table8, "methods": {},
-                          "skipped": skipped}
+    t8: dict[str, Any] = {
+        "functions": list(s.functions_table8),
+        "dim": s.dim_table8,
+        "methods": {},
+        "skipped": skipped,
+    }
     for m in methods:
         per_f = {}
         seconds = []
@@ -426,13 +542,17 @@ def analyse(settings: Settings, lookup: Callable[[Cell], dict], *, mealpy: bool,
             seconds += [r["seconds"] for r in results]
             nfev += [r["nfev"] for r in results]
         t8["methods"][m.label] = {
-            "runs": s.runs_of(m), "functions": per_f, "note": m.note,
-            "seconds_per_run": float(np.mean(seconds)), "seconds_total": float(np.sum(seconds)),
+            "runs": s.runs_of(m),
+            "functions": per_f,
+            "note": m.note,
+            "seconds_per_run": float(np.mean(seconds)),
+            "seconds_total": float(np.sum(seconds)),
             "nfev": sorted(set(int(n) for n in nfev)),
             "epochs": methods and m.cells(s.functions_table8[0], s.dim_table8, 1, s)[0].maxiter,
         }
-    means = {m.label: [t8["methods"][m.label]["functions"][f]["mean"] for f in s.functions_table8]
-             for m in methods}
+    means = {
+        m.label: [t8["methods"][m.label]["functions"][f]["mean"] for f in s.functions_table8] for m in methods
+    }
     t8["friedman_all"] = friedman(means)
     paper_set = [APAOA.label] + [MEALPY_PEERS[p].label for p in PAPER_PEERS if mealpy and p in s.mealpy_peers]
     t8["paper_set"] = paper_set
@@ -442,7 +562,8 @@ def analyse(settings: Settings, lookup: Callable[[Cell], dict], *, mealpy: bool,
     paper_means = {k: [paper_float(PAPER_TABLE_8[k][f][0]) for f in _fs(1, 13)] for k in PAPER_TABLE_8}
     t8["paper_reranked"] = friedman(paper_means)
     t8["paper_rank_mismatch"] = [
-        f for j, f in enumerate(_fs(1, 13))
+        f
+        for j, f in enumerate(_fs(1, 13))
         if any(float(PAPER_TABLE_8[k][f][2]) != t8["paper_reranked"]["ranks"][k][j] for k in PAPER_TABLE_8)
     ]
     out["table_8"] = t8
@@ -453,20 +574,37 @@ def analyse(settings: Settings, lookup: Callable[[Cell], dict], *, mealpy: bool,
         for f in s.functions_crosscheck:
             ours = _values(lookup, AOA_OURS.cells(f, s.dim, s.runs_crosscheck, s))
             theirs = _values(lookup, AOA_MEALPY.cells(f, s.dim, s.runs_crosscheck, s))
-            rows.append({"function": f, "ours": summary(ours), "mealpy": summary(theirs),
-                         "p": rank_sum_p(ours, theirs)})
-        out["crosscheck"] = {"rows": rows, "runs": s.runs_crosscheck, "params": MEALPY_AOA_PARAMS,
-                             "dim": s.dim}
+            rows.append(
+                {
+                    "function": f,
+                    "ours": summary(ours),
+                    "mealpy": summary(theirs),
+                    "p": rank_sum_p(ours, theirs),
+                }
+            )
+        out["crosscheck"] = {
+            "rows": rows,
+            "runs": s.runs_crosscheck,
+            "params": MEALPY_AOA_PARAMS,
+            "dim": s.dim,
+        }
     else:
         out["crosscheck"] = None
 
     # ablation and sensitivity ----------------------------------------------------------
     def study(variants: Sequence[tuple[str, Method]], runs: int) -> dict[str, Any]:
-        per = {label: {f: summary(_values(lookup, m.cells(f, s.dim, runs, s))) for f in s.functions_ablation}
-               for label, m in variants}
+        per = {
+            label: {f: summary(_values(lookup, m.cells(f, s.dim, runs, s))) for f in s.functions_ablation}
+            for label, m in variants
+        }
         fr = friedman({label: [per[label][f]["mean"] for f in s.functions_ablation] for label, _ in variants})
-        return {"variants": [label for label, _ in variants], "functions": list(s.functions_ablation),
-                "summaries": per, "friedman": fr, "runs": runs}
+        return {
+            "variants": [label for label, _ in variants],
+            "functions": list(s.functions_ablation),
+            "summaries": per,
+            "friedman": fr,
+            "runs": runs,
+        }
 
     out["ablation"] = study([(m.label, m) for m in ABLATION], s.runs)
     out["sensitivity"] = {k: study(v, s.runs_sensitivity) for k, v in sensitivity_methods(s).items()}
@@ -479,15 +617,22 @@ def analyse(settings: Settings, lookup: Callable[[Cell], dict], *, mealpy: bool,
         for m in cm:
             plain = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre, s)))
             shifted = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre, s, shift=True)))
-            row["methods"][m.label] = {"unshifted": plain, "shifted": shifted,
-                                       "ratio": _ratio(shifted["mean"], plain["mean"])}
+            row["methods"][m.label] = {
+                "unshifted": plain,
+                "shifted": shifted,
+                "ratio": _ratio(shifted["mean"], plain["mean"]),
+            }
         cb_rows.append(row)
     out["centre_bias"] = {
-        "rows": cb_rows, "methods": [m.label for m in cm], "runs": s.runs_centre,
-        "friedman_unshifted": friedman({m.label: [r["methods"][m.label]["unshifted"]["mean"] for r in cb_rows]
-                                        for m in cm}),
-        "friedman_shifted": friedman({m.label: [r["methods"][m.label]["shifted"]["mean"] for r in cb_rows]
-                                      for m in cm}),
+        "rows": cb_rows,
+        "methods": [m.label for m in cm],
+        "runs": s.runs_centre,
+        "friedman_unshifted": friedman(
+            {m.label: [r["methods"][m.label]["unshifted"]["mean"] for r in cb_rows] for m in cm}
+        ),
+        "friedman_shifted": friedman(
+            {m.label: [r["methods"][m.label]["shifted"]["mean"] for r in cb_rows] for m in cm}
+        ),
     }
     return out
 
@@ -503,9 +648,14 @@ def _seed_note(runs: int) -> str:
     return f"seed = 1000 * i + r for function Fi and run r = 0..{runs - 1}"
 
 
-def curves(settings: Settings, lookup: Callable[[Cell], dict], methods: Sequence[Method],
-           functions: Sequence[str], dim: int) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
-    """Histories for :func:`~island_aoa.experiments.figures.convergence_figure`."""
+def curves(
+    settings: Settings,
+    lookup: Callable[[Cell], dict],
+    methods: Sequence[Method],
+    functions: Sequence[str],
+    dim: int,
+) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """Histories for :func:`~benchmarks.figures.convergence_figure`."""
     s = settings
     out: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
     for m in methods:
@@ -537,8 +687,14 @@ def machine() -> dict[str, Any]:
             versions[dist] = md.version(dist)
         except md.PackageNotFoundError:
             versions[dist] = None
-    return {"cores": os.cpu_count(), "cpu": cpu, "python": platform.python_version(),
-            "platform": platform.platform(), "versions": versions, "implementation": sys.implementation.name}
+    return {
+        "cores": os.cpu_count(),
+        "cpu": cpu,
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "versions": versions,
+        "implementation": sys.implementation.name,
+    }
 
 
 def finite_or_none(x: float) -> float | None:
@@ -602,7 +758,7 @@ def reproduce(
     create_mealpy_env : bool
         Create ``mealpy_env`` if it does not exist yet.
     scheduler : str, optional
-        A Dask scheduler address (needs ``island_aoa.experiments.fanout``).
+        A Dask scheduler address (needs ``benchmarks.fanout``).
     command : str
         The command line shown in results.md.
 
@@ -615,12 +771,12 @@ def reproduce(
     import time
     from dataclasses import asdict
 
-    from ..atomic import write_text
-    from .cache import CellCache, write_json_atomic
-    from .figures import convergence_figure
-    from .parallel import check_scheduler, run_cells
-    from .peers import available as lib_available
-    from .report import render_results
+    from benchmarks.cache import CellCache, write_json_atomic
+    from benchmarks.figures import convergence_figure
+    from benchmarks.parallel import check_scheduler, run_cells
+    from benchmarks.peers import available as lib_available
+    from benchmarks.report import render_results
+    from island_aoa.atomic import write_text
 
     start = time.perf_counter()
     if scheduler is not None:
@@ -630,13 +786,14 @@ def reproduce(
         if not ok:
             log(f"note: {lib_available(lib)[1]}; its rows are left out")
     if mealpy_env is not None:
-        from .mealpy_bridge import ensure_mealpy_env, read_env_marker
+        from benchmarks.mealpy_bridge import ensure_mealpy_env, read_env_marker
 
         if create_mealpy_env:
             ensure_mealpy_env(mealpy_env)
         elif read_env_marker(mealpy_env) is None:
-            raise RuntimeError(f"no finished mealpy environment at {mealpy_env}; "
-                               "pass --create-mealpy-env to create it")
+            raise RuntimeError(
+                f"no finished mealpy environment at {mealpy_env}; pass --create-mealpy-env to create it"
+            )
         mealpy_env = os.path.abspath(mealpy_env)
     else:
         log("note: no mealpy environment given; the paper's peers and the cross-check are left out")
@@ -646,20 +803,39 @@ def reproduce(
     cells = list(dict.fromkeys(c for cs in cells_by_experiment.values() for c in cs))
     cache = CellCache(cache_dir)
     started, load_before = time.strftime("%Y-%m-%d %H:%M:%S"), os.getloadavg()[0]
-    report = run_cells(cells, cache, processes=processes, mealpy_env=mealpy_env, scheduler=scheduler,
-                       progress=progress, desc=f"{settings.mode} runs")
-    log(f"runs: {report.requested} in all, {report.from_cache} from the cache, {report.computed} computed, "
-        f"{len(report.failed)} tasks failed ({report.wall_seconds:.0f} s)")
+    report = run_cells(
+        cells,
+        cache,
+        processes=processes,
+        mealpy_env=mealpy_env,
+        scheduler=scheduler,
+        progress=progress,
+        desc=f"{settings.mode} runs",
+    )
+    log(
+        f"runs: {report.requested} in all, {report.from_cache} from the cache, {report.computed} computed, "
+        f"{len(report.failed)} tasks failed ({report.wall_seconds:.0f} s)"
+    )
     invocations_path = os.path.join(cache_dir, f"invocations-{settings.mode}.jsonl")
     if report.computed:
-        _append_jsonl(invocations_path, {"started": started, "wall_seconds": report.wall_seconds,
-                                         "computed": report.computed, "processes": processes,
-                                         "load_before": load_before, "load_after": os.getloadavg()[0]})
+        _append_jsonl(
+            invocations_path,
+            {
+                "started": started,
+                "wall_seconds": report.wall_seconds,
+                "computed": report.computed,
+                "processes": processes,
+                "load_before": load_before,
+                "load_after": os.getloadavg()[0],
+            },
+        )
     if report.failed:
         failed_path = os.path.join(cache_dir, "failed.json")
         write_json_atomic(failed_path, report.failed)
-        raise RuntimeError(f"{len(report.failed)} tasks failed (details in {failed_path}); the finished runs "
-                           f"are cached, rerun to retry. First failure:\n{report.failed[0]['traceback']}")
+        raise RuntimeError(
+            f"{len(report.failed)} tasks failed (details in {failed_path}); the finished runs "
+            f"are cached, rerun to retry. First failure:\n{report.failed[0]['traceback']}"
+        )
 
     memo: dict[Cell, dict] = {}
 
@@ -687,16 +863,26 @@ def reproduce(
             d = METHODS_30D[0].cells(f, settings.dim, 1, settings)[0].dim
             f_min[f] = make_problem(f, d).f_min
         path = os.path.join(fig_dir, prefix + name)
-        convergence_figure(curves(settings, lookup, METHODS_30D, fs, settings.dim), fs, f_min, path,
-                           f"{title}: median and inter-quartile range of {settings.runs} runs")
+        convergence_figure(
+            curves(settings, lookup, METHODS_30D, fs, settings.dim),
+            fs,
+            f_min,
+            path,
+            f"{title}: median and inter-quartile range of {settings.runs} runs",
+        )
         figures[title] = os.path.relpath(path, out_dir)
     t8_methods = [m for m in table8_methods(settings, mealpy) if usable(m, mealpy, available)]
     f8 = {f: make_problem(f, settings.dim_table8).f_min for f in settings.functions_table8}
     path = os.path.join(fig_dir, prefix + "convergence-100d-table8.png")
-    convergence_figure(curves(settings, lookup, t8_methods, settings.functions_table8, settings.dim_table8),
-                       settings.functions_table8, f8, path,
-                       f"Table 8 methods at {settings.dim_table8}D: median (band: inter-quartile range, "
-                       "APAOA and AOA only) of the runs", band=[APAOA.label, AOA_OURS.label])
+    convergence_figure(
+        curves(settings, lookup, t8_methods, settings.functions_table8, settings.dim_table8),
+        settings.functions_table8,
+        f8,
+        path,
+        f"Table 8 methods at {settings.dim_table8}D: median (band: inter-quartile range, "
+        "APAOA and AOA only) of the runs",
+        band=[APAOA.label, AOA_OURS.label],
+    )
     figures["Table 8"] = os.path.relpath(path, out_dir)
 
     mealpy_versions = None

@@ -2,11 +2,11 @@
 
 ::
 
-    python -m island_aoa.experiments._mealpy_runner JOBS.json RESULTS.json
-    python -m island_aoa.experiments._mealpy_runner --describe OUT.json
+    python -m benchmarks._mealpy_runner JOBS.json RESULTS.json
+    python -m benchmarks._mealpy_runner --describe OUT.json
 
 reads a JSON list of jobs (see
-:func:`island_aoa.experiments.mealpy_bridge.validate_job`), runs each with a
+:func:`benchmarks.mealpy_bridge.validate_job`), runs each with a
 fresh optimiser and problem, and writes a JSON list of results, all at once
 and atomically: the results file either holds every result or does not
 exist.  ``--describe`` imports every registered optimiser and writes its
@@ -29,17 +29,18 @@ import os
 import sys
 import time
 import traceback
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-from island_aoa.atomic import write_json
-from island_aoa.experiments.mealpy_bridge import (
+from benchmarks.mealpy_bridge import (
     MEALPY_ALGORITHMS,
     resolve_algorithm,
     validate_job,
 )
+from island_aoa.atomic import write_json
 
 ImportModule = Callable[[str], Any]
 
@@ -118,7 +119,7 @@ def run_job(
     Parameters
     ----------
     job : mapping
-        See :func:`~island_aoa.experiments.mealpy_bridge.validate_job`.
+        See :func:`~benchmarks.mealpy_bridge.validate_job`.
     import_module : callable
         Imports ``mealpy`` and the optimiser's module; tests pass a stub.
     get_benchmark : callable
@@ -129,7 +130,7 @@ def run_job(
     -------
     dict
         The fields listed in
-        :func:`~island_aoa.experiments.mealpy_bridge.run_mealpy`.
+        :func:`~benchmarks.mealpy_bridge.run_mealpy`.
     """
     job = validate_job(job)
     _, algorithm = resolve_algorithm(job["algorithm"])
@@ -155,24 +156,26 @@ def run_job(
     best = model.solve(problem, seed=job["seed"])
     solve_time = time.perf_counter() - start
 
-    return _plain({
-        "job": job,
-        "algorithm_class": algorithm.path,
-        "params": params,
-        "mealpy_parameters": dict(model.get_parameters()),
-        "best_fitness": float(best.target.fitness),
-        "best_position": np.asarray(best.solution, dtype=float),
-        "history": [float(v) for v in model.history.list_global_best_fit],
-        "nfev": objective.nfev,
-        "mealpy_nfe": int(model.nfe_counter),
-        "min_evaluated": objective.min_value,
-        "solve_time": solve_time,
-        "versions": {
-            "python": sys.version.split()[0],
-            "mealpy": _version(mealpy),
-            "numpy": np.__version__,
-        },
-    })
+    return _plain(
+        {
+            "job": job,
+            "algorithm_class": algorithm.path,
+            "params": params,
+            "mealpy_parameters": dict(model.get_parameters()),
+            "best_fitness": float(best.target.fitness),
+            "best_position": np.asarray(best.solution, dtype=float),
+            "history": [float(v) for v in model.history.list_global_best_fit],
+            "nfev": objective.nfev,
+            "mealpy_nfe": int(model.nfe_counter),
+            "min_evaluated": objective.min_value,
+            "solve_time": solve_time,
+            "versions": {
+                "python": sys.version.split()[0],
+                "mealpy": _version(mealpy),
+                "numpy": np.__version__,
+            },
+        }
+    )
 
 
 def run_jobs(
@@ -212,10 +215,13 @@ def describe_algorithms(import_module: ImportModule = importlib.import_module) -
         try:
             cls = getattr(import_module(algorithm.module), algorithm.class_name)
             entry["path"] = f"{cls.__module__}.{cls.__qualname__}"
-            entry["defaults"] = _plain({
-                name: p.default for name, p in inspect.signature(cls.__init__).parameters.items()
-                if p.default is not inspect.Parameter.empty
-            })
+            entry["defaults"] = _plain(
+                {
+                    name: p.default
+                    for name, p in inspect.signature(cls.__init__).parameters.items()
+                    if p.default is not inspect.Parameter.empty
+                }
+            )
         except Exception as exc:
             entry["error"] = f"{type(exc).__name__}: {exc}"
         described[key] = entry
@@ -234,8 +240,9 @@ def main(
     get_benchmark: Callable[[str, int | None], Any] = _default_get_benchmark,
 ) -> int:
     """Command-line entry point; returns the exit status (0 on success, 1 on failure)."""
-    parser = argparse.ArgumentParser(prog="python -m island_aoa.experiments._mealpy_runner",
-                                     description="Run mealpy jobs from a JSON file.")
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks._mealpy_runner", description="Run mealpy jobs from a JSON file."
+    )
     parser.add_argument("--describe", metavar="OUT", help="write the registered optimisers' defaults")
     parser.add_argument("jobs", nargs="?", help="JSON list of jobs")
     parser.add_argument("results", nargs="?", help="where the JSON list of results goes")

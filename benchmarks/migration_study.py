@@ -9,15 +9,15 @@ and seeds.  The result is written as a markdown table.
 from __future__ import annotations
 
 import time
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 from scipy.stats import rankdata
 
-from ..benchmarks import get_benchmark
-from ..optimize import minimize
+from island_aoa.benchmarks import get_benchmark
+from island_aoa.optimize import minimize
 
-__all__ = ["migration_interval_study", "format_study"]
+__all__ = ["format_study", "migration_interval_study"]
 
 
 def migration_interval_study(
@@ -35,11 +35,19 @@ def migration_interval_study(
     for name in functions:
         problem = get_benchmark(name, dim)
         values[name] = {
-            T: np.array([
-                minimize(problem, method="apaoa", pop_size=pop_size, maxiter=maxiter,
-                         migration_interval=T, seed=seed).fun
-                for seed in seeds
-            ])
+            T: np.array(
+                [
+                    minimize(
+                        problem,
+                        method="apaoa",
+                        pop_size=pop_size,
+                        maxiter=maxiter,
+                        migration_interval=T,
+                        seed=seed,
+                    ).fun
+                    for seed in seeds
+                ]
+            )
             for T in intervals
         }
     ranks = {T: [] for T in intervals}
@@ -71,5 +79,7 @@ def format_study(study: dict) -> str:
     for name in study["functions"]:
         cells = [f"{np.median(study['values'][name][T]):.3g}" for T in intervals]
         rows.append(f"| {name} | " + " | ".join(cells) + " |")
-    rows.append("| **mean rank** | " + " | ".join(f"**{study['mean_rank'][T]:.2f}**" for T in intervals) + " |")
+    rows.append(
+        "| **mean rank** | " + " | ".join(f"**{study['mean_rank'][T]:.2f}**" for T in intervals) + " |"
+    )
     return "\n".join(rows)

@@ -1,7 +1,7 @@
 """Independent calls fanned out over local worker processes: the one pool of the experiments.
 
-The reproduction (:mod:`~island_aoa.experiments.parallel`), the path-planning
-tables (:mod:`~island_aoa.experiments.paths`) and :func:`~island_aoa.experiments.fanout.run_many`
+The reproduction (:mod:`~benchmarks.parallel`), the path-planning
+tables (:mod:`~benchmarks.paths`) and :func:`~benchmarks.fanout.run_many`
 all run many independent seeded runs at once; they share :class:`WorkerPool`
 and :func:`map_in_processes`.
 
@@ -15,7 +15,7 @@ pickled with dill in the parent before anything is sent, so an unpicklable
 item fails at once with its index.  An exception raised by the function
 comes back as a value, with the worker's traceback.
 
->>> from island_aoa.experiments.pool import map_in_processes
+>>> from benchmarks.pool import map_in_processes
 >>> map_in_processes(abs, [-3, 2, -1], processes=2)
 [3, 2, 1]
 """
@@ -29,12 +29,13 @@ import signal
 import sys
 import time
 import traceback
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any
 
-from ..backends.processes import WorkerDied
+from island_aoa.backends.processes import WorkerDied
 
-__all__ = ["Outcome", "WorkerPool", "map_in_processes", "THREAD_VARIABLES"]
+__all__ = ["THREAD_VARIABLES", "Outcome", "WorkerPool", "map_in_processes"]
 
 #: Set to 1 in every worker: two processes on two cores must not each start a BLAS thread pool.
 THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -85,8 +86,17 @@ def _worker_main(func: Callable[[Any], Any], inbox: Any, outbox: Any, slot: int)
         try:
             outbox.put((slot, outcome))
         except Exception as exc:  # the value or the error would not pickle: say so instead
-            outbox.put((slot, Outcome(index, error=TypeError(
-                f"the outcome of item {index} cannot be pickled to send it back: {exc}"))))
+            outbox.put(
+                (
+                    slot,
+                    Outcome(
+                        index,
+                        error=TypeError(
+                            f"the outcome of item {index} cannot be pickled to send it back: {exc}"
+                        ),
+                    ),
+                )
+            )
 
 
 def _check_processes(processes: Any) -> int:
@@ -125,7 +135,9 @@ class WorkerPool:
     with its process group.
     """
 
-    def __init__(self, func: Callable[[Any], Any], processes: int, retries: int = 2, poll_seconds: float = 1.0):
+    def __init__(
+        self, func: Callable[[Any], Any], processes: int, retries: int = 2, poll_seconds: float = 1.0
+    ):
         import multiprocess
 
         _check_processes(processes)
@@ -139,7 +151,7 @@ class WorkerPool:
         self.inboxes: dict[int, Any] = {}
         self.restarts = 0
 
-    def __enter__(self) -> "WorkerPool":
+    def __enter__(self) -> WorkerPool:
         _check_picklable([self.func])
         for var in THREAD_VARIABLES:
             os.environ[var] = "1"  # inherited by the spawned children
@@ -154,8 +166,12 @@ class WorkerPool:
 
     def _start(self, slot: int) -> None:
         inbox = self.ctx.Queue()
-        proc = self.ctx.Process(target=_worker_main, args=(self.func, inbox, self.outbox, slot), daemon=True,
-                                name=f"island_aoa-pool-{slot}")
+        proc = self.ctx.Process(
+            target=_worker_main,
+            args=(self.func, inbox, self.outbox, slot),
+            daemon=True,
+            name=f"island_aoa-pool-{slot}",
+        )
         proc.start()
         self.workers[slot], self.inboxes[slot] = proc, inbox
 
@@ -189,7 +205,7 @@ class WorkerPool:
             for slot in self.workers:
                 if slot in holding:
                     continue
-                for lane in order[slot % len(order):] + order[:slot % len(order)]:
+                for lane in order[slot % len(order) :] + order[: slot % len(order)]:
                     if pending[lane]:
                         index = pending[lane].pop()
                         attempts[index] += 1
@@ -219,9 +235,15 @@ class WorkerPool:
                     pending[lanes[lost]].append(lost)
                 else:
                     left -= 1
-                    yield Outcome(lost, error=WorkerDied(
-                        f"a worker process died {attempts[lost]} times (last exit code {exitcode}) "
-                        f"running item {lost}", exitcode=exitcode, pid=pid))
+                    yield Outcome(
+                        lost,
+                        error=WorkerDied(
+                            f"a worker process died {attempts[lost]} times (last exit code {exitcode}) "
+                            f"running item {lost}",
+                            exitcode=exitcode,
+                            pid=pid,
+                        ),
+                    )
 
     def __exit__(self, *exc: Any) -> None:
         for inbox in self.inboxes.values():

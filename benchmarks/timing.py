@@ -35,28 +35,28 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
-from ..atomic import write_bytes
-
-from ..backends import IslandPool, WorkerDied
-from ..optimize import minimize
-from ..problem import Problem
+from island_aoa.atomic import write_bytes
+from island_aoa.backends import IslandPool, WorkerDied
+from island_aoa.optimize import minimize
+from island_aoa.problem import Problem
 
 __all__ = [
     "COSTS",
-    "Cost",
+    "TARGETS",
     "BusySphere",
-    "register_cost",
+    "Cost",
     "calibrate",
+    "register_cost",
+    "render_markdown",
     "run_timing",
     "write_report",
-    "render_markdown",
-    "TARGETS",
 ]
 
 #: the targets the figures are checked against
@@ -108,20 +108,20 @@ class BusySphere:
         self.loops = int(loops)
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
-        f = (X ** 2).sum(axis=1)
+        f = (X**2).sum(axis=1)
         for _ in range(X.shape[0]):
             spin(self.loops)
         return f
 
 
 def _sphere_rows(X: np.ndarray) -> np.ndarray:
-    return (X ** 2).sum(axis=1)
+    return (X**2).sum(axis=1)
 
 
 def sphere_problem(dim: int = DIM) -> Problem:
     """F1 (sphere) from ``island_aoa.benchmarks`` where that module exists, else a local one."""
     if importlib.util.find_spec("island_aoa.benchmarks") is not None:
-        from .. import benchmarks
+        from island_aoa import benchmarks
 
         return benchmarks.get_benchmark("F1", dim=dim)
     return Problem(_sphere_rows, (np.full(dim, -100.0), np.full(dim, 100.0)), name="sphere", f_min=0.0)
@@ -129,7 +129,9 @@ def sphere_problem(dim: int = DIM) -> Problem:
 
 def busy_problem(seconds: float, loops_per_second: float, dim: int = DIM) -> Problem:
     loops = max(1, round(seconds * loops_per_second))
-    return Problem(BusySphere(loops), (np.full(dim, -100.0), np.full(dim, 100.0)), name=f"busy {seconds * 1e3:g} ms")
+    return Problem(
+        BusySphere(loops), (np.full(dim, -100.0), np.full(dim, 100.0)), name=f"busy {seconds * 1e3:g} ms"
+    )
 
 
 @dataclass(frozen=True)
@@ -159,14 +161,18 @@ def register_cost(cost: Cost) -> Cost:
 
 
 register_cost(Cost("sphere", lambda rate: sphere_problem(), maxiter=2000, quick_maxiter=100))
+
+
 def path_planning_problem(scene: str = "paper7") -> Problem:
     """The path-planning cost of a built-in scene (3 waypoints, 100 samples)."""
-    from ..pathplanning import SCENES, path_problem
+    from island_aoa.pathplanning import SCENES, path_problem
 
     return path_problem(SCENES[scene])
 
 
-register_cost(Cost("0.1 ms", lambda rate: busy_problem(1e-4, rate), maxiter=200, quick_maxiter=20, nominal=1e-4))
+register_cost(
+    Cost("0.1 ms", lambda rate: busy_problem(1e-4, rate), maxiter=200, quick_maxiter=20, nominal=1e-4)
+)
 register_cost(Cost("1 ms", lambda rate: busy_problem(1e-3, rate), maxiter=60, quick_maxiter=10, nominal=1e-3))
 register_cost(Cost("10 ms", lambda rate: busy_problem(1e-2, rate), maxiter=20, quick_maxiter=2, nominal=1e-2))
 register_cost(Cost("path (paper7)", lambda rate: path_planning_problem(), maxiter=500, quick_maxiter=20))
@@ -214,12 +220,23 @@ def _timed(fn: Callable[[], Any], repeats: int) -> tuple[Timing, Any]:
 
 
 def _same(a, b) -> bool:
-    return (np.array_equal(a.x, b.x) and a.fun == b.fun and a.nfev == b.nfev and a.nit == b.nit
-            and np.array_equal(a.history, b.history))
+    return (
+        np.array_equal(a.x, b.x)
+        and a.fun == b.fun
+        and a.nfev == b.nfev
+        and a.nit == b.nit
+        and np.array_equal(a.history, b.history)
+    )
 
 
-def time_costs(costs: Sequence[Cost], rate: float, pools: dict[int, IslandPool], repeats: int, quick: bool,
-               migration_interval: int = 10) -> list[dict]:
+def time_costs(
+    costs: Sequence[Cost],
+    rate: float,
+    pools: dict[int, IslandPool],
+    repeats: int,
+    quick: bool,
+    migration_interval: int = 10,
+) -> list[dict]:
     """Wall time of ``minimize`` for each cost and worker count; repeats interleave the worker counts.
 
     Interleaving (1, 2, 4, 1, 2, 4, ...) spreads any load from other
@@ -229,7 +246,9 @@ def time_costs(costs: Sequence[Cost], rate: float, pools: dict[int, IslandPool],
     for cost in costs:
         problem = cost.make(rate)
         maxiter = cost.quick_maxiter if quick else cost.maxiter
-        kw = dict(pop_size=POP_SIZE, islands=ISLANDS, maxiter=maxiter, migration_interval=migration_interval, seed=0)
+        kw = dict(
+            pop_size=POP_SIZE, islands=ISLANDS, maxiter=maxiter, migration_interval=migration_interval, seed=0
+        )
         times: dict[int, list[float]] = {w: [] for w in WORKERS}
         results = {}
         for _ in range(repeats):
@@ -238,10 +257,15 @@ def time_costs(costs: Sequence[Cost], rate: float, pools: dict[int, IslandPool],
                 start = time.perf_counter()
                 results[w] = minimize(problem, workers=backend, **kw)
                 times[w].append(time.perf_counter() - start)
-        row = {"name": cost.name, "nominal": cost.nominal, "per_eval": cost_per_evaluation(problem),
-               "maxiter": maxiter, "nfev": POP_SIZE * (maxiter + 1),
-               "identical": all(_same(results[1], results[w]) for w in WORKERS),
-               "workers": {w: Timing(times[w]).as_dict() for w in WORKERS}}
+        row = {
+            "name": cost.name,
+            "nominal": cost.nominal,
+            "per_eval": cost_per_evaluation(problem),
+            "maxiter": maxiter,
+            "nfev": POP_SIZE * (maxiter + 1),
+            "identical": all(_same(results[1], results[w]) for w in WORKERS),
+            "workers": {w: Timing(times[w]).as_dict() for w in WORKERS},
+        }
         base = row["workers"][1]["best"]
         for w in WORKERS:
             row["workers"][w]["speedup"] = base / row["workers"][w]["best"]
@@ -258,7 +282,7 @@ def time_overhead(pool: IslandPool, repeats: int, quick: bool) -> dict:
     processes, _ = _timed(lambda: minimize(problem, workers=pool, **kw), repeats)
     diffs = [p - s for p, s in zip(processes.times, serial.times)]
     # the bare protocol: an epoch of zero iterations, no immigrants
-    from ..methods import METHODS
+    from island_aoa.methods import METHODS
 
     seeds = np.random.SeedSequence(0).spawn(ISLANDS)
     pool.start(problem, METHODS["apaoa"].strategy, seeds, 4, maxiter, 1)
@@ -269,10 +293,16 @@ def time_overhead(pool: IslandPool, repeats: int, quick: bool) -> dict:
         "workers": pool.size,
         "serial": serial.as_dict(),
         "processes": processes.as_dict(),
-        "per_epoch": {"best": min(diffs) / maxiter, "spread": (max(diffs) - min(diffs)) / maxiter,
-                      "times": [d / maxiter for d in diffs]},
-        "round_trip": {"best": round_trip.best / n, "spread": round_trip.spread / n,
-                       "times": [t / n for t in round_trip.times]},
+        "per_epoch": {
+            "best": min(diffs) / maxiter,
+            "spread": (max(diffs) - min(diffs)) / maxiter,
+            "times": [d / maxiter for d in diffs],
+        },
+        "round_trip": {
+            "best": round_trip.best / n,
+            "spread": round_trip.spread / n,
+            "times": [t / n for t in round_trip.times],
+        },
     }
 
 
@@ -288,8 +318,9 @@ def time_ceiling(rate: float, repeats: int, seconds: float = 0.5) -> dict:
     """
     import multiprocess
 
-    ctx = multiprocess.get_context("forkserver" if "forkserver" in multiprocess.get_all_start_methods()
-                                   else "spawn")
+    ctx = multiprocess.get_context(
+        "forkserver" if "forkserver" in multiprocess.get_all_start_methods() else "spawn"
+    )
     loops = max(1, round(seconds * rate))
     serial, parallel = [], []
     for _ in range(repeats):
@@ -308,8 +339,12 @@ def time_ceiling(rate: float, repeats: int, seconds: float = 0.5) -> dict:
             if p.is_alive():
                 p.kill()
                 p.join(5)
-    return {"seconds": seconds, "serial": Timing(serial).as_dict(), "parallel": Timing(parallel).as_dict(),
-            "speedup": min(serial) / min(parallel)}
+    return {
+        "seconds": seconds,
+        "serial": Timing(serial).as_dict(),
+        "parallel": Timing(parallel).as_dict(),
+        "speedup": min(serial) / min(parallel),
+    }
 
 
 def time_startup(repeats: int, methods: Sequence[str] = ("forkserver", "spawn")) -> dict:
@@ -380,7 +415,7 @@ def time_faults(rate: float, repeats: int) -> dict:
             killed: list[float] = []
             victim = pool.pids[1]
 
-            def kill() -> None:
+            def kill(killed: list[float] = killed, victim: int = victim) -> None:
                 time.sleep(0.3)
                 killed.append(time.perf_counter())
                 os.kill(victim, signal.SIGKILL)
@@ -395,15 +430,17 @@ def time_faults(rate: float, repeats: int) -> dict:
                 thread.join()
         left.append(len(_settled_leftovers()))
     out = {"death_to_error": Timing(death).as_dict(), "processes_left_after_death": max(left)}
-    if threading.current_thread() is threading.main_thread() and \
-            signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+    if (
+        threading.current_thread() is threading.main_thread()
+        and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    ):
         stop, left = [], []
         kw["maxiter"] = 2000  # bounded even if the interrupt went astray
         for _ in range(repeats):
             with IslandPool(2) as pool:
                 sent: list[float] = []
 
-                def interrupt() -> None:
+                def interrupt(sent: list[float] = sent) -> None:
                     time.sleep(0.3)
                     sent.append(time.perf_counter())
                     os.kill(os.getpid(), signal.SIGINT)
@@ -461,8 +498,15 @@ def _archipelago_seconds(pg, udp, gen: int, rounds: int, seed: int = 0, construc
     initial populations, in this process), as ``minimize``'s time includes its initial evaluations."""
     start = time.perf_counter()
     algo = pg.algorithm(pg.sade(gen=gen, seed=seed))
-    archi = pg.archipelago(n=ISLANDS, t=pg.ring(), algo=algo, prob=pg.problem(udp),
-                           pop_size=POP_SIZE // ISLANDS, udi=pg.mp_island(), seed=seed)
+    archi = pg.archipelago(
+        n=ISLANDS,
+        t=pg.ring(),
+        algo=algo,
+        prob=pg.problem(udp),
+        pop_size=POP_SIZE // ISLANDS,
+        udi=pg.mp_island(),
+        seed=seed,
+    )
     if not construction:
         start = time.perf_counter()
     archi.evolve(rounds)
@@ -470,8 +514,15 @@ def _archipelago_seconds(pg, udp, gen: int, rounds: int, seed: int = 0, construc
     return time.perf_counter() - start
 
 
-def time_pygmo(costs: Sequence[Cost], rate: float, repeats: int, quick: bool, migration_interval: int = 10,
-               workers: Sequence[int] = WORKERS, overhead: bool = True) -> dict:
+def time_pygmo(
+    costs: Sequence[Cost],
+    rate: float,
+    repeats: int,
+    quick: bool,
+    migration_interval: int = 10,
+    workers: Sequence[int] = WORKERS,
+    overhead: bool = True,
+) -> dict:
     """The same budgets on 4 ``pygmo.mp_island`` islands (sade), for each mp_island pool size.
 
     Each pool is started and warmed up before it is timed.  ``overhead``:
@@ -486,15 +537,24 @@ def time_pygmo(costs: Sequence[Cost], rate: float, repeats: int, quick: bool, mi
             loops = 0 if cost.nominal is None else max(1, round(cost.nominal * rate))
             gen = min(migration_interval, maxiter)
             rounds = max(1, maxiter // gen)
-            row = {"name": cost.name, "generations": gen * rounds,
-                   "nfev": POP_SIZE * (gen * rounds + 1), "workers": {}}
+            row = {
+                "name": cost.name,
+                "generations": gen * rounds,
+                "nfev": POP_SIZE * (gen * rounds + 1),
+                "workers": {},
+            }
             for w in workers:
                 _pygmo_pool(pg, w)
                 row["workers"][w] = Timing(
-                    [_archipelago_seconds(pg, PygmoBusySphere(DIM, loops), gen, rounds) for _ in range(repeats)]
+                    [
+                        _archipelago_seconds(pg, PygmoBusySphere(DIM, loops), gen, rounds)
+                        for _ in range(repeats)
+                    ]
                 ).as_dict()
             for w in workers:
-                row["workers"][w]["speedup"] = row["workers"][min(workers)]["best"] / row["workers"][w]["best"]
+                row["workers"][w]["speedup"] = (
+                    row["workers"][min(workers)]["best"] / row["workers"][w]["best"]
+                )
             out["rows"].append(row)
         if overhead:
             pool = max((w for w in workers if w <= 2), default=min(workers))
@@ -520,7 +580,10 @@ def _pygmo_overhead(pg, repeats: int, quick: bool) -> dict:
 
     local, _ = _timed(in_process, repeats)
     diffs = [a - s for a, s in zip(archi, local.times)]
-    return {"rounds": rounds, "per_round": {"best": min(diffs) / rounds, "spread": (max(diffs) - min(diffs)) / rounds}}
+    return {
+        "rounds": rounds,
+        "per_round": {"best": min(diffs) / rounds, "spread": (max(diffs) - min(diffs)) / rounds},
+    }
 
 
 # ---- the whole run ------------------------------------------------------------------
@@ -561,8 +624,13 @@ def _load() -> list[float] | None:
         return None
 
 
-def run_timing(quick: bool = False, repeats: int | None = None, pygmo: bool | None = None,
-               costs: Sequence[str] | None = None, progress: Callable[[str], None] | None = None) -> dict:
+def run_timing(
+    quick: bool = False,
+    repeats: int | None = None,
+    pygmo: bool | None = None,
+    costs: Sequence[str] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict:
     """Measure everything in the module docstring; returns a plain dict (see :func:`write_report`).
 
     ``quick``: tiny budgets and one repeat (a test of the machinery, not a
@@ -573,7 +641,12 @@ def run_timing(quick: bool = False, repeats: int | None = None, pygmo: bool | No
     repeats = (1 if quick else 3) if repeats is None else repeats
     selected = [COSTS[name] for name in (costs or list(COSTS))]
     started = time.perf_counter()
-    result: dict[str, Any] = {"quick": quick, "repeats": repeats, "versions": versions(), "load_before": _load()}
+    result: dict[str, Any] = {
+        "quick": quick,
+        "repeats": repeats,
+        "versions": versions(),
+        "load_before": _load(),
+    }
     say("calibrating the busy loop")
     rate = calibrate()
     result["loops_per_second"] = rate
@@ -585,7 +658,9 @@ def run_timing(quick: bool = False, repeats: int | None = None, pygmo: bool | No
     result["ceiling"] = time_ceiling(rate, repeats, seconds=0.05 if quick else 0.5)
     use_pygmo = pygmo_available() if pygmo is None else pygmo
     if use_pygmo and not pygmo_available():
-        raise RuntimeError("the pygmo comparison was asked for, but pygmo cannot be imported (pip install pygmo)")
+        raise RuntimeError(
+            "the pygmo comparison was asked for, but pygmo cannot be imported (pip install pygmo)"
+        )
     result["costs"], pygmo_rows = [], []
     pools = {w: IslandPool(w) for w in WORKERS if w > 1}
     try:
@@ -610,8 +685,11 @@ def run_timing(quick: bool = False, repeats: int | None = None, pygmo: bool | No
         result["pygmo"] = time_pygmo([], rate, repeats, quick) | {"rows": pygmo_rows}
     else:
         result["pygmo"] = None
-        result["pygmo_note"] = ("pygmo is not installed here (`pip install pygmo`)" if not pygmo_available()
-                                else "pygmo was not run (disabled)")
+        result["pygmo_note"] = (
+            "pygmo is not installed here (`pip install pygmo`)"
+            if not pygmo_available()
+            else "pygmo was not run (disabled)"
+        )
     result["load_after"] = _load()
     result["seconds"] = time.perf_counter() - started
     return result
@@ -641,18 +719,40 @@ def check_targets(result: dict) -> list[tuple[str, str, str, bool]]:
     row = _row_for(result, "1 ms")
     if row is not None:
         s = row["workers"][2]["speedup"]
-        out.append(("speedup, 2 workers over 1, ~1 ms per evaluation", f"≥ {TARGETS['speedup_2_workers_1ms']}×",
-                    f"{s:.2f}×", s >= TARGETS["speedup_2_workers_1ms"]))
+        out.append(
+            (
+                "speedup, 2 workers over 1, ~1 ms per evaluation",
+                f"≥ {TARGETS['speedup_2_workers_1ms']}×",
+                f"{s:.2f}×",
+                s >= TARGETS["speedup_2_workers_1ms"],
+            )
+        )
     o = result["overhead"]["per_epoch"]["best"]
     rt = result["overhead"]["round_trip"]["best"]
-    out.append(("coordination overhead per epoch, 4 islands on 2 workers", f"≤ {_ms(TARGETS['overhead_per_epoch_s'])}",
-                f"{_ms(o)} (bare round trip {_ms(rt)})", o <= TARGETS["overhead_per_epoch_s"]))
+    out.append(
+        (
+            "coordination overhead per epoch, 4 islands on 2 workers",
+            f"≤ {_ms(TARGETS['overhead_per_epoch_s'])}",
+            f"{_ms(o)} (bare round trip {_ms(rt)})",
+            o <= TARGETS["overhead_per_epoch_s"],
+        )
+    )
     d = result["faults"]["death_to_error"]["best"]
     worst = max(result["faults"]["death_to_error"]["times"])
-    out.append(("worker death (SIGKILL) to error in the caller", f"< {TARGETS['death_to_error_s']:g} s",
-                f"{_ms(d)} (worst {_ms(worst)})", worst < TARGETS["death_to_error_s"]))
-    left = result["faults"]["processes_left_after_death"] + result["faults"].get("processes_left_after_interrupt", 0)
-    out.append(("processes left behind after a death / Ctrl-C", "0", str(left), left == TARGETS["processes_left"]))
+    out.append(
+        (
+            "worker death (SIGKILL) to error in the caller",
+            f"< {TARGETS['death_to_error_s']:g} s",
+            f"{_ms(d)} (worst {_ms(worst)})",
+            worst < TARGETS["death_to_error_s"],
+        )
+    )
+    left = result["faults"]["processes_left_after_death"] + result["faults"].get(
+        "processes_left_after_interrupt", 0
+    )
+    out.append(
+        ("processes left behind after a death / Ctrl-C", "0", str(left), left == TARGETS["processes_left"])
+    )
     return out
 
 
@@ -661,7 +761,7 @@ def render_markdown(result: dict, plot_name: str | None = None) -> str:
     lines = [
         "# Performance of the process backend",
         "",
-        "Measured by `python scripts/timing.py` (the logic is `island_aoa/experiments/timing.py`)"
+        "Measured by `python scripts/timing.py` (the logic is `benchmarks/timing.py`)"
         + (" in `--quick` mode: tiny budgets, one repeat; not a measurement." if result["quick"] else "."),
         "The design these figures belong to is in [processes.md](processes.md).",
         "",
@@ -672,9 +772,14 @@ def render_markdown(result: dict, plot_name: str | None = None) -> str:
         "the machine is shared, so every figure is the best of "
         f"{result['repeats']} runs, ± the spread (max − min) of those runs",
         f"- whole measurement: {result['seconds']:.0f} s"
-        + (f", run at niceness {v['niceness']} (a raised priority, so that other work on the shared machine "
-           "disturbs it less)" if (v.get("niceness") or 0) < 0 else
-           f", run at niceness {v['niceness']}" if v.get("niceness") else ""),
+        + (
+            f", run at niceness {v['niceness']} (a raised priority, so that other work on the shared machine "
+            "disturbs it less)"
+            if (v.get("niceness") or 0) < 0
+            else f", run at niceness {v['niceness']}"
+            if v.get("niceness")
+            else ""
+        ),
         "",
         f"- what the machine gave at the time: two plain processes doing {_ms(result['ceiling']['seconds'])} "
         f"of fixed CPU work each finished {result['ceiling']['speedup']:.2f}× faster than one process doing "
@@ -729,8 +834,10 @@ def render_markdown(result: dict, plot_name: str | None = None) -> str:
     for method, t in result["startup"].items():
         lines.append(f"| {method} | {_fmt_time(t)} (runs: {', '.join(_ms(x) for x in t['times'])}) |")
     if "forkserver" in result["startup"]:
-        lines.append(f"| forkserver, the first pool in a process (starts the fork server too) | "
-                     f"{_ms(result['startup']['forkserver']['first'])} |")
+        lines.append(
+            f"| forkserver, the first pool in a process (starts the fork server too) | "
+            f"{_ms(result['startup']['forkserver']['first'])} |"
+        )
     if "spawn" not in result["startup"]:
         lines.append("| spawn | not measured in `--quick` mode |")
     lines += [
@@ -745,8 +852,10 @@ def render_markdown(result: dict, plot_name: str | None = None) -> str:
         f"{result['faults']['processes_left_after_death']} |",
     ]
     if "interrupt_to_stop" in result["faults"]:
-        lines.append(f"| SIGINT (Ctrl-C) to the caller mid-run | {_fmt_time(result['faults']['interrupt_to_stop'])} | "
-                     f"{result['faults']['processes_left_after_interrupt']} |")
+        lines.append(
+            f"| SIGINT (Ctrl-C) to the caller mid-run | {_fmt_time(result['faults']['interrupt_to_stop'])} | "
+            f"{result['faults']['processes_left_after_interrupt']} |"
+        )
     lines += ["", "## Beside pygmo's mp_island", ""]
     if result.get("pygmo"):
         p = result["pygmo"]
@@ -781,7 +890,12 @@ def render_markdown(result: dict, plot_name: str | None = None) -> str:
     else:
         lines.append(result.get("pygmo_note", "pygmo was not run."))
     if plot_name:
-        lines += ["", "## Speedup against objective cost", "", f"![speedup against objective cost]({plot_name})"]
+        lines += [
+            "",
+            "## Speedup against objective cost",
+            "",
+            f"![speedup against objective cost]({plot_name})",
+        ]
     return "\n".join(lines) + "\n"
 
 
@@ -803,9 +917,13 @@ def plot_speedup(result: dict, path: Path) -> None:
         by_name = {r["name"]: r for r in result["pygmo"]["rows"]}
         shared = [r for r in rows if r["name"] in by_name]
         for w, style in ((2, "o--"), (4, "s--")):
-            ax.plot([r["per_eval"] for r in shared],
-                    [r["workers"][1]["best"] / by_name[r["name"]]["workers"][w]["best"] for r in shared],
-                    style, alpha=0.7, label=f"pygmo mp_island (sade), pool {w}")
+            ax.plot(
+                [r["per_eval"] for r in shared],
+                [r["workers"][1]["best"] / by_name[r["name"]]["workers"][w]["best"] for r in shared],
+                style,
+                alpha=0.7,
+                label=f"pygmo mp_island (sade), pool {w}",
+            )
     cores = result["versions"]["cpu_count"]
     ax.axhline(cores, color="k", lw=1, ls=":", label=f"ideal ({cores} cores)")
     ax.axhline(1, color="grey", lw=0.8)
@@ -836,9 +954,11 @@ def summary(result: dict) -> str:
     lines = [f"two plain processes: {result['ceiling']['speedup']:.2f}x over one (the machine's ceiling now)"]
     for r in result["costs"]:
         w = r["workers"]
-        lines.append(f"{r['name']:>8}: {_ms(r['per_eval'])}/eval, w=1 {_ms(w[1]['best'])}, "
-                     f"w=2 {_ms(w[2]['best'])} ({w[2]['speedup']:.2f}x), w=4 {_ms(w[4]['best'])} "
-                     f"({w[4]['speedup']:.2f}x)")
+        lines.append(
+            f"{r['name']:>8}: {_ms(r['per_eval'])}/eval, w=1 {_ms(w[1]['best'])}, "
+            f"w=2 {_ms(w[2]['best'])} ({w[2]['speedup']:.2f}x), w=4 {_ms(w[4]['best'])} "
+            f"({w[4]['speedup']:.2f}x)"
+        )
     for what, target, measured, met in check_targets(result):
         lines.append(f"{'ok ' if met else 'NO '} {what}: {measured} (target {target})")
     return "\n".join(lines)
