@@ -282,10 +282,11 @@ def time_overhead(pool: IslandPool, repeats: int, quick: bool) -> dict:
     processes, _ = _timed(lambda: minimize(problem, workers=pool, **kw), repeats)
     diffs = [p - s for p, s in zip(processes.times, serial.times)]
     # the bare protocol: an epoch of zero iterations, no immigrants
+    from island_aoa.backends import RunSpec
     from island_aoa.methods import METHODS
 
-    seeds = np.random.SeedSequence(0).spawn(ISLANDS)
-    pool.start(problem, METHODS["apaoa"].strategy, seeds, 4, maxiter, 1)
+    seeds = tuple(np.random.SeedSequence(0).spawn(ISLANDS))
+    pool.start(RunSpec(problem, METHODS["apaoa"].strategy, seeds, 4, maxiter, 1))
     n = 200 if quick else 2000
     round_trip, _ = _timed(lambda: [pool.advance(0, {}) for _ in range(n)], repeats)
     return {

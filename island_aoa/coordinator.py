@@ -12,7 +12,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from .backends.base import Backend
+from .backends.base import Backend, RunSpec
 from .island import IslandReport, Strategy
 from .migration import MigrationPolicy
 from .problem import Problem
@@ -56,6 +56,7 @@ def run_islands(
     policy: MigrationPolicy,
     seed: np.random.SeedSequence,
     callback: Callable[[OptimizeResult], object] | None = None,
+    initial: np.ndarray | None = None,
 ) -> OptimizeResult:
     """Run ``islands`` islands for ``maxiter`` iterations with migration every epoch.
 
@@ -65,7 +66,9 @@ def run_islands(
     """
     coordinator_seed, *island_seeds = seed.spawn(islands + 1)
     rng = np.random.default_rng(coordinator_seed)
-    reports = backend.start(problem, strategy, island_seeds, island_size, maxiter, policy.migrants)
+    reports = backend.start(
+        RunSpec(problem, strategy, tuple(island_seeds), island_size, maxiter, policy.migrants, initial)
+    )
     history: list[list[np.ndarray]] = [[] for _ in range(islands)]
     immigrants: dict = {}
     nit = 0

@@ -188,11 +188,20 @@ def init_stack(
     seeds: Sequence[np.random.SeedSequence],
     island_size: int,
     maxiter: int,
+    initial: np.ndarray | None = None,
 ) -> IslandStack:
-    """Draw and evaluate each island's initial population from its own stream."""
+    """Draw and evaluate each island's initial population from its own stream.
+
+    ``initial`` (``(I, island_size, d)``, optional) replaces the drawn members
+    of its finite rows; its NaN rows keep their draw.  The draw happens either
+    way, so an island's stream is the same with or without ``initial``.
+    """
     lower, upper = problem.bounds
     rngs = [np.random.default_rng(s) for s in seeds]
     population = np.stack([lower + rng.random((island_size, problem.dim)) * (upper - lower) for rng in rngs])
+    if initial is not None:
+        given = ~np.isnan(initial).any(axis=-1)
+        population[given] = initial[given]
     stack = IslandStack(
         ids=tuple(int(i) for i in ids),
         population=population,

@@ -74,6 +74,7 @@ def minimize(
     seed: Any = None,
     vectorized: bool = False,
     callback: Callable[[OptimizeResult], Any] | None = None,
+    init: Any = None,
 ) -> OptimizeResult:
     """Minimise ``fun`` over box ``bounds`` with (adaptive parallel) AOA.
 
@@ -125,6 +126,12 @@ def minimize(
         ``migration_interval`` iterations) with ``x``, ``fun``, ``nfev``,
         ``nit`` and ``history``; returning True (or raising StopIteration)
         stops the run.
+    init : array_like of shape (pop_size, d), optional
+        The initial population: island ``i`` starts from rows
+        ``i * n .. (i + 1) * n - 1`` (``n = pop_size / islands``), which are
+        evaluated instead of random members.  Every point must lie within the
+        bounds.  Each island still draws its random population, so the random
+        stream after initialisation does not depend on ``init``.
 
     Returns
     -------
@@ -174,6 +181,7 @@ def minimize(
     if not isinstance(args, tuple):
         args = (args,)
     problem = as_problem(fun, bounds, vectorized=vectorized, args=args)
+    initial = None if init is None else _initial_population(init, problem, islands, island_size)
     seed_seq = seed_sequence(seed)
     backend, owned = (DaskBackend(workers), True) if is_dask_target(workers) else _backend(workers, islands)
     try:
@@ -187,10 +195,35 @@ def minimize(
             policy=MigrationPolicy(migration_interval, migrants),
             seed=seed_seq,
             callback=callback,
+            initial=initial,
         )
     finally:
         if owned:
             backend.close()
+
+
+def _initial_population(init: Any, problem: Any, islands: int, island_size: int) -> np.ndarray:
+    """``init`` checked against the population's shape and the bounds, as ``(islands, n, d)``."""
+    shape = (islands * island_size, problem.dim)
+    try:
+        points = np.array(init, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(
+            f"init must be an array of numbers of shape {shape}; got {type(init).__name__}"
+        ) from exc
+    if points.shape != shape:
+        raise ValueError(f"init must have shape (pop_size, d) = {shape}; got shape {points.shape}")
+    lower, upper = problem.bounds
+    outside = ~(
+        np.isfinite(points).all(axis=1) & (points >= lower).all(axis=1) & (points <= upper).all(axis=1)
+    )
+    if outside.any():
+        row = int(np.flatnonzero(outside)[0])
+        raise ValueError(
+            f"init row {row} is not a finite point within the bounds "
+            f"({int(outside.sum())} of {shape[0]} rows are not): {points[row].tolist()}"
+        )
+    return points.reshape(islands, island_size, problem.dim)
 
 
 def _backend(workers: Any, islands: int) -> tuple[Backend, bool]:

@@ -23,12 +23,15 @@ def sphere_rows(X):
 class OneIslandAtATime(Backend):
     """A test backend: each island in its own stack, as one process per island would hold it."""
 
-    def start(self, problem, strategy, seeds, island_size, maxiter, migrants):
-        self.args = problem, strategy, migrants
+    def start(self, spec):
+        self.args = spec.problem, spec.strategy, spec.report_size
         self.stacks = [
-            init_stack(problem, strategy, [i], [s], island_size, maxiter) for i, s in enumerate(seeds)
+            init_stack(
+                spec.problem, spec.strategy, [i], [s], spec.island_size, spec.maxiter, spec.initial_of([i])
+            )
+            for i, s in enumerate(spec.seeds)
         ]
-        return [island_reports(s, np.empty((1, 0)), migrants)[0] for s in self.stacks]
+        return [island_reports(s, np.empty((1, 0)), spec.report_size)[0] for s in self.stacks]
 
     def advance(self, iterations, immigrants):
         problem, strategy, migrants = self.args
@@ -251,3 +254,31 @@ def test_objective_returning_wrong_shape_or_non_number():
 def test_public_api():
     for name in ("minimize", "Problem", "METHODS", "AOA", "AOAParams"):
         assert hasattr(island_aoa, name)
+
+
+def test_init_is_the_initial_population_island_by_island():
+    rng = np.random.default_rng(3)
+    init = rng.uniform(-5, 5, size=(40, 4))
+    init[17] = [0.25, -0.5, 0.0, 1.0]  # island 1 (rows 10..19) starts with the best point
+    res = minimize(sphere, BOUNDS, init=init, maxiter=1, seed=0, migration_interval=1)
+    assert res.fun <= sphere(init[17]) and res.nfev == 80
+    for backend in (1, OneIslandAtATime()):
+        same_result(
+            res, minimize(sphere, BOUNDS, init=init, maxiter=1, seed=0, migration_interval=1, workers=backend)
+        )
+    # the given members are evaluated: at iteration 0 the best is the best of init
+    first = minimize(sphere, BOUNDS, init=init, maxiter=1, seed=0, callback=lambda r: True)
+    assert first.history[0] <= sphere(init[17])
+
+
+@pytest.mark.parametrize(
+    ("init", "match"),
+    [
+        (np.zeros((39, 4)), "shape"),
+        (np.full((40, 4), 6.0), "row 0 .* within the bounds"),
+        (np.where(np.eye(40, 4, k=-5) > 0, np.nan, 0.0), "row 5"),
+    ],
+)
+def test_init_is_checked_before_the_run(init, match):
+    with pytest.raises(ValueError, match=match):
+        minimize(sphere, BOUNDS, init=init, seed=0)

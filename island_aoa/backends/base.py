@@ -8,30 +8,63 @@ them in synchronous epochs, and returns per island only what migration needs
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..island import IslandReport, Migrants, Strategy
 from ..problem import Problem
 
-__all__ = ["Backend"]
+__all__ = ["Backend", "RunSpec"]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything a backend needs to host the islands of one run.
+
+    Attributes
+    ----------
+    problem, strategy
+        What is minimised, and the step that every island takes.
+    seeds : tuple of SeedSequence
+        One per island: island ``i`` draws every random number from ``seeds[i]``.
+    island_size : int
+        Members per island.
+    maxiter : int
+        The run's iteration budget, which the strategies' schedules (MOA, MOP) need.
+    report_size : int
+        How many of its best members each island reports after an epoch (the
+        number of migrants a local exchange moves).
+    initial : ndarray of shape (islands, island_size, d), optional
+        Members to start from: a row of finite numbers replaces that member's
+        random draw; a row of NaN keeps it.  Every island draws its random
+        population either way, so its stream does not depend on ``initial``.
+    """
+
+    problem: Problem
+    strategy: Strategy
+    seeds: tuple[np.random.SeedSequence, ...]
+    island_size: int
+    maxiter: int
+    report_size: int = 1
+    initial: np.ndarray | None = None
+
+    @property
+    def islands(self) -> int:
+        """Number of islands."""
+        return len(self.seeds)
+
+    def initial_of(self, ids: tuple[int, ...] | list[int] | range) -> np.ndarray | None:
+        """The ``initial`` rows of islands ``ids`` (``None`` when the run has none)."""
+        return None if self.initial is None else self.initial[list(ids)]
 
 
 class Backend(ABC):
     """Hosts islands and advances them; a context manager that always cleans up."""
 
     @abstractmethod
-    def start(
-        self,
-        problem: Problem,
-        strategy: Strategy,
-        seeds: Sequence[np.random.SeedSequence],
-        island_size: int,
-        maxiter: int,
-        migrants: int,
-    ) -> list[IslandReport]:
-        """Create island ``i`` from ``seeds[i]`` and evaluate its initial population.
+    def start(self, spec: RunSpec) -> list[IslandReport]:
+        """Create island ``i`` from ``spec.seeds[i]`` and evaluate its initial population.
 
         Returns the islands' reports (with an empty history), in island order.
         """

@@ -43,7 +43,7 @@ import numpy as np
 
 from ..island import IslandReport, IslandStack, Migrants, Strategy, advance_stack, init_stack, island_reports
 from ..problem import Problem
-from .base import Backend
+from .base import Backend, RunSpec
 
 __all__ = [
     "DEFAULT_CHECKPOINT_SECONDS",
@@ -153,9 +153,10 @@ def init_island(
     island_size: int,
     maxiter: int,
     migrants: int,
+    initial: np.ndarray | None = None,
 ) -> tuple[IslandStack, IslandReport]:
     """Create island ``island`` from its seed and evaluate its initial population."""
-    state = init_stack(problem, strategy, [island], [seed], island_size, maxiter)
+    state = init_stack(problem, strategy, [island], [seed], island_size, maxiter, initial)
     return state, island_reports(state, np.empty((1, 0)), migrants)[0]
 
 
@@ -285,15 +286,8 @@ class DaskBackend(Backend):
 
     # -- Backend interface -------------------------------------------------------------
 
-    def start(
-        self,
-        problem: Problem,
-        strategy: Strategy,
-        seeds: Sequence[np.random.SeedSequence],
-        island_size: int,
-        maxiter: int,
-        migrants: int,
-    ) -> list[IslandReport]:
+    def start(self, spec: RunSpec) -> list[IslandReport]:
+        problem, strategy, seeds, migrants = spec.problem, spec.strategy, spec.seeds, spec.report_size
         self._release()
         self._prefix = f"island-aoa-{uuid.uuid4().hex}"
         self._epoch = 0
@@ -310,7 +304,8 @@ class DaskBackend(Backend):
             *_each(n, *self._setup),
             range(n),
             seeds,
-            *_each(n, island_size, maxiter, migrants),
+            *_each(n, spec.island_size, spec.maxiter, migrants),
+            [spec.initial_of([i]) for i in range(n)],
             key=self._keys("init", n),
             retries=self.retries,
         )

@@ -66,7 +66,7 @@ from ..island import (
     island_reports,
 )
 from ..problem import Problem
-from .base import Backend
+from .base import Backend, RunSpec
 
 __all__ = [
     "DEFAULT_START_METHOD",
@@ -248,11 +248,11 @@ def _worker_main(conn: Any, index: int) -> None:
         try:
             if kind == "start":
                 run = None
-                _, payload, ids, seeds, island_size, maxiter, migrants = request
+                _, payload, ids, seeds, island_size, maxiter, migrants, initial = request
                 stage = "load"
                 problem, strategy = dill.loads(payload)
                 stage = "start"
-                stack = init_stack(problem, strategy, ids, seeds, island_size, maxiter)
+                stack = init_stack(problem, strategy, ids, seeds, island_size, maxiter, initial)
                 run = _Run(problem, strategy, stack, migrants)
                 reports = island_reports(stack, np.empty((len(ids), 0)), migrants)
             elif kind == "advance":
@@ -692,26 +692,28 @@ class IslandPool(Backend):
 
     # -- the Backend interface ---------------------------------------------------
 
-    def start(
-        self,
-        problem: Problem,
-        strategy: Strategy,
-        seeds: Sequence[np.random.SeedSequence],
-        island_size: int,
-        maxiter: int,
-        migrants: int,
-    ) -> list[IslandReport]:
+    def start(self, spec: RunSpec) -> list[IslandReport]:
         self._check_open()
-        payload = pickle_run(problem, strategy)  # before any process exists or is told anything
+        payload = pickle_run(spec.problem, spec.strategy)  # before any process exists or is told anything
         self._ensure_workers()
-        self._search = (problem, strategy)
+        self._search = (spec.problem, spec.strategy)
         self._active = []
-        blocks = split_islands(len(seeds), min(self.size, len(seeds)))
+        blocks = split_islands(spec.islands, min(self.size, spec.islands))
         requests = {}
         for w, block in zip(self._workers, blocks):
             w.ids = tuple(block)
             self._active.append(w)
-            requests[w] = ("start", payload, w.ids, [seeds[i] for i in block], island_size, maxiter, migrants)
+            seeds = [spec.seeds[i] for i in block]
+            requests[w] = (
+                "start",
+                payload,
+                w.ids,
+                seeds,
+                spec.island_size,
+                spec.maxiter,
+                spec.report_size,
+                spec.initial_of(w.ids),
+            )
         return self._exchange(requests)
 
     def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:

@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
-from ..island import IslandReport, IslandStack, Migrants, Strategy, advance_stack, init_stack, island_reports
-from ..problem import Problem
-from .base import Backend
+from ..island import IslandReport, IslandStack, Migrants, advance_stack, init_stack, island_reports
+from .base import Backend, RunSpec
 
 __all__ = ["SerialBackend"]
 
@@ -23,18 +20,13 @@ class SerialBackend(Backend):
     def __init__(self) -> None:
         self.stack: IslandStack | None = None
 
-    def start(
-        self,
-        problem: Problem,
-        strategy: Strategy,
-        seeds: Sequence[np.random.SeedSequence],
-        island_size: int,
-        maxiter: int,
-        migrants: int,
-    ) -> list[IslandReport]:
-        self.problem, self.strategy, self.migrants = problem, strategy, migrants
-        self.stack = init_stack(problem, strategy, range(len(seeds)), seeds, island_size, maxiter)
-        return island_reports(self.stack, np.empty((len(seeds), 0)), migrants)
+    def start(self, spec: RunSpec) -> list[IslandReport]:
+        self.problem, self.strategy, self.migrants = spec.problem, spec.strategy, spec.report_size
+        ids = range(spec.islands)
+        self.stack = init_stack(
+            spec.problem, spec.strategy, ids, spec.seeds, spec.island_size, spec.maxiter, spec.initial
+        )
+        return island_reports(self.stack, np.empty((spec.islands, 0)), spec.report_size)
 
     def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
         if self.stack is None:
