@@ -16,6 +16,7 @@ from .benchmarks import BENCHMARKS, get_benchmark
 from .island import AOA, Strategy
 from .methods import METHODS, Method
 from .optimize import DEFAULT_MIGRATION_INTERVAL, minimize
+from .optimizer import CheckpointError, IslandOptimizer
 from .problem import Problem
 
 __all__ = [
@@ -24,6 +25,8 @@ __all__ = [
     "DEFAULT_MIGRATION_INTERVAL",
     "METHODS",
     "AOAParams",
+    "CheckpointError",
+    "IslandOptimizer",
     "IslandPool",
     "Method",
     "Problem",

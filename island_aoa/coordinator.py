@@ -1,27 +1,54 @@
-"""Drive synchronous epochs of islands over a backend, and migrate between them.
+"""Drive synchronous epochs of islands over a backend, migrate, and decide when to stop.
 
-The coordinator is plain code: it sees islands only through the backend
-interface and their :class:`~island_aoa.island.IslandReport`, so the same
-loop runs islands in this process, in OS processes or on a cluster.
+The coordinator is plain code: it sees islands only through their
+:class:`~island_aoa.island.IslandReport`, so the same loop runs islands in
+this process, in OS processes or on a cluster.  Every stopping rule is
+decided from the reports alone, one iteration at a time when a rule needs
+it, so the iteration at which a run stops, and its result, do not depend on
+where the islands ran.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.optimize import OptimizeResult
 
-from .backends.base import Backend, RunSpec
-from .island import IslandReport, Strategy
+from .backends.base import Backend
+from .island import IslandReport, Migrants
 from .migration import MigrationPolicy
-from .problem import Problem
 
-__all__ = ["epoch_lengths", "run_islands"]
+if TYPE_CHECKING:
+    from scipy.optimize import OptimizeResult
 
-MESSAGE_MAXITER = "Maximum number of iterations has been reached."
-MESSAGE_CALLBACK = "The callback requested a stop."
-MESSAGE_NO_FINITE = "No finite objective value was found."
+__all__ = ["MESSAGES", "STATUS", "Coordinator", "StoppingRules", "epoch_lengths"]
+
+#: ``result.status`` codes; ``success`` is True for 0, 4 and 5 only
+STATUS = {
+    "tol": 0,
+    "maxiter": 1,
+    "maxfev": 2,
+    "maxtime": 3,
+    "f_target": 4,
+    "callback": 5,
+    "no_finite": 6,
+}
+MESSAGES = {
+    0: "The population's spread of objective values is within atol + tol * |mean| (converged).",
+    1: "Maximum number of iterations has been reached.",
+    2: "Maximum number of function evaluations has been reached.",
+    3: "The time limit (maxtime) has been reached.",
+    4: "The best value has reached f_target.",
+    5: "The callback requested a stop.",
+    6: "No finite objective value was found.",
+}
+SUCCESS = frozenset({0, 4, 5})
+
+# kept for code that imported the old names
+MESSAGE_MAXITER, MESSAGE_CALLBACK, MESSAGE_NO_FINITE = MESSAGES[1], MESSAGES[5], MESSAGES[6]
 
 
 def epoch_lengths(maxiter: int, interval: int) -> list[int]:
@@ -30,67 +57,208 @@ def epoch_lengths(maxiter: int, interval: int) -> list[int]:
     return [interval] * full + ([rest] if rest else [])
 
 
-def _result(reports: list[IslandReport], history: list[np.ndarray], nit: int) -> OptimizeResult:
-    home = int(np.argmin([r.best_f[0] for r in reports]))
-    best = reports[home]
-    hist = (
-        np.minimum.reduce([np.concatenate(h) if h else np.empty(0) for h in history]) if nit else np.empty(0)
-    )
-    return OptimizeResult(
-        x=best.best_x[0].copy(),
-        fun=float(best.best_f[0]),
-        nfev=int(sum(r.nfev for r in reports)),
-        nit=nit,
-        history=hist,
-    )
+@dataclass(frozen=True)
+class StoppingRules:
+    """When a run stops (checked after every iteration, from the islands' reports).
 
-
-def run_islands(
-    problem: Problem,
-    strategy: Strategy,
-    backend: Backend,
-    *,
-    islands: int,
-    island_size: int,
-    maxiter: int,
-    policy: MigrationPolicy,
-    seed: np.random.SeedSequence,
-    callback: Callable[[OptimizeResult], object] | None = None,
-    initial: np.ndarray | None = None,
-) -> OptimizeResult:
-    """Run ``islands`` islands for ``maxiter`` iterations with migration every epoch.
-
-    ``seed`` is split into one stream for the coordinator (migration draws)
-    and one per island, so the result depends only on the seed and the
-    settings, never on where the islands ran.
+    Attributes
+    ----------
+    maxiter : int
+        Iterations at most; also the length of the strategies' schedules.
+    maxfev : int, optional
+        Evaluations at most, the initial population included.  Every
+        iteration evaluates the whole population, so the run stops after the
+        last whole iteration that fits: ``nfev <= maxfev`` always.
+    maxtime : float, optional
+        Seconds; checked after every iteration, so a run overruns it by at
+        most one iteration (plus the initial population).
+    f_target : float, optional
+        Stop once the best value is at or below it.
+    tol, atol : float, optional
+        scipy's population-spread test over every member of every island:
+        ``std(f) <= atol + tol * |mean(f)|`` (an absent one counts as 0).
     """
-    coordinator_seed, *island_seeds = seed.spawn(islands + 1)
-    rng = np.random.default_rng(coordinator_seed)
-    reports = backend.start(
-        RunSpec(problem, strategy, tuple(island_seeds), island_size, maxiter, policy.migrants, initial)
-    )
-    history: list[list[np.ndarray]] = [[] for _ in range(islands)]
-    immigrants: dict = {}
-    nit = 0
-    stopped = False
-    for length in epoch_lengths(maxiter, policy.interval):
-        reports = backend.advance(length, immigrants)
-        nit += length
-        for r in reports:
-            history[r.island].append(r.history)
-        if callback is not None:
+
+    maxiter: int
+    maxfev: int | None = None
+    maxtime: float | None = None
+    f_target: float | None = None
+    tol: float | None = None
+    atol: float | None = None
+
+    @property
+    def spread(self) -> bool:
+        """Whether the population-spread test is on (it needs every member's value)."""
+        return self.tol is not None or self.atol is not None
+
+    @property
+    def per_iteration(self) -> bool:
+        """Whether a rule must be checked after every iteration, not only at epoch ends."""
+        return self.spread or self.f_target is not None or self.maxtime is not None
+
+    def cap(self, pop_size: int) -> tuple[int, int]:
+        """The last iteration the run may reach, and the status if it gets there."""
+        if self.maxfev is not None:
+            by_fev = self.maxfev // pop_size - 1
+            if by_fev < self.maxiter:
+                return by_fev, STATUS["maxfev"]
+        return self.maxiter, STATUS["maxiter"]
+
+
+class Coordinator:
+    """The run's own state: iteration count, history, migration draws and the stopping decision.
+
+    The caller feeds it the islands' reports (:meth:`begin` after the initial
+    population, :meth:`observe` after every step) and sends the immigrants it
+    returns to the islands before their next step.
+
+    Parameters
+    ----------
+    pop_size : int
+        Members over all islands (evaluations per iteration).
+    policy : MigrationPolicy
+        When and what migrates.
+    rules : StoppingRules
+        When to stop.
+    rng : numpy.random.Generator
+        The coordinator's own stream (migration draws only).
+    callback : callable, optional
+        ``callback(intermediate_result)``; True or StopIteration stops the run.
+    callback_every : {"epoch", "iteration"}
+        When the callback runs: after every epoch (and at the last
+        iteration), or after every iteration.
+    fine : bool
+        Step one iteration at a time (a rule or the callback needs it).
+    """
+
+    def __init__(
+        self,
+        *,
+        pop_size: int,
+        policy: MigrationPolicy,
+        rules: StoppingRules,
+        rng: np.random.Generator,
+        callback: Callable[[Any], object] | None = None,
+        callback_every: str = "epoch",
+        fine: bool = False,
+    ) -> None:
+        self.pop_size = pop_size
+        self.policy = policy
+        self.rules = rules
+        self.rng = rng
+        self.callback = callback
+        self.callback_every = callback_every
+        self.fine = fine or rules.per_iteration or callback_every == "iteration"
+        self.cap, self.cap_status = rules.cap(pop_size)
+        self.nit = 0
+        self.history: list[np.ndarray] = []
+        self.reports: list[IslandReport] = []
+        self.status: int | None = None
+        self.started = time.monotonic()
+
+    @property
+    def done(self) -> bool:
+        return self.status is not None
+
+    def begin(self, reports: list[IslandReport], *, resumed: bool = False) -> None:
+        """Take the reports of the initial (or resumed) population; start the clock."""
+        self.reports = reports
+        self.started = time.monotonic()
+        self._check_nfev()
+        if self.status is None and self.nit >= self.cap:
+            self.status = self.cap_status
+
+    def next_length(self) -> int:
+        """How many iterations the islands should run next."""
+        if self.fine:
+            return 1
+        interval = self.policy.interval
+        return min(interval - self.nit % interval, self.cap - self.nit)
+
+    def observe(self, reports: list[IslandReport]) -> dict[int, list[Migrants]]:
+        """Take the reports after a step; decide whether to stop; return the immigrants to send."""
+        length = len(reports[0].history)
+        self.reports = reports
+        if length:
+            self.history.append(np.minimum.reduce([r.history for r in reports]))
+        self.nit += length
+        self._check_nfev()
+        stopped_by_callback = False
+        if self.callback is not None and (
+            self.callback_every == "iteration" or self.nit % self.policy.interval == 0 or self.nit >= self.cap
+        ):
             try:
-                stopped = bool(callback(_result(reports, history, nit)))
+                stopped_by_callback = bool(self.callback(self.intermediate()))
             except StopIteration:
-                stopped = True
-            if stopped:
-                break
-        immigrants = policy.plan(nit, reports, rng) if nit < maxiter else {}
-    result = _result(reports, history, nit)
-    finite = result.fun < np.inf  # +inf means every value was NaN or +inf
-    result.success = bool(finite)
-    if not finite:
-        result.message = MESSAGE_NO_FINITE
-    else:
-        result.message = MESSAGE_CALLBACK if stopped else MESSAGE_MAXITER
-    return result
+                stopped_by_callback = True
+        self.status = self._decide(stopped_by_callback)
+        if self.status is not None or not self.policy.due(self.nit):
+            return {}
+        return self.policy.plan(self.nit, reports, self.rng)
+
+    def _decide(self, stopped_by_callback: bool) -> int | None:
+        rules, reports = self.rules, self.reports
+        best = min(float(r.best_f[0]) for r in reports)
+        if rules.f_target is not None and best <= rules.f_target:
+            return STATUS["f_target"]
+        if rules.spread:
+            f = np.concatenate([r.best_f for r in reports])
+            with np.errstate(invalid="ignore", over="ignore"):
+                spread, level = np.std(f), abs(np.mean(f))
+            if spread <= (rules.atol or 0.0) + (rules.tol or 0.0) * level:
+                return STATUS["tol"]
+        if stopped_by_callback:
+            return STATUS["callback"]
+        if self.nit >= self.cap:
+            return self.cap_status
+        if rules.maxtime is not None and time.monotonic() - self.started >= rules.maxtime:
+            return STATUS["maxtime"]
+        return None
+
+    def _check_nfev(self) -> None:
+        nfev = sum(r.nfev for r in self.reports)
+        if nfev != self.pop_size * (self.nit + 1):
+            # every strategy of the package evaluates its whole population once per iteration;
+            # maxfev and checkpoints rely on it
+            raise RuntimeError(
+                f"the islands report {nfev} evaluations after {self.nit} iterations; the coordinator "
+                f"expects pop_size * (nit + 1) = {self.pop_size * (self.nit + 1)} (a strategy must ask "
+                f"one candidate per member per iteration)"
+            )
+        if self.rules.maxfev is not None and nfev > self.rules.maxfev:  # cannot happen: cap() prevents it
+            raise RuntimeError(f"nfev={nfev} exceeds maxfev={self.rules.maxfev}")
+
+    def intermediate(self) -> OptimizeResult:
+        """The run so far: ``x``, ``fun``, ``nfev``, ``nit``, ``history``."""
+        from scipy.optimize import OptimizeResult  # scipy.optimize costs ~0.7 s to import
+
+        reports = self.reports
+        home = int(np.argmin([r.best_f[0] for r in reports]))
+        best = reports[home]
+        return OptimizeResult(
+            x=best.best_x[0].copy(),
+            fun=float(best.best_f[0]),
+            nfev=int(sum(r.nfev for r in reports)),
+            nit=self.nit,
+            history=np.concatenate(self.history) if self.history else np.empty(0),
+        )
+
+    def result(self) -> OptimizeResult:
+        """The result as of now, with ``success``, ``status`` and ``message``."""
+        result = self.intermediate()
+        status = self.status if self.status is not None else self.cap_status
+        if not result.fun < np.inf:  # +inf means every value was NaN or +inf
+            status = STATUS["no_finite"]
+        result.status = status
+        result.success = status in SUCCESS
+        result.message = MESSAGES[status]
+        return result
+
+
+def run_islands(coordinator: Coordinator, backend: Backend, spec: Any) -> OptimizeResult:
+    """Run ``spec`` on ``backend`` under ``coordinator`` to the end (no checkpoints)."""
+    coordinator.begin(backend.start(spec))
+    immigrants: dict[int, list[Migrants]] = {}
+    while not coordinator.done:
+        immigrants = coordinator.observe(backend.advance(coordinator.next_length(), immigrants))
+    return coordinator.result()

@@ -55,7 +55,11 @@ class MigrationPolicy:
             return immigrants
         source, target = rng.choice(len(reports), size=2, replace=False)
         src = reports[int(source)]
-        immigrants.setdefault(reports[int(target)].island, []).append(Migrants(src.best_x, src.best_f))
+        # a report may hold more than the migrants (all members, for the population-spread test)
+        k = self.migrants
+        immigrants.setdefault(reports[int(target)].island, []).append(
+            Migrants(src.best_x[:k], src.best_f[:k])
+        )
         if t % (2 * self.interval) == 0:
             home = int(np.argmin([r.best_f[0] for r in reports]))
             best = Migrants(reports[home].best_x[:1], reports[home].best_f[:1])

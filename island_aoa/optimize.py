@@ -2,65 +2,22 @@
 
 from __future__ import annotations
 
-import numbers
+import os
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-from scipy.optimize import OptimizeResult
-
-from .backends import Backend, IslandPool, SerialBackend
-from .backends.dask_backend import DaskBackend, is_dask_target
-from .backends.processes import resolve_workers
-from .coordinator import run_islands
 from .island import Strategy
-from .methods import METHODS
-from .migration import MigrationPolicy
-from .problem import as_problem
+from .problem import Problem
+from .optimizer import DEFAULT_MIGRATION_INTERVAL, IslandOptimizer, resolve_method, seed_sequence
 
-__all__ = ["DEFAULT_MIGRATION_INTERVAL", "minimize"]
+if TYPE_CHECKING:
+    from scipy.optimize import OptimizeResult
 
-#: T, the local-exchange period; chosen by the study in docs/algorithm.md
-DEFAULT_MIGRATION_INTERVAL = 5
-
-
-def _check_int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer >= {minimum}; got {value!r} ({type(value).__name__})")
-    if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}; got {value!r}")
-    return int(value)
-
-
-def seed_sequence(seed: Any) -> np.random.SeedSequence:
-    """``seed`` as a SeedSequence: None (fresh entropy), an int, a SeedSequence or a Generator."""
-    if seed is None or (isinstance(seed, numbers.Integral) and not isinstance(seed, bool)):
-        if seed is not None and seed < 0:
-            raise ValueError(
-                f"seed must be a non-negative integer, a SeedSequence, a Generator or None; got {seed!r}"
-            )
-        return np.random.SeedSequence(seed)
-    if isinstance(seed, np.random.SeedSequence):
-        return seed
-    if isinstance(seed, np.random.Generator):
-        return np.random.SeedSequence(seed.integers(0, 2**63, size=4).tolist())
-    raise TypeError(
-        f"seed must be a non-negative integer, a numpy SeedSequence, a Generator or None; got {type(seed).__name__}"
-    )
-
-
-def resolve_method(method: str | Strategy) -> tuple[Strategy, int]:
-    """The step and the default island count of ``method`` (a name or a Strategy)."""
-    if isinstance(method, Strategy):
-        return method, 1
-    if not isinstance(method, str) or method.lower() not in METHODS:
-        raise ValueError(f"unknown method {method!r}; known methods: {', '.join(sorted(METHODS))}")
-    spec = METHODS[method.lower()]
-    return spec.strategy, spec.islands
+__all__ = ["DEFAULT_MIGRATION_INTERVAL", "minimize", "resolve_method", "seed_sequence"]
 
 
 def minimize(
-    fun: Callable[..., Any],
+    fun: Callable[..., Any] | Problem,
     bounds: Any = None,
     *,
     args: tuple = (),
@@ -72,9 +29,18 @@ def minimize(
     migrants: int = 1,
     workers: Any = 1,
     seed: Any = None,
-    vectorized: bool = False,
+    vectorized: bool | str = False,
     callback: Callable[[OptimizeResult], Any] | None = None,
+    callback_every: str = "epoch",
     init: Any = None,
+    x0: Any = None,
+    maxfev: int | None = None,
+    maxtime: float | None = None,
+    f_target: float | None = None,
+    tol: float | None = None,
+    atol: float | None = None,
+    progress: bool = False,
+    checkpoint: str | os.PathLike | None = None,
 ) -> OptimizeResult:
     """Minimise ``fun`` over box ``bounds`` with (adaptive parallel) AOA.
 
@@ -159,82 +125,29 @@ def minimize(
     >>> res.nfev, res.nit, res.fun < 1e-3
     (8040, 200, True)
     """
-    strategy, default_islands = resolve_method(method)
-    islands = default_islands if islands is None else _check_int("islands", islands, 1)
-    pop_size = _check_int("pop_size", pop_size, 2)
-    maxiter = _check_int("maxiter", maxiter, 1)
-    migration_interval = _check_int("migration_interval", migration_interval, 1)
-    migrants = _check_int("migrants", migrants, 1)
-    if pop_size < 2 * islands or pop_size % islands:
-        lo = max(2, pop_size // islands) * islands
-        raise ValueError(
-            f"pop_size must be a multiple of islands with at least 2 individuals per island; "
-            f"got pop_size={pop_size} for islands={islands} (try pop_size={lo} or {lo + islands})"
-        )
-    island_size = pop_size // islands
-    if islands > 1 and migrants >= island_size:
-        raise ValueError(
-            f"migrants must be smaller than the island size ({island_size} = pop_size / islands); got {migrants}"
-        )
-    if callback is not None and not callable(callback):
-        raise TypeError(f"callback must be callable or None; got {type(callback).__name__}")
-    if not isinstance(args, tuple):
-        args = (args,)
-    problem = as_problem(fun, bounds, vectorized=vectorized, args=args)
-    initial = None if init is None else _initial_population(init, problem, islands, island_size)
-    seed_seq = seed_sequence(seed)
-    backend, owned = (DaskBackend(workers), True) if is_dask_target(workers) else _backend(workers, islands)
-    try:
-        return run_islands(
-            problem,
-            strategy,
-            backend,
-            islands=islands,
-            island_size=island_size,
-            maxiter=maxiter,
-            policy=MigrationPolicy(migration_interval, migrants),
-            seed=seed_seq,
-            callback=callback,
-            initial=initial,
-        )
-    finally:
-        if owned:
-            backend.close()
-
-
-def _initial_population(init: Any, problem: Any, islands: int, island_size: int) -> np.ndarray:
-    """``init`` checked against the population's shape and the bounds, as ``(islands, n, d)``."""
-    shape = (islands * island_size, problem.dim)
-    try:
-        points = np.array(init, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(
-            f"init must be an array of numbers of shape {shape}; got {type(init).__name__}"
-        ) from exc
-    if points.shape != shape:
-        raise ValueError(f"init must have shape (pop_size, d) = {shape}; got shape {points.shape}")
-    lower, upper = problem.bounds
-    outside = ~(
-        np.isfinite(points).all(axis=1) & (points >= lower).all(axis=1) & (points <= upper).all(axis=1)
-    )
-    if outside.any():
-        row = int(np.flatnonzero(outside)[0])
-        raise ValueError(
-            f"init row {row} is not a finite point within the bounds "
-            f"({int(outside.sum())} of {shape[0]} rows are not): {points[row].tolist()}"
-        )
-    return points.reshape(islands, island_size, problem.dim)
-
-
-def _backend(workers: Any, islands: int) -> tuple[Backend, bool]:
-    """The backend for ``workers`` and whether ``minimize`` owns (and closes) it.
-
-    A Backend (an :class:`~island_aoa.IslandPool` among them) is used as
-    given and left open; an integer asks for a backend owned by this run.
-    """
-    if isinstance(workers, Backend):
-        return workers, False
-    n = resolve_workers(workers, islands)
-    if n == 1:
-        return SerialBackend(), True
-    return IslandPool(n), True
+    with IslandOptimizer(
+        fun,
+        bounds,
+        args=args,
+        method=method,
+        islands=islands,
+        pop_size=pop_size,
+        maxiter=maxiter,
+        migration_interval=migration_interval,
+        migrants=migrants,
+        workers=workers,
+        seed=seed,
+        vectorized=vectorized,
+        callback=callback,
+        callback_every=callback_every,
+        init=init,
+        x0=x0,
+        maxfev=maxfev,
+        maxtime=maxtime,
+        f_target=f_target,
+        tol=tol,
+        atol=atol,
+        progress=progress,
+        checkpoint=checkpoint,
+    ) as optimizer:
+        return optimizer.run()

@@ -6,13 +6,14 @@ function of a 1-D array is adapted once, at the edge, by :func:`as_problem`.
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-__all__ = ["Problem", "as_problem", "check_bounds", "check_lower_upper"]
+__all__ = ["LAYOUTS", "Problem", "as_problem", "check_bounds", "check_lower_upper", "real_values"]
 
 
 def check_bounds(bounds: Any, name: str = "bounds") -> tuple[np.ndarray, np.ndarray]:
@@ -126,62 +127,135 @@ class Problem:
         """
         X = np.asarray(X, dtype=float)
         if self.noisy:
-            return self.function(X, self._default_rng if rng is None else rng)
-        return self.function(X)
+            value = self.function(X, self._default_rng if rng is None else rng)
+        else:
+            value = self.function(X)
+        if isinstance(value, np.ndarray) and value.dtype.kind in "fiub":
+            return value
+        return real_values(value, f"the objective {self.name!r}")
+
+
+#: the layouts of a vectorised objective: scipy's ``(d, S)`` (one point per
+#: column, ``vectorized=True``) and ``(n, d)`` (one point per row, ``vectorized="rows"``)
+LAYOUTS = {True: "columns", "columns": "columns", "rows": "rows"}
+
+
+def real_values(value: Any, what: str) -> np.ndarray:
+    """``value`` as a float array of shape ``(n,)``, or a TypeError naming ``what``.
+
+    Only real numbers pass: None, strings, complex numbers and other objects
+    are refused (numpy would turn None into NaN and drop an imaginary part).
+    """
+    out = np.asarray(value) if not isinstance(value, str | bytes) else None
+    if out is None or out.dtype.kind not in "fiub":
+        if isinstance(value, np.ndarray) or out is None or out.ndim == 0:
+            shown = f"{value!r} (type {type(value).__name__})"
+        else:
+            bad = next((v for v in out.ravel() if not _is_real(v)), out.ravel()[0] if out.size else None)
+            shown = f"an array of dtype {out.dtype} holding {bad!r} (type {type(bad).__name__})"
+        raise TypeError(f"{what} must return real numbers; it returned {shown}")
+    return out.astype(float, copy=False)
+
+
+def _is_real(v: Any) -> bool:
+    return isinstance(v, numbers.Real | np.floating | np.integer) and not isinstance(v, np.complexfloating)
 
 
 class _ScalarAdapter:
     """Evaluate a scalar function of a 1-D array row by row (picklable)."""
 
-    def __init__(self, fun: Callable[..., Any], args: tuple = ()):
+    def __init__(self, fun: Callable[..., Any], args: tuple = (), name: str = "fun"):
         self.fun = fun
         self.args = args
+        self.name = name
+
+    def one(self, x: np.ndarray) -> float:
+        """The value at one point ``x`` (shape ``(d,)``), checked to be one real number."""
+        return scalar_value(self.fun(x, *self.args), self.name)
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         out = np.empty(X.shape[0])
         for i, x in enumerate(X):
-            value = self.fun(x, *self.args)
-            try:
-                out[i] = value
-            except (TypeError, ValueError) as exc:
-                raise TypeError(
-                    f"fun must return a real number for a 1-D array; it returned "
-                    f"{value!r} (type {type(value).__name__})"
-                ) from exc
+            out[i] = self.one(x)
         return out
+
+
+def scalar_value(value: Any, name: str) -> float:
+    """``value`` as one real number, or a TypeError naming the objective ``name``."""
+    if _is_real(value):
+        return float(value)
+    arr = None if isinstance(value, str | bytes) else np.asarray(value)
+    if arr is not None and arr.size == 1 and arr.dtype.kind in "fiub":
+        return float(arr.reshape(()))
+    raise TypeError(
+        f"fun ({name}) must return a real number for a 1-D array; it returned "
+        f"{value!r} (type {type(value).__name__})"
+    )
 
 
 class _VectorAdapter:
-    """Call a vectorised function on ``(n, d)`` and check it returns ``(n,)``."""
+    """Call a vectorised function in its layout and check it returns ``(n,)`` real values.
 
-    def __init__(self, fun: Callable[..., Any], args: tuple = ()):
+    With a square block (as many points as dimensions) the shape of the answer
+    cannot tell the two layouts apart, so the first square call is followed by
+    a one-point call whose answer must have shape ``(1,)``: a function written
+    for the other layout fails there instead of optimising something else.
+    """
+
+    def __init__(self, fun: Callable[..., Any], args: tuple = (), layout: str = "rows", name: str = "fun"):
         self.fun = fun
         self.args = args
+        self.layout = layout
+        self.name = name
+        self.probed = False
 
-    def __call__(self, X: np.ndarray) -> np.ndarray:
-        value = self.fun(X, *self.args)
-        try:
-            out = np.asarray(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise TypeError(
-                f"fun (vectorized=True) must return an array of real numbers; it "
-                f"returned {type(value).__name__}"
-            ) from exc
-        if out.shape != (X.shape[0],):
+    def _describe(self) -> str:
+        if self.layout == "columns":
+            return "vectorized=True: scipy's layout, X of shape (d, S), one point per column"
+        return "vectorized='rows': X of shape (n, d), one point per row"
+
+    def _call(self, X: np.ndarray) -> np.ndarray:
+        n = X.shape[0]
+        shape = (X.shape[1], n) if self.layout == "columns" else X.shape
+        value = self.fun(X.T if self.layout == "columns" else X, *self.args)
+        out = real_values(value, f"fun ({self.name}, {self._describe()})")
+        if out.shape != (n,):
+            other = (
+                "vectorized='rows'" if self.layout == "columns" else "vectorized=True (one point per column)"
+            )
             raise ValueError(
-                f"fun (vectorized=True) must return shape ({X.shape[0]},) for an input "
-                f"of shape {X.shape} (one value per row); it returned shape {out.shape}"
+                f"fun ({self.name}) must return shape ({n},) for an input of shape {shape} "
+                f"({self._describe()}); it returned shape {out.shape}. A function written for the "
+                f"other layout needs {other}"
             )
         return out
 
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        out = self._call(X)
+        if not self.probed and X.shape[0] == X.shape[1] > 1:
+            self._call(X[:1])  # the layout check a square block cannot give (see the class docstring)
+        self.probed = self.probed or X.shape[0] == X.shape[1]
+        return out
 
-def as_problem(fun: Any, bounds: Any = None, *, vectorized: bool = False, args: tuple = ()) -> Problem:
+    def one(self, x: np.ndarray) -> float:
+        """The value at one point ``x`` (shape ``(d,)``), as a one-point block."""
+        return float(self._call(x[None, :])[0])
+
+
+def as_problem(fun: Any, bounds: Any = None, *, vectorized: bool | str = False, args: tuple = ()) -> Problem:
     """Adapt what a user passes to ``minimize`` into a :class:`Problem`.
 
     ``fun`` may be a :class:`Problem` (its bounds are the default), a scalar
-    function ``f(x, *args)`` of a 1-D array, or with ``vectorized=True`` a
-    function of an ``(n, d)`` array (one point per row) returning ``(n,)``.
+    function ``f(x, *args)`` of a 1-D array, with ``vectorized=True`` a
+    function of a ``(d, S)`` array (scipy's layout: one point per column), or
+    with ``vectorized="rows"`` a function of an ``(n, d)`` array (one point
+    per row, as :meth:`Problem.evaluate`); either returns one value per point.
     """
+    if vectorized is not False and (not isinstance(vectorized, bool | str) or vectorized not in LAYOUTS):
+        raise ValueError(
+            f"vectorized must be False (fun takes one point), True (scipy's layout: X of shape (d, S), "
+            f"one point per column) or 'rows' (X of shape (n, d), one point per row); got {vectorized!r}"
+        )
     if isinstance(fun, Problem):
         if bounds is None:
             return fun
@@ -201,6 +275,10 @@ def as_problem(fun: Any, bounds: Any = None, *, vectorized: bool = False, args: 
         raise TypeError(f"fun must be callable or a Problem; got {type(fun).__name__}")
     if bounds is None:
         raise ValueError("bounds is required when fun is a function (it is optional only for a Problem)")
-    adapter = _VectorAdapter(fun, args) if vectorized else _ScalarAdapter(fun, args)
-    name = getattr(fun, "__name__", "fun")
+    name = str(getattr(fun, "__name__", type(fun).__name__))
+    adapter: Callable[..., np.ndarray] = (
+        _VectorAdapter(fun, args, LAYOUTS[vectorized], name)
+        if vectorized
+        else _ScalarAdapter(fun, args, name)
+    )
     return Problem(adapter, check_bounds(bounds), name=name)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..island import IslandReport, Migrants, Strategy
+from ..island import IslandReport, IslandStack, Migrants, Strategy
 from ..problem import Problem
 
 __all__ = ["Backend", "RunSpec"]
@@ -39,6 +39,12 @@ class RunSpec:
         Members to start from: a row of finite numbers replaces that member's
         random draw; a row of NaN keeps it.  Every island draws its random
         population either way, so its stream does not depend on ``initial``.
+    state : tuple of IslandStack, optional
+        Islands to resume instead of creating them (``seeds`` and ``initial``
+        are then ignored): stacks in island order, as :meth:`Backend.snapshot`
+        returns them, whose ``ids`` together are ``0 .. islands - 1``.  A
+        backend that cannot resume raises :class:`NotImplementedError` from
+        :meth:`Backend.start`.
     """
 
     problem: Problem
@@ -48,6 +54,7 @@ class RunSpec:
     maxiter: int
     report_size: int = 1
     initial: np.ndarray | None = None
+    state: tuple[IslandStack, ...] | None = None
 
     @property
     def islands(self) -> int:
@@ -72,6 +79,22 @@ class Backend(ABC):
     @abstractmethod
     def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
         """Apply ``immigrants``, run every island ``iterations`` iterations; reports in island order."""
+
+    def snapshot(self) -> list[IslandStack]:
+        """Copies of every island's state, in island order (what ``RunSpec.state`` resumes).
+
+        Called between epochs only.  Backends that cannot return their islands
+        raise NotImplementedError, and checkpointing is refused before a run.
+        """
+        raise NotImplementedError(
+            f"{type(self).__name__} cannot return its islands' state (Backend.snapshot), so a run on it "
+            "cannot be checkpointed or resumed; use workers=1 or a map-like workers callable"
+        )
+
+    @classmethod
+    def can_snapshot(cls) -> bool:
+        """Whether this backend implements :meth:`snapshot` and resuming from ``RunSpec.state``."""
+        return cls.snapshot is not Backend.snapshot
 
     def close(self) -> None:  # noqa: B027 (optional hook: most backends hold nothing)
         """Release whatever the backend holds (processes, connections)."""

@@ -1,13 +1,125 @@
-"""Run every island in the calling process, as one stacked array."""
+"""Run every island in the calling process, as one stacked array.
+
+The islands' objective values come from the problem itself or, with a
+map-like ``workers`` callable, from ``workers(fun, points)``; the islands'
+arithmetic always stays here, so both give bit-identical results.  The same
+object offers the ask/tell primitives that :class:`~island_aoa.IslandOptimizer`
+exposes.
+"""
 
 from __future__ import annotations
 
+import copy
+from collections.abc import Callable, Sequence
+from typing import Any
+
 import numpy as np
 
-from ..island import IslandReport, IslandStack, Migrants, advance_stack, init_stack, island_reports
+from ..island import (
+    IslandReport,
+    IslandStack,
+    Migrants,
+    Strategy,
+    advance_stack,
+    apply_migrants,
+    evaluate_islands,
+    init_stack,
+    island_reports,
+    stack_islands,
+)
+from ..problem import Problem, _ScalarAdapter, real_values, scalar_value
 from .base import Backend, RunSpec
 
-__all__ = ["SerialBackend"]
+__all__ = ["MapEvaluator", "SerialBackend", "join_state"]
+
+
+def join_state(state: tuple[IslandStack, ...] | list[IslandStack], islands: int) -> IslandStack:
+    """One stack (a copy) from ``state``, checked to hold islands ``0 .. islands - 1`` in order."""
+    stack = copy.deepcopy(stack_islands(list(state)))
+    if stack.ids != tuple(range(islands)):
+        raise ValueError(
+            f"the state to resume holds islands {stack.ids}; expected 0 .. {islands - 1} in order"
+        )
+    return stack
+
+
+class _RawPoint:
+    """A scalar objective at one point, its value returned unchecked (checked by the caller)."""
+
+    def __init__(self, adapter: _ScalarAdapter):
+        self.fun, self.args = adapter.fun, adapter.args
+
+    def __call__(self, x: np.ndarray) -> Any:
+        return self.fun(x, *self.args)
+
+
+class _Block:
+    """A vectorised objective on one island's ``(n, d)`` block (noise-free problems only)."""
+
+    def __init__(self, problem: Problem):
+        self.function = problem.function
+
+    def __call__(self, X: np.ndarray) -> Any:
+        return self.function(X)
+
+
+class MapEvaluator:
+    """Evaluate the islands' points through a map-like callable, ``workers(fun, iterable)``.
+
+    A scalar objective is mapped point by point over every island's points at
+    once (island-major), so the parallelism is not bounded by the island
+    count; a vectorised objective or a :class:`~island_aoa.Problem` is mapped
+    island block by island block, each block evaluated exactly as in this
+    process.  A noisy problem draws its noise from each island's generator,
+    which lives here: it is evaluated in this process, not through
+    ``workers``.  Values are checked here, so a bad one names its island.
+    """
+
+    def __init__(self, workers: Callable[..., Any], problem: Problem):
+        self.workers = workers
+        self.problem = problem
+
+    def __call__(self, X: np.ndarray, stack: IslandStack) -> np.ndarray:
+        problem = self.problem
+        if problem.noisy:
+            return evaluate_islands(problem, X, stack)
+        islands, m, d = X.shape
+        out = np.empty((islands, m))
+        if isinstance(problem.function, _ScalarAdapter):
+            values = list(self.workers(_RawPoint(problem.function), list(X.reshape(-1, d))))
+            if len(values) != islands * m:
+                raise RuntimeError(f"workers returned {len(values)} values for {islands * m} points")
+            for k, value in enumerate(values):
+                try:
+                    out.flat[k] = scalar_value(value, problem.name)
+                except TypeError as exc:
+                    island, row = divmod(k, m)
+                    raise TypeError(f"{exc} (island {stack.ids[island]}, point {row})") from None
+        else:
+            blocks = list(self.workers(_Block(problem), list(X)))
+            for i, value in enumerate(blocks):
+                try:
+                    f = real_values(value, f"the objective {problem.name!r}")
+                except TypeError as exc:
+                    raise TypeError(f"{exc} (island {stack.ids[i]})") from None
+                if f.shape != (m,):
+                    raise ValueError(
+                        f"the objective {problem.name!r} returned shape {f.shape} for {m} points "
+                        f"(island {stack.ids[i]}); expected ({m},)"
+                    )
+                out[i] = f
+        stack.nfev += m
+        return np.where(np.isnan(out), np.inf, out)
+
+
+def _update_best(stack: IslandStack) -> None:
+    # the same arithmetic as advance_stack's update of the island bests
+    rows = np.argmin(stack.fitness, axis=1)
+    islands = np.arange(len(stack.ids))
+    f = stack.fitness[islands, rows]
+    better = f < stack.best_f
+    stack.best_f = np.where(better, f, stack.best_f)
+    stack.best_x = np.where(better[:, None], stack.population[islands, rows], stack.best_x)
 
 
 class SerialBackend(Backend):
@@ -15,20 +127,149 @@ class SerialBackend(Backend):
 
     One numpy call advances every island at once, each still drawing from its
     own generator, so the results are bit-identical to one process per island.
+
+    Parameters
+    ----------
+    evaluate : MapEvaluator, optional
+        Where objective values come from; by default the problem is called
+        here, island by island.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, evaluate: MapEvaluator | None = None) -> None:
         self.stack: IslandStack | None = None
+        self.evaluate = evaluate
+        self._initial = False  # the drawn initial population awaits its values (ask/tell)
+
+    # -- the Backend interface -------------------------------------------------
 
     def start(self, spec: RunSpec) -> list[IslandReport]:
-        self.problem, self.strategy, self.migrants = spec.problem, spec.strategy, spec.report_size
-        ids = range(spec.islands)
-        self.stack = init_stack(
-            spec.problem, spec.strategy, ids, spec.seeds, spec.island_size, spec.maxiter, spec.initial
-        )
-        return island_reports(self.stack, np.empty((spec.islands, 0)), spec.report_size)
+        if spec.state is None and self.evaluate is None:
+            self._set_spec(spec)
+            self.stack = init_stack(
+                spec.problem, spec.strategy, range(spec.islands), spec.seeds, spec.island_size, spec.maxiter,
+                spec.initial,
+            )  # fmt: skip
+            return island_reports(self.stack, np.empty((spec.islands, 0)), spec.report_size)
+        self.prepare(spec)
+        if self._initial:
+            return self.tell(self._evaluate(self.ask()))
+        return self.reports()
 
     def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
-        if self.stack is None:
+        if self.stack is None or self._initial:
             raise RuntimeError("advance() called before start()")
-        return advance_stack(self.stack, self.problem, self.strategy, iterations, immigrants, self.migrants)
+        if self.evaluate is None:
+            return advance_stack(
+                self.stack, self.problem, self.strategy, iterations, immigrants, self.migrants
+            )
+        self.receive(immigrants)
+        history = np.empty((len(self.stack.ids), iterations))
+        for k in range(iterations):
+            self._tell(self._evaluate(self.ask()))
+            history[:, k] = self.stack.best_f
+        return island_reports(self.stack, history, self.migrants)
+
+    def snapshot(self) -> list[IslandStack]:
+        if self.stack is None or self._initial:
+            raise RuntimeError("snapshot() called before the initial population was evaluated")
+        return [copy.deepcopy(self.stack)]
+
+    # -- ask/tell primitives ---------------------------------------------------
+
+    def _set_spec(self, spec: RunSpec) -> None:
+        self.problem: Problem = spec.problem
+        self.strategy: Strategy = spec.strategy
+        self.migrants = spec.report_size
+
+    def prepare(self, spec: RunSpec) -> None:
+        """Host the islands of ``spec`` without evaluating anything: resumed, or drawn and awaiting values."""
+        self._set_spec(spec)
+        if spec.state is not None:
+            self.stack = join_state(spec.state, spec.islands)
+            self._initial = False
+            return
+        problem = spec.problem
+        lower, upper = problem.bounds
+        rngs = [np.random.default_rng(s) for s in spec.seeds]
+        # the draw of init_stack, so that both give the same islands
+        population = np.stack(
+            [lower + rng.random((spec.island_size, problem.dim)) * (upper - lower) for rng in rngs]
+        )
+        if spec.initial is not None:
+            given = ~np.isnan(spec.initial).any(axis=-1)
+            population[given] = spec.initial[given]
+        self.stack = IslandStack(
+            ids=tuple(range(spec.islands)),
+            population=population,
+            fitness=np.empty(population.shape[:2]),
+            best_x=np.empty((len(rngs), problem.dim)),
+            best_f=np.full(len(rngs), np.inf),
+            nfev=np.zeros(len(rngs), dtype=np.int64),
+            rngs=rngs,
+            iteration=0,
+            maxiter=spec.maxiter,
+            lower=lower,
+            upper=upper,
+        )
+        self._initial = True
+
+    @property
+    def awaiting_initial(self) -> bool:
+        """Whether the next :meth:`ask` returns the initial population."""
+        return self._initial
+
+    def receive(self, immigrants: dict[int, list[Migrants]]) -> None:
+        """Apply incoming migrants (each island's in order), as ``advance`` does first."""
+        if immigrants:
+            assert self.stack is not None
+            incoming: dict[int, Sequence[Migrants]] = dict(immigrants)
+            apply_migrants(self.stack, self.strategy, incoming)
+
+    def ask(self) -> np.ndarray:
+        """The points to evaluate next, ``(islands, m, d)``: the initial population, then candidates."""
+        if self.stack is None:
+            raise RuntimeError("ask() called before the islands exist")
+        if self._initial:
+            return self.stack.population.copy()
+        return self.strategy.ask(self.stack, self.stack.iteration + 1)
+
+    def _evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        assert self.stack is not None
+        if self.evaluate is None:
+            return X, evaluate_islands(self.problem, X, self.stack)
+        return X, self.evaluate(X, self.stack)
+
+    def tell(self, evaluated: tuple[np.ndarray, np.ndarray]) -> list[IslandReport]:
+        """Take the values ``(X, f)`` of what :meth:`ask` returned (``f`` counted, NaN as +inf).
+
+        Returns the islands' reports (history of length 1 after an
+        iteration, 0 after the initial population).
+        """
+        was_initial = self._initial
+        self._tell(evaluated)
+        assert self.stack is not None
+        history = np.empty((len(self.stack.ids), 0)) if was_initial else self.stack.best_f[:, None].copy()
+        return island_reports(self.stack, history, self.migrants)
+
+    def _tell(self, evaluated: tuple[np.ndarray, np.ndarray]) -> None:
+        stack = self.stack
+        assert stack is not None
+        X, f = evaluated
+        if self._initial:
+            stack.fitness = f
+            islands = np.arange(len(stack.ids))
+            rows = np.argmin(f, axis=1)
+            stack.best_x = stack.population[islands, rows]
+            stack.best_f = f[islands, rows]
+            self.strategy.initialize(stack)
+            self._initial = False
+            return
+        t = stack.iteration + 1
+        self.strategy.tell(stack, X, f)
+        stack.iteration = t
+        _update_best(stack)
+
+    def reports(self) -> list[IslandReport]:
+        """The islands' reports as of now (empty histories)."""
+        assert self.stack is not None
+        return island_reports(self.stack, np.empty((len(self.stack.ids), 0)), self.migrants)
