@@ -7,8 +7,8 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from .island import Strategy
-from .problem import Problem
 from .optimizer import DEFAULT_MIGRATION_INTERVAL, IslandOptimizer, resolve_method, seed_sequence
+from .problem import Problem
 
 if TYPE_CHECKING:
     from scipy.optimize import OptimizeResult

@@ -159,9 +159,8 @@ class SerialBackend(Backend):
         if self.stack is None or self._initial:
             raise RuntimeError("advance() called before start()")
         if self.evaluate is None:
-            return advance_stack(
-                self.stack, self.problem, self.strategy, iterations, immigrants, self.migrants
-            )
+            incoming: dict[int, Sequence[Migrants]] = dict(immigrants)
+            return advance_stack(self.stack, self.problem, self.strategy, iterations, incoming, self.migrants)
         self.receive(immigrants)
         history = np.empty((len(self.stack.ids), iterations))
         for k in range(iterations):
