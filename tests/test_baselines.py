@@ -315,7 +315,7 @@ def test_equal_budgets(name, islands, pop_size):
         pop_size=pop_size,
         maxiter=23,
         migration_interval=5,
-        vectorized=True,
+        vectorized="rows",
         seed=0,
     )
     assert res.nfev == sum(calls) == pop_size * 24
@@ -330,7 +330,7 @@ def test_registered_with_one_island_by_default(name):
 
 @pytest.mark.parametrize("name", sorted(BASELINES))
 def test_same_seed_identical_different_seed_different_with_migration(name):
-    kw = dict(method=name, islands=2, maxiter=40, migration_interval=5, migrants=2, vectorized=True)
+    kw = dict(method=name, islands=2, maxiter=40, migration_interval=5, migrants=2, vectorized="rows")
     a, b = minimize(sphere, BOUNDS5, seed=7, **kw), minimize(sphere, BOUNDS5, seed=7, **kw)
     c = minimize(sphere, BOUNDS5, seed=8, **kw)
     np.testing.assert_array_equal(a.x, b.x)
@@ -343,17 +343,17 @@ def test_same_seed_identical_different_seed_different_with_migration(name):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_converges_on_the_5d_sphere(name, seed):
     # Worst of 30 seeds measured at pop 40 x 200 iterations: PSO 6e-17, GA 1e-6, ACO_R 4e-43.
-    res = minimize(sphere, BOUNDS5, method=name, pop_size=40, maxiter=200, vectorized=True, seed=seed)
-    assert res.success and res.fun < 1e-4
+    res = minimize(sphere, BOUNDS5, method=name, pop_size=40, maxiter=200, vectorized="rows", seed=seed)
+    assert res.status == 1 and res.fun < 1e-4
     assert np.all(np.diff(res.history) <= 0)
 
 
 @pytest.mark.parametrize("name", sorted(BASELINES))
 def test_works_with_two_islands_and_migration(name):
-    kw = dict(method=name, islands=2, pop_size=40, maxiter=100, vectorized=True, seed=4)
+    kw = dict(method=name, islands=2, pop_size=40, maxiter=100, vectorized="rows", seed=4)
     a = minimize(sphere, BOUNDS5, migration_interval=5, **kw)
     b = minimize(sphere, BOUNDS5, migration_interval=1000, **kw)  # no exchange at all
-    assert a.success and a.fun < 1e-2
+    assert a.status == 1 and a.fun < 1e-2
     assert not np.array_equal(a.history, b.history)
 
 
@@ -370,8 +370,8 @@ def test_nan_never_becomes_the_best(name):
     advance_stack(stack, problem, strategy, 20)
     assert not np.isnan(stack.fitness).any()
     assert np.all(np.isfinite(stack.best_f)) and np.all(stack.best_x[:, 0] <= 0)
-    res = minimize(half_nan, [(-1.0, 1.0)] * 3, method=name, maxiter=30, vectorized=True, seed=0)
-    assert res.success and np.isfinite(res.fun) and res.x[0] <= 0
+    res = minimize(half_nan, [(-1.0, 1.0)] * 3, method=name, maxiter=30, vectorized="rows", seed=0)
+    assert res.status == 1 and np.isfinite(res.fun) and res.x[0] <= 0
 
 
 @pytest.mark.parametrize(

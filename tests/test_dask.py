@@ -95,7 +95,7 @@ def wait_until(condition, timeout=20.0):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_same_result_as_in_process(client, seed):
-    kw = dict(maxiter=30, migration_interval=5, migrants=2, seed=seed, vectorized=True)
+    kw = dict(maxiter=30, migration_interval=5, migrants=2, seed=seed, vectorized="rows")
     same_result(minimize(sphere_rows, BOUNDS, **kw), minimize(sphere_rows, BOUNDS, workers=client, **kw))
 
 
@@ -111,7 +111,7 @@ def test_same_result_other_forms(client, case):
 
 
 def test_every_spelling_of_workers(cluster, client):
-    kw = dict(maxiter=20, seed=3, vectorized=True)
+    kw = dict(maxiter=20, seed=3, vectorized="rows")
     expected = minimize(sphere_rows, BOUNDS, **kw)
     for workers in (client, cluster.scheduler_address, cluster):
         same_result(expected, minimize(sphere_rows, BOUNDS, workers=workers, **kw))
@@ -141,7 +141,7 @@ def kill_a_holder(client, backend):
 @pytest.mark.parametrize("checkpoint_at", [None, 10])
 def test_worker_killed_between_epochs_is_recomputed(two_workers, checkpoint_at):
     client = two_workers
-    kw = dict(maxiter=60, migration_interval=10, seed=4, vectorized=True)
+    kw = dict(maxiter=60, migration_interval=10, seed=4, vectorized="rows")
     expected = minimize(sphere_rows, BOUNDS, **kw)
     lost = []
     with DaskBackend(client, checkpoint_seconds=None) as backend:
@@ -165,7 +165,7 @@ def test_worker_killed_between_epochs_is_recomputed(two_workers, checkpoint_at):
 
 
 def test_checkpoints_bound_what_the_scheduler_keeps(client):
-    kw = dict(maxiter=40, migration_interval=10, seed=6, vectorized=True)
+    kw = dict(maxiter=40, migration_interval=10, seed=6, vectorized="rows")
     expected = minimize(sphere_rows, BOUNDS, **kw)
     with DaskBackend(client, checkpoint_seconds=0) as backend:  # a checkpoint after every epoch
         same_result(expected, minimize(sphere_rows, BOUNDS, workers=backend, **kw))
@@ -180,7 +180,7 @@ def test_checkpoints_bound_what_the_scheduler_keeps(client):
 @pytest.mark.parametrize("checkpoint_seconds", [None, 0])
 def test_worker_killed_mid_task(two_workers, tmp_path, checkpoint_seconds):
     marker = tmp_path / "killed"
-    kw = dict(maxiter=60, migration_interval=10, seed=5, vectorized=True)
+    kw = dict(maxiter=60, migration_interval=10, seed=5, vectorized="rows")
     expected = minimize(sphere_rows, BOUNDS, **kw)
     # a worker with two islands makes ~20 calls per epoch: the 25th is in the second epoch
     with DaskBackend(two_workers, checkpoint_seconds=checkpoint_seconds) as backend:
@@ -214,7 +214,7 @@ def test_an_objective_that_raises_is_run_once_per_retry(client, tmp_path, retrie
 
     with DaskBackend(client, retries=retries) as backend:
         with pytest.raises(Boom) as info:
-            minimize(always_raises, BOUNDS, maxiter=5, seed=0, vectorized=True, workers=backend)
+            minimize(always_raises, BOUNDS, maxiter=5, seed=0, vectorized="rows", workers=backend)
     assert info.value.island == 0  # the lowest-numbered island that failed
     assert log.read_text().count("x") == 4 * (1 + retries)
 

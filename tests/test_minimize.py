@@ -49,7 +49,7 @@ def test_result_fields_and_convergence():
     assert isinstance(res, OptimizeResult)
     assert res.x.shape == (4,) and res.fun == sphere(res.x)
     assert res.nit == 100 and res.history.shape == (100,)
-    assert res.success and "iterations" in res.message
+    assert not res.success and res.status == 1 and "iterations" in res.message
     assert np.all(np.diff(res.history) <= 0) and res.history[-1] == res.fun
     assert res.fun < 1e-3
 
@@ -62,19 +62,19 @@ def test_every_method_spends_pop_size_times_maxiter_plus_one_evaluations(method)
         calls.append(len(X))
         return sphere_rows(X)
 
-    res = minimize(counted, BOUNDS, method=method, pop_size=40, maxiter=37, vectorized=True, seed=1)
+    res = minimize(counted, BOUNDS, method=method, pop_size=40, maxiter=37, vectorized="rows", seed=1)
     assert res.nfev == sum(calls) == 40 * 38
 
 
 def test_apaoa_and_aoa_spend_equal_budgets():
-    a = minimize(sphere_rows, BOUNDS, method="apaoa", maxiter=50, vectorized=True, seed=2)
-    b = minimize(sphere_rows, BOUNDS, method="aoa", maxiter=50, vectorized=True, seed=2)
+    a = minimize(sphere_rows, BOUNDS, method="apaoa", maxiter=50, vectorized="rows", seed=2)
+    b = minimize(sphere_rows, BOUNDS, method="aoa", maxiter=50, vectorized="rows", seed=2)
     assert a.nfev == b.nfev == 40 * 51
 
 
 def test_scalar_and_vectorized_and_problem_forms_agree():
     a = minimize(sphere, BOUNDS, maxiter=30, seed=5)
-    b = minimize(sphere_rows, BOUNDS, maxiter=30, seed=5, vectorized=True)
+    b = minimize(sphere_rows, BOUNDS, maxiter=30, seed=5, vectorized="rows")
     c = minimize(Problem(sphere_rows, (np.full(4, -5.0), np.full(4, 5.0))), maxiter=30, seed=5)
     d = minimize(sphere, Bounds(-5 * np.ones(4), 5 * np.ones(4)), maxiter=30, seed=5)
     for other in (b, c, d):
@@ -93,34 +93,34 @@ def test_args_are_passed():
 
 @pytest.mark.parametrize("method", sorted(METHODS))
 def test_same_seed_identical_different_seed_different(method):
-    a = minimize(sphere_rows, BOUNDS, method=method, maxiter=40, vectorized=True, seed=11)
-    b = minimize(sphere_rows, BOUNDS, method=method, maxiter=40, vectorized=True, seed=11)
-    c = minimize(sphere_rows, BOUNDS, method=method, maxiter=40, vectorized=True, seed=12)
+    a = minimize(sphere_rows, BOUNDS, method=method, maxiter=40, vectorized="rows", seed=11)
+    b = minimize(sphere_rows, BOUNDS, method=method, maxiter=40, vectorized="rows", seed=11)
+    c = minimize(sphere_rows, BOUNDS, method=method, maxiter=40, vectorized="rows", seed=12)
     same_result(a, b)
     assert not np.array_equal(a.x, c.x)
     assert not np.array_equal(a.history, c.history)
 
 
 def test_seed_forms():
-    a = minimize(sphere_rows, BOUNDS, maxiter=10, vectorized=True, seed=np.random.SeedSequence(4))
-    b = minimize(sphere_rows, BOUNDS, maxiter=10, vectorized=True, seed=4)
+    a = minimize(sphere_rows, BOUNDS, maxiter=10, vectorized="rows", seed=np.random.SeedSequence(4))
+    b = minimize(sphere_rows, BOUNDS, maxiter=10, vectorized="rows", seed=4)
     same_result(a, b)
-    c = minimize(sphere_rows, BOUNDS, maxiter=10, vectorized=True, seed=np.random.default_rng(4))
-    d = minimize(sphere_rows, BOUNDS, maxiter=10, vectorized=True, seed=np.random.default_rng(4))
+    c = minimize(sphere_rows, BOUNDS, maxiter=10, vectorized="rows", seed=np.random.default_rng(4))
+    d = minimize(sphere_rows, BOUNDS, maxiter=10, vectorized="rows", seed=np.random.default_rng(4))
     same_result(c, d)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("interval", [3, 10])
 def test_stacked_backend_equals_one_island_per_stack(seed, interval):
-    kw = dict(maxiter=45, migration_interval=interval, migrants=2, seed=seed, vectorized=True)
+    kw = dict(maxiter=45, migration_interval=interval, migrants=2, seed=seed, vectorized="rows")
     same_result(
         minimize(sphere_rows, BOUNDS, **kw), minimize(sphere_rows, BOUNDS, workers=OneIslandAtATime(), **kw)
     )
 
 
 def test_migration_changes_the_run():
-    kw = dict(maxiter=60, seed=3, vectorized=True)
+    kw = dict(maxiter=60, seed=3, vectorized="rows")
     a = minimize(sphere_rows, BOUNDS, migration_interval=5, **kw)
     b = minimize(sphere_rows, BOUNDS, migration_interval=1000, **kw)  # no exchange at all
     assert not np.array_equal(a.history, b.history)
@@ -134,11 +134,11 @@ def test_callback_every_epoch_and_early_stop():
         return intermediate_result.nit >= 20
 
     res = minimize(
-        sphere_rows, BOUNDS, maxiter=100, migration_interval=10, callback=callback, vectorized=True, seed=0
+        sphere_rows, BOUNDS, maxiter=100, migration_interval=10, callback=callback, vectorized="rows", seed=0
     )
     assert [s[0] for s in seen] == [10, 20]
     assert res.nit == 20 and res.history.shape == (20,) and res.nfev == 40 * 21
-    assert res.success and "callback" in res.message
+    assert res.success and res.status == 5 and "callback" in res.message
     assert seen[-1][1] == res.fun
 
 
@@ -147,7 +147,7 @@ def test_callback_stop_iteration():
         raise StopIteration
 
     res = minimize(
-        sphere_rows, BOUNDS, maxiter=100, migration_interval=10, callback=callback, vectorized=True, seed=0
+        sphere_rows, BOUNDS, maxiter=100, migration_interval=10, callback=callback, vectorized="rows", seed=0
     )
     assert res.nit == 10 and res.success
 
@@ -161,14 +161,14 @@ def test_nan_and_inf_do_not_poison_the_run():
         return sphere(x)
 
     res = minimize(partly_bad, BOUNDS, maxiter=50, seed=0)
-    assert np.isfinite(res.fun) and res.success
+    assert np.isfinite(res.fun) and res.status == 1
     assert res.x[0] <= 2 and res.x[1] <= 2
     assert np.all(np.isfinite(res.history))
 
 
 def test_all_nan_objective_fails_cleanly():
     res = minimize(lambda x: np.nan, BOUNDS, maxiter=5, seed=0)
-    assert not res.success and res.fun == np.inf and "finite" in res.message
+    assert not res.success and res.status == 6 and res.fun == np.inf and "finite" in res.message
 
 
 def test_exception_in_objective_reaches_caller_with_island():
@@ -242,10 +242,10 @@ def test_bad_arguments(kwargs, exc, match):
 
 def test_objective_returning_wrong_shape_or_non_number():
     with pytest.raises(ValueError, match=r"must return shape \(10,\) for an input of shape \(10, 4\)"):
-        minimize(lambda X: X.sum(axis=1, keepdims=True), BOUNDS, vectorized=True, maxiter=2)
-    with pytest.raises(TypeError, match="fun must return a real number"):
+        minimize(lambda X: X.sum(axis=1, keepdims=True), BOUNDS, vectorized="rows", maxiter=2)
+    with pytest.raises(TypeError, match=r"fun \(<lambda>\) must return a real number"):
         minimize(lambda x: "abc", BOUNDS, maxiter=2)
-    with pytest.raises(TypeError, match="fun must return a real number"):
+    with pytest.raises(TypeError, match="must return a real number"):
         minimize(lambda x: x, BOUNDS, maxiter=2)
     with pytest.raises(TypeError, match="fun must be callable"):
         minimize(42, BOUNDS, maxiter=2)

@@ -114,11 +114,11 @@ def alive(pid):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("workers", [1, 2, 3, 4])
 def test_processes_bit_identical_to_serial(seed, workers):
-    serial = minimize(sphere_rows, BOUNDS, vectorized=True, seed=seed, **RUN)
+    serial = minimize(sphere_rows, BOUNDS, vectorized="rows", seed=seed, **RUN)
     # workers=1 is the serial backend itself; a one-process pool hosts all four islands in a worker
     backend = IslandPool(1, timeout=EPOCH_TIMEOUT) if workers == 1 else workers
     try:
-        same_result(serial, minimize(sphere_rows, BOUNDS, vectorized=True, seed=seed, workers=backend, **RUN))
+        same_result(serial, minimize(sphere_rows, BOUNDS, vectorized="rows", seed=seed, workers=backend, **RUN))
     finally:
         if workers == 1:
             backend.close()
@@ -134,10 +134,10 @@ def test_scalar_objective_other_settings_and_minus_one(method):
 
 def test_spawn_start_method_gives_the_same_result():
     f = lambda X: np.square(X).sum(axis=1)  # noqa: E731 - a lambda using a module-level name, in a fresh interpreter
-    serial = minimize(f, BOUNDS, vectorized=True, seed=5, **RUN)
+    serial = minimize(f, BOUNDS, vectorized="rows", seed=5, **RUN)
     with IslandPool(2, start_method="spawn", timeout=EPOCH_TIMEOUT) as pool:
         assert pool.start_method == "spawn"
-        same_result(serial, minimize(f, BOUNDS, vectorized=True, seed=5, workers=pool, **RUN))
+        same_result(serial, minimize(f, BOUNDS, vectorized="rows", seed=5, workers=pool, **RUN))
 
 
 def test_callback_and_early_stop_through_processes():
@@ -147,7 +147,7 @@ def test_callback_and_early_stop_through_processes():
         seen.append(intermediate_result.nit)
         return intermediate_result.nit >= 20
 
-    kw = dict(vectorized=True, seed=3, callback=callback, **RUN)
+    kw = dict(vectorized="rows", seed=3, callback=callback, **RUN)
     serial = minimize(sphere_rows, BOUNDS, **kw)
     same_result(serial, minimize(sphere_rows, BOUNDS, workers=2, **kw))
     assert seen == [5, 10, 15, 20] * 2
@@ -158,7 +158,7 @@ def test_callback_and_early_stop_through_processes():
 
 def test_function_sent_by_reference():
     # a module-level def travels by reference: the worker imports its module
-    kw = dict(vectorized=True, seed=8, **RUN)
+    kw = dict(vectorized="rows", seed=8, **RUN)
     same_result(minimize(rosenbrock_rows, BOUNDS, **kw), minimize(rosenbrock_rows, BOUNDS, workers=2, **kw))
 
 
@@ -182,7 +182,7 @@ def test_closure_and_callable_instance():
             return float(np.sum(self.w * x**2))
 
     for fun, vectorized in (
-        (shifted(np.array([1.0, -2.0, 0.5, 3.0])), True),
+        (shifted(np.array([1.0, -2.0, 0.5, 3.0])), "rows"),
         (Weighted([1, 2, 3, 4]), False),
     ):
         kw = dict(vectorized=vectorized, seed=2, **RUN)
@@ -225,7 +225,7 @@ def test_a_lock_captured_by_the_objective_is_copied_not_shared():
         with lock:
             return sphere_rows(X)
 
-    kw = dict(vectorized=True, seed=0, **RUN)
+    kw = dict(vectorized="rows", seed=0, **RUN)
     same_result(minimize(f, BOUNDS, **kw), minimize(f, BOUNDS, workers=2, **kw))
 
 
@@ -265,7 +265,7 @@ def test_exception_in_the_initial_population():
         raise ZeroDivisionError("at once")
 
     with pytest.raises(ZeroDivisionError, match="at once") as info:
-        minimize(bad, BOUNDS, vectorized=True, workers=2, **RUN)
+        minimize(bad, BOUNDS, vectorized="rows", workers=2, **RUN)
     assert info.value.island == 0
 
 
@@ -280,7 +280,7 @@ def test_exception_that_cannot_be_rebuilt_becomes_worker_error():
         return sphere_rows(X)
 
     with pytest.raises(WorkerError, match=r"Picky raised in island \d: left/right") as info:
-        minimize(bad, BOUNDS, vectorized=True, workers=2, **RUN)
+        minimize(bad, BOUNDS, vectorized="rows", workers=2, **RUN)
     assert isinstance(info.value, RuntimeError)
     assert info.value.exc_type.endswith("Picky") and info.value.island in range(4)
     assert "raise Picky" in info.value.remote_traceback
@@ -383,7 +383,7 @@ def test_epoch_timeout_closes_the_pool():
     with IslandPool(2, timeout=0.5) as pool:
         start = time.monotonic()
         with pytest.raises(TimeoutError, match=r"did not finish the epoch within 0.5 s"):
-            minimize(stuck, BOUNDS, vectorized=True, workers=pool, **{**RUN, "maxiter": 10})
+            minimize(stuck, BOUNDS, vectorized="rows", workers=pool, **{**RUN, "maxiter": 10})
         assert time.monotonic() - start < 3.0 and pool.closed
 
 
@@ -394,12 +394,12 @@ def test_pool_reused_for_many_runs_gives_the_same_results_as_fresh_runs():
     with IslandPool(2, timeout=EPOCH_TIMEOUT) as pool:
         pids = pool.pids
         for seed in range(3):
-            for fun, vectorized in ((sphere_rows, True), (lambda x: float(np.sum(np.abs(x))), False)):
+            for fun, vectorized in ((sphere_rows, "rows"), (lambda x: float(np.sum(np.abs(x))), False)):
                 kw = dict(vectorized=vectorized, seed=seed, **RUN)
                 fresh = minimize(fun, BOUNDS, workers=2, **kw)
                 same_result(fresh, minimize(fun, BOUNDS, workers=pool, **kw))
         # a run with fewer islands than workers uses as many workers as it has islands
-        kw = dict(vectorized=True, seed=0, pop_size=8, islands=1, maxiter=20, method="aoa")
+        kw = dict(vectorized="rows", seed=0, pop_size=8, islands=1, maxiter=20, method="aoa")
         same_result(minimize(sphere_rows, BOUNDS, **kw), minimize(sphere_rows, BOUNDS, workers=pool, **kw))
         assert pool.pids == pids and not pool.closed  # the same processes served every run
     assert pool.closed and not any(alive(pid) for pid in pids)

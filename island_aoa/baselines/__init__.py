@@ -9,7 +9,7 @@ migration as AOA; each module's docstring gives its sources and
 
 >>> import island_aoa
 >>> res = island_aoa.minimize(lambda X: (X ** 2).sum(axis=1), [(-5, 5)] * 3, method="pso",
-...                           maxiter=50, vectorized=True, seed=0)
+...                           maxiter=50, vectorized="rows", seed=0)
 >>> res.nfev
 2040
 """

@@ -152,7 +152,7 @@ class ACOR(Strategy):
     --------
     >>> import island_aoa
     >>> res = island_aoa.minimize(lambda X: (X ** 2).sum(axis=1), [(-5, 5)] * 5, method=ACOR(),
-    ...                           maxiter=200, vectorized=True, seed=0)
+    ...                           maxiter=200, vectorized="rows", seed=0)
     >>> res.nfev, res.fun < 1e-8
     (8040, True)
     """

@@ -112,7 +112,7 @@ def plan(
         history=res.history,
         nfev=res.nfev,
         nit=res.nit,
-        success=bool(res.success and feasible),
+        success=bool(res.fun < float("inf") and feasible),  # ran its iterations and found a feasible path
         message=message,
         method=method,
         scene=scene,
