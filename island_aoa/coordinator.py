@@ -165,8 +165,8 @@ class Coordinator:
         self.reports = reports
         self.started = time.monotonic()
         self._check_nfev()
-        if self.status is None and self.nit >= self.cap:
-            self.status = self.cap_status
+        if self.status is None:
+            self.status = self._decide(False)
 
     def next_length(self) -> int:
         """How many iterations the islands should run next."""

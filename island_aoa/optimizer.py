@@ -44,14 +44,14 @@ DEFAULT_MIGRATION_INTERVAL = 5
 _MAX_COUNT = 2**63 - 1
 
 
-def _check_int(name: str, value: Any, minimum: int, maximum: int = _MAX_COUNT) -> int:
+def _check_int(name: str, value: Any, minimum: int, maximum: int = _MAX_COUNT, why: str = "") -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise TypeError(f"{name} must be an integer >= {minimum}; got {value!r} ({type(value).__name__})")
     number = int(value)
     if number < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}; got {value!r}")
     if number > maximum:
-        raise ValueError(f"{name} must be an integer <= {maximum}; got {value!r}")
+        raise ValueError(f"{name} must be an integer <= {maximum}{why}; got {value!r}")
     return number
 
 
@@ -116,7 +116,9 @@ def _check_callback(callback: Any) -> None:
 
 
 def _is_map(workers: Any) -> bool:
-    return callable(workers) and not isinstance(workers, Backend | type) and not is_dask_target(workers)
+    if isinstance(workers, type) and issubclass(workers, Backend):
+        raise TypeError(f"workers must be a Backend instance, not the class {workers.__name__}")
+    return callable(workers) and not isinstance(workers, Backend) and not is_dask_target(workers)
 
 
 def _digest(array: np.ndarray | None) -> str | None:
@@ -202,9 +204,16 @@ class IslandOptimizer:
                 f"got pop_size={pop_size} for islands={islands} (try pop_size={lo} or {lo + islands})"
             )
         # nfev = pop_size * (nit + 1) must fit the islands' int64 counters
-        maxiter = _check_int("maxiter", maxiter, 1, _MAX_COUNT // pop_size - 1)
+        why = f" (pop_size * (maxiter + 1) evaluations must fit a 64-bit counter, pop_size={pop_size})"
+        maxiter = _check_int("maxiter", maxiter, 1, _MAX_COUNT // pop_size - 1, why)
         if maxfev is not None:
-            maxfev = _check_int("maxfev", maxfev, pop_size, _MAX_COUNT)
+            if isinstance(maxfev, numbers.Integral) and not isinstance(maxfev, bool) and maxfev < pop_size:
+                raise ValueError(
+                    f"maxfev must be at least pop_size={pop_size} (the initial population is evaluated "
+                    f"whole); got {maxfev}"
+                )
+            why = " (a 64-bit evaluation counter)"
+            maxfev = _check_int("maxfev", maxfev, pop_size, _MAX_COUNT, why)
         island_size = pop_size // islands
         if islands > 1 and migrants >= island_size:
             raise ValueError(
@@ -292,7 +301,10 @@ class IslandOptimizer:
             return DaskBackend(workers), True
         if isinstance(workers, Backend):
             return workers, False
-        n = resolve_workers(workers, self.islands)
+        try:
+            n = resolve_workers(workers, self.islands)
+        except TypeError as exc:
+            raise TypeError(f"{exc}, a Backend, a Dask client or address, or a map-like callable") from None
         return (SerialBackend(), True) if n == 1 else (IslandPool(n), True)
 
     def _new_coordinator(self) -> Coordinator:

@@ -148,7 +148,9 @@ def real_values(value: Any, what: str) -> np.ndarray:
     """
     out = np.asarray(value) if not isinstance(value, str | bytes) else None
     if out is None or out.dtype.kind not in "fiub":
-        if isinstance(value, np.ndarray) or out is None or out.ndim == 0:
+        if isinstance(value, np.ndarray) and value.dtype != object:
+            shown = f"an array of dtype {value.dtype}"
+        elif out is None or out.ndim == 0:
             shown = f"{value!r} (type {type(value).__name__})"
         else:
             bad = next((v for v in out.ravel() if not _is_real(v)), out.ravel()[0] if out.size else None)
