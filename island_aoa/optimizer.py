@@ -308,7 +308,7 @@ class IslandOptimizer:
         return (SerialBackend(), True) if n == 1 else (IslandPool(n), True)
 
     def _new_coordinator(self) -> Coordinator:
-        coordinator_seed = self._seed.spawn(self.islands + 1)[0]
+        coordinator_seed = self._seed_copy().spawn(self.islands + 1)[0]
         return Coordinator(
             pop_size=self.pop_size,
             policy=self.policy,
@@ -319,12 +319,19 @@ class IslandOptimizer:
             fine=self.progress,
         )
 
-    def _spec(self) -> RunSpec:
-        # spawn() on a fresh copy each time: the children do not depend on how often this runs
-        seq = np.random.SeedSequence(
-            self._seed.entropy, spawn_key=self._seed.spawn_key, pool_size=self._seed.pool_size
+    def _seed_copy(self) -> np.random.SeedSequence:
+        # spawn() from a copy: the children do not depend on how often this runs, and a
+        # SeedSequence passed as seed is left as it was
+        seed = self._seed
+        return np.random.SeedSequence(
+            seed.entropy,
+            spawn_key=seed.spawn_key,
+            pool_size=seed.pool_size,
+            n_children_spawned=seed.n_children_spawned,
         )
-        _, *island_seeds = seq.spawn(self.islands + 1)
+
+    def _spec(self) -> RunSpec:
+        _, *island_seeds = self._seed_copy().spawn(self.islands + 1)
         return RunSpec(
             self.problem,
             self.strategy,
@@ -353,7 +360,12 @@ class IslandOptimizer:
             "maxiter": self.rules.maxiter,
             "migration_interval": self.policy.interval,
             "migrants": self.policy.migrants,
-            "seed": {"entropy": entropy, "spawn_key": list(seed.spawn_key), "pool_size": seed.pool_size},
+            "seed": {
+                "entropy": entropy,
+                "spawn_key": list(seed.spawn_key),
+                "pool_size": seed.pool_size,
+                "n_children_spawned": seed.n_children_spawned,
+            },
             "initial population (init, x0)": _digest(self.initial),
             "maxfev": self.rules.maxfev,
             "f_target": self.rules.f_target,
@@ -555,9 +567,7 @@ class IslandOptimizer:
         if not self._seed_given:
             s = saved["seed"]
             try:
-                self._seed = np.random.SeedSequence(
-                    s["entropy"], spawn_key=tuple(s["spawn_key"]), pool_size=s["pool_size"]
-                )
+                self._seed = _saved_seed(s)
             except (TypeError, ValueError, KeyError) as exc:
                 raise CheckpointError(f"{path}: the saved seed is malformed ({exc})") from None
             self._coordinator = self._new_coordinator()
@@ -629,9 +639,7 @@ class IslandOptimizer:
         try:
             lower, upper = check_lower_upper(saved["lower"], saved["upper"])
             s = saved["seed"]
-            seed = np.random.SeedSequence(
-                s["entropy"], spawn_key=tuple(s["spawn_key"]), pool_size=s["pool_size"]
-            )
+            seed = _saved_seed(s)
             kwargs = dict(
                 method=saved["method"],
                 islands=saved["islands"],
@@ -706,6 +714,15 @@ class IslandOptimizer:
 
     def __exit__(self, *exc_info: Any) -> None:
         self.close()
+
+
+def _saved_seed(saved: Any) -> np.random.SeedSequence:
+    return np.random.SeedSequence(
+        saved["entropy"],
+        spawn_key=tuple(saved["spawn_key"]),
+        pool_size=saved["pool_size"],
+        n_children_spawned=saved["n_children_spawned"],
+    )
 
 
 def _join(stacks: list[IslandStack]) -> IslandStack:
