@@ -276,21 +276,25 @@ class IslandOptimizer:
         self._seed = seed_seq
         self.report_size = island_size if rules.spread else migrants
         self._workers = workers
-        self._backend, self._owned = self._make_backend(workers)
-        if checkpoint is not None and not self._backend.can_snapshot():
-            raise NotImplementedError(
-                f"checkpoint= needs a backend that can return its islands' state; "
-                f"{type(self._backend).__name__} cannot yet (Backend.snapshot): use workers=1 or a "
-                f"map-like workers callable"
-            )
         self._coordinator = self._new_coordinator()
         self._state: tuple[IslandStack, ...] | None = None  # islands to resume from
         self._started = False
         self._pending: dict[int, list[Migrants]] = {}
         self._asked: np.ndarray | None = None
         self._bar: Any = None
-        if checkpoint is not None and checkpoint.exists():
-            self._restore(*read_checkpoint(checkpoint), checkpoint)
+        self._backend, self._owned = self._make_backend(workers)
+        try:
+            if checkpoint is not None and not self._backend.can_snapshot():
+                raise NotImplementedError(
+                    f"checkpoint= needs a backend that can return its islands' state; "
+                    f"{type(self._backend).__name__} cannot yet (Backend.snapshot): use workers=1 or a "
+                    f"map-like workers callable"
+                )
+            if checkpoint is not None and checkpoint.exists():
+                self._restore(*read_checkpoint(checkpoint), checkpoint)
+        except BaseException:
+            self.close()
+            raise
 
     # -- construction helpers -------------------------------------------------
 

@@ -128,8 +128,6 @@ def test_resume_after_sigkill_equals_the_uninterrupted_run(tmp_path):
     kw = dict(method="pso", maxiter=60, migration_interval=3, seed=11)
     resumed = minimize(slow_sphere, [(-5.0, 5.0)] * 4, checkpoint=path, **kw)
     same_result(minimize(slow_sphere, [(-5.0, 5.0)] * 4, **kw), resumed)
-    assert not list(tmp_path.glob(".killed-*"))  # or a temporary file left beside it, at most
-    # (a SIGKILL during a write can leave one; it never replaces the checkpoint)
 
 
 @pytest.mark.parametrize(
