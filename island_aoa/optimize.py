@@ -42,71 +42,148 @@ def minimize(
     progress: bool = False,
     checkpoint: str | os.PathLike | None = None,
 ) -> OptimizeResult:
-    """Minimise ``fun`` over box ``bounds`` with (adaptive parallel) AOA.
+    """Minimise ``fun`` over box ``bounds`` with (adaptive parallel) AOA or another method.
+
+    A thin loop over :class:`~island_aoa.IslandOptimizer`, which takes the
+    same arguments and offers ask/tell, iteration and checkpoints.
 
     Parameters
     ----------
     fun : callable or Problem
-        ``fun(x, *args) -> float`` for a 1-D ``x``; with ``vectorized=True``,
-        ``fun(X, *args) -> (n,)`` for ``X`` of shape ``(n, d)`` (one point per
-        row, as ``Problem.evaluate``; note that scipy's ``vectorized`` passes
-        the transpose); or a :class:`~island_aoa.Problem` such as
-        ``get_benchmark("F9")``, whose bounds are then the default.
+        ``fun(x, *args) -> float`` for a 1-D ``x`` of length ``d``; with
+        ``vectorized=True``, ``fun(X, *args)`` for ``X`` of shape ``(d, S)``,
+        one point per column (scipy's layout), returning ``S`` values; with
+        ``vectorized="rows"``, ``X`` of shape ``(n, d)``, one point per row
+        (the layout of ``Problem.evaluate``), returning ``n`` values; or a
+        :class:`~island_aoa.Problem` such as ``get_benchmark("F9")``, whose
+        bounds are then the default.  Values must be real numbers: None,
+        strings and complex values are a TypeError at the first evaluation
+        (with ``island`` set on the exception).  NaN ranks worst.
     bounds : sequence of (low, high) pairs, or scipy.optimize.Bounds
         One pair per dimension, finite, low < high.
     args : tuple
         Extra arguments passed to ``fun``.
     method : str or Strategy
-        A name from ``METHODS`` ("apaoa", "aoa", ...) or a strategy object.
+        A name from ``METHODS`` ("apaoa", "aoa", "pso", "ga", "aco") or a
+        strategy object.  AOA and APAOA are drawn to the centre of the box:
+        see Notes before using them on a problem whose optimum is elsewhere.
     islands : int, optional
         Number of islands (groups); default 4 for "apaoa", 1 otherwise.
     pop_size : int
         Total population, split evenly across the islands (it must be a
-        multiple of ``islands``, with at least two individuals per island), so
-        every method spends ``pop_size * (maxiter + 1)`` evaluations.
+        multiple of ``islands``, with at least two individuals per island);
+        every iteration evaluates it whole, so a run of ``nit`` iterations
+        spends ``pop_size * (nit + 1)`` evaluations.
     maxiter : int
-        Number of iterations.
+        Number of iterations; also the horizon of AOA's schedules (MOA, MOP),
+        which the other stopping rules never change: they only cut the run.
     migration_interval : int
         T: a local exchange every T iterations, a global one every 2T.
     migrants : int
         Individuals moved by a local exchange (fewer than an island holds).
-    workers : int, IslandPool or Backend
-        Where the islands run.  1 (the default): all in this process.
-        ``N > 1``: in N worker processes started for this run and shut down
-        after it, each hosting a contiguous block of islands (as evenly as
-        possible; N may not exceed ``islands``).  -1: one worker per island,
-        at most ``os.cpu_count()`` (in this process if that is one).  An
-        :class:`~island_aoa.IslandPool` reuses its running workers and is
-        left open.  ``fun`` must then be picklable with dill (lambdas and
-        closures are); it is checked before any process starts.  Every
-        choice gives bit-identical results.  An exception raised by ``fun``
-        in a worker is re-raised here as its own type with ``island`` and
+    workers : int, map-like callable, IslandPool or Backend
+        Where the work runs.  1 (the default): all in this process.  A
+        map-like callable such as ``multiprocessing.Pool.map``,
+        ``concurrent.futures.Executor.map`` or ``multiprocess.Pool.map``:
+        the islands stay here and every iteration's points, all islands'
+        at once, are evaluated as ``workers(f, points)`` (point by point for
+        a scalar ``fun``, so the parallelism is not bounded by the island
+        count; island block by block for a vectorised one; a noisy
+        :class:`~island_aoa.Problem` such as F7 draws its noise from the
+        islands' generators and is evaluated here); the pool is not closed.
+        ``N > 1``: the islands in N worker processes started for this run
+        and shut down after it, each hosting a contiguous block of islands
+        (N may not exceed ``islands``).  -1: one worker per island, at most
+        ``os.cpu_count()``.  An :class:`~island_aoa.IslandPool` reuses its
+        running workers and is left open.  ``fun`` must then be picklable
+        with dill (lambdas and closures are); it is checked before any
+        process starts.  An exception raised by ``fun`` in a worker is
+        re-raised here as its own type with ``island`` and
         ``remote_traceback`` attributes; a worker that dies raises
-        :class:`~island_aoa.WorkerDied`.  See ``docs/processes.md``.
+        :class:`~island_aoa.WorkerDied`.  See ``docs/processes.md``.  Every
+        choice gives bit-identical results.
     seed : int, SeedSequence, Generator or None
-        The same seed gives bit-identical results.
-    vectorized : bool
-        ``fun`` takes an ``(n, d)`` array.
+        The same seed gives bit-identical results, whatever ``workers``.
+    vectorized : {False, True, "rows"}
+        How ``fun`` takes points: one at a time, scipy's ``(d, S)`` columns,
+        or ``(n, d)`` rows.  When a block is square (``d`` equal to an
+        island's size) its answer cannot tell the layouts apart, so the first
+        square call is followed by one one-point call: a function of the
+        other layout then fails instead of optimising something else.
     callback : callable, optional
-        ``callback(intermediate_result)`` after every epoch (every
-        ``migration_interval`` iterations) with ``x``, ``fun``, ``nfev``,
+        ``callback(intermediate_result)`` with ``x``, ``fun``, ``nfev``,
         ``nit`` and ``history``; returning True (or raising StopIteration)
-        stops the run.
+        stops the run.  scipy's old ``callback(xk, convergence)`` is refused
+        before the run.
+    callback_every : {"epoch", "iteration"}
+        Call ``callback`` after every epoch (every ``migration_interval``
+        iterations, and after the last) or after every iteration.
     init : array_like of shape (pop_size, d), optional
         The initial population: island ``i`` starts from rows
         ``i * n .. (i + 1) * n - 1`` (``n = pop_size / islands``), which are
         evaluated instead of random members.  Every point must lie within the
         bounds.  Each island still draws its random population, so the random
         stream after initialisation does not depend on ``init``.
+    x0 : array_like of shape (d,) or (m, d), optional
+        Starting points placed into the initial population: point ``j``
+        replaces member ``j // islands`` of island ``j % islands`` (spread
+        across the islands; over ``init`` where both are given); the other
+        members keep their random draw.  ``m <= pop_size``, within the bounds.
+    maxfev : int, optional
+        Evaluations at most (``nfev <= maxfev`` always, the initial
+        population included, so ``maxfev >= pop_size``): the run stops after
+        the last whole iteration that fits, ``maxfev // pop_size - 1``.
+    maxtime : float, optional
+        Seconds; checked after every iteration, so a run may overrun it by
+        one iteration.  The only rule that is not reproducible.
+    f_target : float, optional
+        Stop once the best value is at or below ``f_target`` (checked after
+        the initial population and every iteration).
+    tol, atol : float, optional
+        Stop once ``std(f) <= atol + tol * |mean(f)|`` over every member of
+        every island (scipy's differential_evolution criterion; off unless
+        one of them is given, the other then counting as 0).
+    progress : bool
+        Show a tqdm bar on stderr (iterations, best value, evaluations);
+        needs the ``progress`` extra.
+    checkpoint : str or path, optional
+        Save the whole state to this file (atomically) after the initial
+        population, after every epoch and at the end; if the file exists, the
+        run resumes from it, and a finished run returns its result without
+        evaluating anything.  A resumed run gives the result of an
+        uninterrupted one.  A file of another run (other objective name,
+        bounds, method, seed, population, budget, ...) is refused with a
+        :class:`~island_aoa.CheckpointError`, as is a malformed one.  With
+        ``seed=None`` the saved seed is used.  Needs the islands in this
+        process (``workers=1`` or a map-like callable) until the process and
+        Dask backends implement ``Backend.snapshot``.
 
     Returns
     -------
     OptimizeResult
-        ``x``, ``fun``, ``nfev``, ``nit``, ``success``, ``message`` and
-        ``history`` (the best-so-far value after each iteration, length ``nit``).
+        ``x``, ``fun`` (the value at ``x``), ``nfev``, ``nit``, ``history``
+        (the best-so-far value after each iteration, length ``nit``),
+        ``status``, ``success`` and ``message``.  ``status``: 0 the
+        population spread is within ``tol``/``atol``, 4 ``f_target`` reached,
+        5 the callback stopped the run (``success`` True); 1 ``maxiter``,
+        2 ``maxfev``, 3 ``maxtime`` ran out, 6 no finite value was found
+        (``success`` False).
 
     Notes
     -----
+    **Centre bias.** AOA's exploration multiplies the best point by a factor
+    (eq. 3), and its step scale ``(upper - lower) * mu + lower`` is nearly 0
+    on a box symmetric about the origin, so the candidates are drawn to the
+    origin of the coordinates: AOA and APAOA excel when the optimum is at
+    the centre of such a box and fail when it is not.  Moving the
+    optimum of the benchmark functions away from the centre multiplies the
+    mean error of AOA by 5.2e6 and of APAOA by 2.9e5 (30D, docs/results.md,
+    centre-bias check), of the package's PSO, GA and ACO_R by at most 6.3.
+    On a 10-D sphere centred at 2.5 in [-5, 5], APAOA ends at f ~ 29 after
+    20,040 evaluations where PSO reaches 6e-8 (example below).  For a
+    problem whose optimum may be anywhere use ``method="aco"``, ``"pso"``
+    or ``"ga"``, or move the expected optimum to the origin.
+
     On a Dask cluster (the ``dask`` extra): ``workers`` may also be a
     ``dask.distributed.Client`` (used and left open), a Dask cluster object
     such as ``LocalCluster`` or ``dask_jobqueue.SLURMCluster``, or a
@@ -118,12 +195,29 @@ def minimize(
     raised by ``fun`` reaches the caller as its own type with ``island``
     set.  See ``docs/cluster.md``.
 
+    With ``f_target``, ``tol``/``atol``, ``maxtime``, ``progress`` or
+    ``callback_every="iteration"`` the islands are advanced one iteration at
+    a time (the coordinator decides from their reports after each one), so
+    islands in other processes or on a cluster exchange one message per
+    iteration instead of per epoch.
+
     Examples
     --------
     >>> import island_aoa
     >>> res = island_aoa.minimize(island_aoa.get_benchmark("F1", dim=10), maxiter=200, seed=1)
-    >>> res.nfev, res.nit, res.fun < 1e-3
-    (8040, 200, True)
+    >>> res.nfev, res.nit, res.fun < 1e-3, res.status
+    (8040, 200, True, 1)
+    >>> res = island_aoa.minimize(island_aoa.get_benchmark("F1", dim=10), f_target=1e-8, seed=1)
+    >>> res.success, res.fun <= 1e-8, res.nfev == 40 * (res.nit + 1)
+    (True, True, True)
+
+    The centre bias: the optimum at 2.5 instead of the origin.
+
+    >>> shifted = lambda X: ((X - 2.5) ** 2).sum(axis=0)  # scipy's layout, one point per column
+    >>> apaoa = island_aoa.minimize(shifted, [(-5, 5)] * 10, vectorized=True, seed=0)
+    >>> pso = island_aoa.minimize(shifted, [(-5, 5)] * 10, vectorized=True, method="pso", seed=0)
+    >>> bool(apaoa.fun > 1), bool(pso.fun < 1e-6)
+    (True, True)
     """
     with IslandOptimizer(
         fun,
