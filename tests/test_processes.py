@@ -118,7 +118,9 @@ def test_processes_bit_identical_to_serial(seed, workers):
     # workers=1 is the serial backend itself; a one-process pool hosts all four islands in a worker
     backend = IslandPool(1, timeout=EPOCH_TIMEOUT) if workers == 1 else workers
     try:
-        same_result(serial, minimize(sphere_rows, BOUNDS, vectorized="rows", seed=seed, workers=backend, **RUN))
+        same_result(
+            serial, minimize(sphere_rows, BOUNDS, vectorized="rows", seed=seed, workers=backend, **RUN)
+        )
     finally:
         if workers == 1:
             backend.close()
