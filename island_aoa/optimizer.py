@@ -282,6 +282,8 @@ class IslandOptimizer:
         self._pending: dict[int, list[Migrants]] = {}
         self._asked: np.ndarray | None = None
         self._bar: Any = None
+        self._unchecked: frozenset[str] = frozenset()  # settings load() cannot know
+        self._initial_digest = _digest(initial)
         self._backend, self._owned = self._make_backend(workers)
         try:
             if checkpoint is not None and not self._backend.can_snapshot():
@@ -309,6 +311,11 @@ class IslandOptimizer:
             n = resolve_workers(workers, self.islands)
         except TypeError as exc:
             raise TypeError(f"{exc}, a Backend, a Dask client or address, or a map-like callable") from None
+        except ValueError as exc:
+            raise ValueError(
+                f"{exc}; to evaluate points in parallel whatever the island count, pass a map-like "
+                f"callable such as multiprocessing.Pool({workers}).map"
+            ) from None
         return (SerialBackend(), True) if n == 1 else (IslandPool(n), True)
 
     def _new_coordinator(self) -> Coordinator:
@@ -370,7 +377,7 @@ class IslandOptimizer:
                 "pool_size": seed.pool_size,
                 "n_children_spawned": seed.n_children_spawned,
             },
-            "initial population (init, x0)": _digest(self.initial),
+            "initial population (init, x0)": self._initial_digest,
             "maxfev": self.rules.maxfev,
             "f_target": self.rules.f_target,
             "tol": self.rules.tol,
@@ -559,6 +566,8 @@ class IslandOptimizer:
         mine = self.settings()
         for key, value in mine.items():
             theirs = saved.get(key, "(missing)")
+            if key in self._unchecked:
+                continue
             if key == "seed" and not self._seed_given and isinstance(theirs, dict):
                 continue  # seed=None: continue the saved stream
             if key == "objective" and "" in (value, theirs):
@@ -660,11 +669,6 @@ class IslandOptimizer:
         except (KeyError, TypeError, ValueError) as exc:
             raise CheckpointError(f"{path}: the checkpoint's settings are malformed ({exc})") from None
         kwargs.update(options)
-        if saved.get("initial population (init, x0)") is not None:
-            raise CheckpointError(
-                f"{path}: the run started from init/x0, which a checkpoint does not store; resume it with "
-                "the same minimize(..., init=..., x0=..., checkpoint=path) call"
-            )
         if (
             fun is not None
             and not isinstance(fun, Problem)
@@ -673,9 +677,13 @@ class IslandOptimizer:
             raise CheckpointError(
                 f"{path} was written for the objective {saved['objective']!r}; got {getattr(fun, '__name__', fun)!r}"
             )
+        checkpoint = kwargs.pop("checkpoint", None)
         opt = cls(fun, list(zip(lower.tolist(), upper.tolist())), seed=seed, **kwargs)
-        if opt.checkpoint is None or Path(opt.checkpoint) != path:
-            opt._restore(header, arrays, path)
+        # the initial population is past (the islands hold its outcome); its digest cannot be checked
+        opt._unchecked = frozenset({"initial population (init, x0)"})
+        opt._restore(header, arrays, path)
+        opt._initial_digest = saved.get("initial population (init, x0)")
+        opt.checkpoint = None if checkpoint is None else Path(checkpoint)
         return opt
 
     # -- progress bar -----------------------------------------------------------

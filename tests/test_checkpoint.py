@@ -250,3 +250,17 @@ def test_load_refuses_another_objective(tmp_path):
         IslandOptimizer.load(path, other)
     with pytest.raises(TypeError, match="load\\(\\) takes only options"):
         IslandOptimizer.load(path, sphere, seed=3)
+
+
+def test_load_a_run_that_started_from_x0(tmp_path):
+    kw = dict(maxiter=12, seed=5, x0=[1.0, 1.0, 1.0, 1.0])
+    expected = minimize(sphere, BOUNDS, **kw)
+    with IslandOptimizer(sphere, BOUNDS, **kw) as opt:
+        next(opt)
+        opt.save(tmp_path / "x0.ckpt")
+    with IslandOptimizer.load(tmp_path / "x0.ckpt", sphere, checkpoint=tmp_path / "again.ckpt") as opt:
+        same_result(expected, opt.run())
+    # the copy keeps the digest of x0: the original call resumes from it, another x0 is refused
+    same_result(expected, minimize(sphere, BOUNDS, checkpoint=tmp_path / "again.ckpt", **kw))
+    with pytest.raises(CheckpointError, match="initial population"):
+        minimize(sphere, BOUNDS, checkpoint=tmp_path / "again.ckpt", **{**kw, "x0": [0.0] * 4})
