@@ -17,7 +17,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .backends.base import Backend
 from .island import IslandReport, Migrants
 from .migration import MigrationPolicy
 
@@ -46,9 +45,6 @@ MESSAGES = {
     6: "No finite objective value was found.",
 }
 SUCCESS = frozenset({0, 4, 5})
-
-# kept for code that imported the old names
-MESSAGE_MAXITER, MESSAGE_CALLBACK, MESSAGE_NO_FINITE = MESSAGES[1], MESSAGES[5], MESSAGES[6]
 
 
 def epoch_lengths(maxiter: int, interval: int) -> list[int]:
@@ -160,7 +156,7 @@ class Coordinator:
     def done(self) -> bool:
         return self.status is not None
 
-    def begin(self, reports: list[IslandReport], *, resumed: bool = False) -> None:
+    def begin(self, reports: list[IslandReport]) -> None:
         """Take the reports of the initial (or resumed) population; start the clock."""
         self.reports = reports
         self.started = time.monotonic()
@@ -253,12 +249,3 @@ class Coordinator:
         result.success = status in SUCCESS
         result.message = MESSAGES[status]
         return result
-
-
-def run_islands(coordinator: Coordinator, backend: Backend, spec: Any) -> OptimizeResult:
-    """Run ``spec`` on ``backend`` under ``coordinator`` to the end (no checkpoints)."""
-    coordinator.begin(backend.start(spec))
-    immigrants: dict[int, list[Migrants]] = {}
-    while not coordinator.done:
-        immigrants = coordinator.observe(backend.advance(coordinator.next_length(), immigrants))
-    return coordinator.result()

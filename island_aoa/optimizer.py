@@ -407,7 +407,7 @@ class IslandOptimizer:
         self._open_bar()
         reports = self._backend.start(self._spec())
         self._started = True
-        self._coordinator.begin(reports, resumed=self._state is not None)
+        self._coordinator.begin(reports)
         self._state = None
         self._after_step()
 
@@ -480,7 +480,7 @@ class IslandOptimizer:
             self._started = True
             self._open_bar()
             if resumed:
-                self._coordinator.begin(backend.reports(), resumed=True)
+                self._coordinator.begin(backend.reports())
         if self.done:
             raise RuntimeError(f"the run is over ({self._coordinator.result().message}); nothing to ask")
         backend.receive(self._pending)
