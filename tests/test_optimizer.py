@@ -432,3 +432,16 @@ def test_a_function_of_the_other_layout_fails_even_with_square_blocks(fun, vecto
 def test_a_function_of_the_other_layout_fails_with_rectangular_blocks():
     with pytest.raises(ValueError, match=r"must return shape \(10,\) for an input of shape \(4, 10\)"):
         minimize(sphere_rows, BOUNDS, vectorized=True, maxiter=3)
+
+
+def test_stopping_rules_on_a_dask_cluster_equal_the_in_process_run():
+    distributed = pytest.importorskip("distributed")
+    kw = dict(maxiter=200, migration_interval=3, seed=5, vectorized="rows")
+    rules = [dict(f_target=1e-6), dict(tol=1e-3, atol=1e-10), dict(maxfev=777)]
+    serial = [minimize(sphere_rows, BOUNDS, **kw, **rule) for rule in rules]
+    with (
+        distributed.LocalCluster(n_workers=2, processes=False, dashboard_address=None) as cluster,
+        distributed.Client(cluster, set_as_default=False) as client,
+    ):
+        for rule, expected in zip(rules, serial):
+            same_result(expected, minimize(sphere_rows, BOUNDS, workers=client, **kw, **rule))
