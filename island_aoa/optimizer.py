@@ -30,7 +30,7 @@ from .coordinator import Coordinator, StoppingRules
 from .island import IslandStack, Migrants, Strategy, apply_migrants
 from .methods import METHODS
 from .migration import MigrationPolicy
-from .problem import LAYOUTS, Problem, as_problem, check_lower_upper, real_values
+from .problem import Problem, as_problem, check_lower_upper, real_values
 
 if TYPE_CHECKING:
     from scipy.optimize import OptimizeResult
@@ -246,11 +246,8 @@ class IslandOptimizer:
         if fun is None:
             if bounds is None:
                 raise ValueError("bounds is required when fun is None")
-            if vectorized is not False and (
-                not isinstance(vectorized, bool | str) or vectorized not in LAYOUTS
-            ):
-                as_problem(lambda x: 0.0, bounds, vectorized=vectorized)  # raises the layout error
-            problem = Problem(_Unbound(), as_problem(lambda x: 0.0, bounds).bounds, name="")
+            checked = as_problem(_Unbound(), bounds, vectorized=vectorized)  # bounds and layout checked
+            problem = Problem(_Unbound(), checked.bounds, name="")
         else:
             problem = as_problem(fun, bounds, vectorized=vectorized, args=args)
         initial = _initial_population(init, x0, problem, islands, island_size)
@@ -282,6 +279,7 @@ class IslandOptimizer:
         self._pending: dict[int, list[Migrants]] = {}
         self._asked: np.ndarray | None = None
         self._bar: Any = None
+        self._broken = False
         self._unchecked: frozenset[str] = frozenset()  # settings load() cannot know
         self._initial_digest = _digest(initial)
         self._backend, self._owned = self._make_backend(workers)
@@ -404,8 +402,13 @@ class IslandOptimizer:
                 "this IslandOptimizer has no objective (fun=None): use ask() and tell(), "
                 "or load it with IslandOptimizer.load(path, fun=...)"
             )
+        self._check_usable()
         self._open_bar()
-        reports = self._backend.start(self._spec())
+        try:
+            reports = self._backend.start(self._spec())
+        except BaseException:
+            self._fail()
+            raise
         self._started = True
         self._coordinator.begin(reports)
         self._state = None
@@ -418,17 +421,30 @@ class IslandOptimizer:
         if self._asked is not None:
             raise RuntimeError("step() called between ask() and tell(): tell() the values first")
         self._ensure_started()
+        self._check_usable()
         if self.done:
             raise StopIteration
         coordinator = self._coordinator
         try:
             reports = self._backend.advance(coordinator.next_length(), self._pending)
         except BaseException:
-            self._close_bar()
+            self._fail()
             raise
         self._pending = coordinator.observe(reports)
         self._after_step()
         return coordinator.intermediate()
+
+    def _fail(self) -> None:
+        # the islands may be part-way through a step: nothing consistent can follow
+        self._broken = True
+        self._close_bar()
+
+    def _check_usable(self) -> None:
+        if self._broken:
+            raise RuntimeError(
+                "this run was interrupted in the middle of a step (an exception above); its islands are in "
+                "an undefined state: start a new run, or resume from its last checkpoint"
+            )
 
     def __iter__(self) -> Iterator[OptimizeResult]:
         return self
@@ -471,6 +487,7 @@ class IslandOptimizer:
         :meth:`tell` is called, ``ask`` returns the same points again.
         """
         backend = self._local()
+        self._check_usable()
         if self._asked is not None:
             return self._asked.reshape(-1, self.problem.dim).copy()
         if not self._started:

@@ -445,3 +445,18 @@ def test_stopping_rules_on_a_dask_cluster_equal_the_in_process_run():
     ):
         for rule, expected in zip(rules, serial):
             same_result(expected, minimize(sphere_rows, BOUNDS, workers=client, **kw, **rule))
+
+
+def test_a_run_interrupted_mid_step_refuses_to_continue():
+    def fails_once(x):
+        if x[0] > 4.5 and not failed:
+            failed.append(1)
+            raise ValueError("simulator crashed")
+        return sphere(x)
+
+    failed = []
+    opt = IslandOptimizer(fails_once, BOUNDS, maxiter=100, seed=0)
+    with pytest.raises(ValueError, match="simulator crashed"):
+        opt.run()
+    with pytest.raises(RuntimeError, match="interrupted in the middle of a step"):
+        opt.run()
