@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import inspect
 import math
@@ -552,9 +553,12 @@ class IslandOptimizer:
         """
         if self._asked is not None:
             raise RuntimeError("save() called between ask() and tell(): tell() the values first")
-        if not self._coordinator.reports:
+        if self._state is not None:  # loaded, not started yet: the loaded islands
+            stacks = [copy.deepcopy(s) for s in self._state]
+        elif not self._coordinator.reports:
             raise RuntimeError("save() called before the initial population was evaluated")
-        stacks = self._backend.snapshot()
+        else:
+            stacks = self._backend.snapshot()
         stack = stacks[0] if len(stacks) == 1 else _join(stacks)
         if self._pending:  # what the next step would apply first
             incoming: dict[int, Sequence[Migrants]] = dict(self._pending)
