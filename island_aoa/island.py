@@ -13,23 +13,23 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from .aoa import AOAParams, adaptive_alpha, aoa_candidates, moa, mop
 from .problem import Problem
 
 __all__ = [
-    "AOA",
     "IslandReport",
     "IslandStack",
     "Migrants",
     "ObjectiveError",
     "Strategy",
     "advance_stack",
+    "apply_migrants",
+    "evaluate_islands",
     "init_stack",
-    "split_stack",
-    "stack_islands",
+    "island_reports",
 ]
 
 
@@ -64,13 +64,18 @@ class IslandStack:
     ``population``/``fitness`` are the members that migration exchanges and
     the best is taken from; a strategy keeps anything else it needs (PSO
     velocities, say) in ``extra`` as arrays with the island axis first.
+    ``best_ever_x``/``best_ever_f`` are each island's best member found since
+    the start; an :class:`IslandReport`'s ``best_x``/``best_f`` are the
+    island's *current* best members.
+
+    The arrays are updated in place: a stack is owned by whoever advances it.
     """
 
     ids: tuple[int, ...]
     population: np.ndarray  # (I, n, d)
     fitness: np.ndarray  # (I, n); NaN is stored as +inf
-    best_x: np.ndarray  # (I, d)
-    best_f: np.ndarray  # (I,)
+    best_ever_x: np.ndarray  # (I, d): each island's best member ever found
+    best_ever_f: np.ndarray  # (I,)
     nfev: np.ndarray  # (I,) int
     rngs: list[np.random.Generator]
     iteration: int
@@ -106,47 +111,13 @@ class Strategy:
     def tell(self, stack: IslandStack, candidates: np.ndarray, fitness: np.ndarray) -> None:
         """Greedy replacement: a candidate replaces its parent only when strictly better."""
         better = fitness < stack.fitness
-        stack.population = np.where(better[..., None], candidates, stack.population)
-        stack.fitness = np.where(better, fitness, stack.fitness)
+        np.copyto(stack.population, candidates, where=better[..., None])
+        np.copyto(stack.fitness, fitness, where=better)
 
     def replace(self, stack: IslandStack, island: int, rows: np.ndarray, migrants: Migrants) -> None:
         """Put ``migrants`` in place of members ``rows`` of island index ``island``."""
         stack.population[island, rows] = migrants.x
         stack.fitness[island, rows] = migrants.f
-
-
-@dataclass(frozen=True)
-class AOA(Strategy):
-    """AOA (fixed alpha) or, with ``params.adaptive_alpha``, the APAOA step."""
-
-    params: AOAParams = AOAParams()
-
-    def ask(self, stack: IslandStack, t: int) -> np.ndarray:
-        p = self.params
-        lower, upper = stack.lower, stack.upper
-        n, d = stack.population.shape[1:]
-        # r1 picks the phase; one more number picks the operator within it (r2
-        # when exploring, r3 when exploiting: never both for one coordinate).
-        r = np.empty((len(stack.rngs), 2, n, d))
-        for i, rng in enumerate(stack.rngs):
-            rng.random(out=r[i])
-        r = r.transpose(1, 0, 2, 3)
-        if p.adaptive_alpha:
-            alpha = adaptive_alpha(stack.fitness, p.alpha_min, p.alpha_max, p.epsilon)[..., None]
-        else:
-            alpha = p.alpha
-        return aoa_candidates(
-            stack.best_x[:, None, :],
-            mop(t, stack.maxiter, alpha),
-            moa(t, stack.maxiter, p.moa_min, p.moa_max),
-            r[0],
-            r[1],
-            r[1],
-            lower,
-            upper,
-            p.mu,
-            p.epsilon,
-        )
 
 
 def evaluate_islands(problem: Problem, X: np.ndarray, stack: IslandStack) -> np.ndarray:
@@ -157,28 +128,28 @@ def evaluate_islands(problem: Problem, X: np.ndarray, stack: IslandStack) -> np.
     unchanged in type, with the island id attached as ``exc.island`` (and as
     a note where Python supports notes).
     """
+    m = X.shape[1]
     out = np.empty(X.shape[:2])
     for i, island in enumerate(stack.ids):
         try:
-            f = problem.evaluate(X[i], rng=stack.rngs[i])
-            f = np.asarray(f, dtype=float)
-            if f.shape != (X.shape[1],):
+            f = np.asarray(problem.evaluate(X[i], rng=stack.rngs[i]), dtype=float)
+            if f.shape != (m,):
                 raise ObjectiveError(
-                    f"the objective returned shape {f.shape} for {X.shape[1]} points; "
-                    f"expected ({X.shape[1]},)"
+                    f"the objective returned shape {f.shape} for {m} points; expected ({m},)"
                 )
         except Exception as exc:
             if getattr(exc, "island", None) is None:
                 try:
-                    exc.island = island
+                    setattr(exc, "island", island)  # noqa: B010 (any exception type)
                 except AttributeError:  # some built-in exceptions take no attributes
                     pass
                 if hasattr(exc, "add_note"):
                     exc.add_note(f"raised by the objective in island {island}")
             raise
         out[i] = f
-    stack.nfev += X.shape[1]
-    return np.where(np.isnan(out), np.inf, out)
+    stack.nfev += m
+    # fmin returns the other operand where one is NaN: NaN becomes +inf, anything else stays.
+    return np.fmin(out, np.inf, out=out)
 
 
 def init_stack(
@@ -192,9 +163,34 @@ def init_stack(
 ) -> IslandStack:
     """Draw and evaluate each island's initial population from its own stream.
 
-    ``initial`` (``(I, island_size, d)``, optional) replaces the drawn members
-    of its finite rows; its NaN rows keep their draw.  The draw happens either
-    way, so an island's stream is the same with or without ``initial``.
+    Parameters
+    ----------
+    problem : Problem
+        What is minimised; it gives the bounds and the dimension.
+    strategy : Strategy
+        Its :meth:`Strategy.initialize` sets up ``stack.extra`` last.
+    ids : sequence of int
+        The islands' ids, in stack order.
+    seeds : sequence of SeedSequence
+        One per island: island ``ids[i]`` draws everything from ``seeds[i]``.
+    island_size : int
+        Members per island.
+    maxiter : int
+        The run's iteration budget (the schedules of MOA, MOP and the GA's
+        mutation need it).
+    initial : ndarray, shape (I, island_size, d), optional
+        Replaces the drawn members of its finite rows; its NaN rows keep their
+        draw.  The draw happens either way, so an island's stream is the same
+        with or without ``initial``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from island_aoa import METHODS, get_benchmark
+    >>> seeds = np.random.SeedSequence(0).spawn(2)
+    >>> stack = init_stack(get_benchmark("F1", dim=3), METHODS["apaoa"].strategy, [0, 1], seeds, 5, 100)
+    >>> stack.population.shape, stack.nfev.tolist()
+    ((2, 5, 3), [5, 5])
     """
     lower, upper = problem.bounds
     rngs = [np.random.default_rng(s) for s in seeds]
@@ -202,12 +198,13 @@ def init_stack(
     if initial is not None:
         given = ~np.isnan(initial).any(axis=-1)
         population[given] = initial[given]
+    islands = np.arange(len(rngs))
     stack = IslandStack(
         ids=tuple(int(i) for i in ids),
         population=population,
         fitness=np.empty(population.shape[:2]),
-        best_x=np.empty((len(rngs), problem.dim)),
-        best_f=np.full(len(rngs), np.inf),
+        best_ever_x=np.empty((len(rngs), problem.dim)),
+        best_ever_f=np.full(len(rngs), np.inf),
         nfev=np.zeros(len(rngs), dtype=np.int64),
         rngs=rngs,
         iteration=0,
@@ -216,24 +213,39 @@ def init_stack(
         upper=upper,
     )
     stack.fitness = evaluate_islands(problem, population, stack)
-    rows = np.argmin(stack.fitness, axis=1)
-    stack.best_x = population[np.arange(len(rngs)), rows]
-    stack.best_f = stack.fitness[np.arange(len(rngs)), rows]
+    rows = stack.fitness.argmin(axis=1)
+    stack.best_ever_x = population[islands, rows]
+    stack.best_ever_f = stack.fitness[islands, rows]
     strategy.initialize(stack)
     return stack
 
 
 def _update_best(stack: IslandStack) -> None:
-    rows = np.argmin(stack.fitness, axis=1)
-    islands = np.arange(len(stack.ids))
-    f = stack.fitness[islands, rows]
-    better = f < stack.best_f
-    stack.best_f = np.where(better, f, stack.best_f)
-    stack.best_x = np.where(better[:, None], stack.population[islands, rows], stack.best_x)
+    """Keep each island's best ever member (strictly better only, so the first found stays)."""
+    fitness = stack.fitness
+    rows = fitness.argmin(axis=1)
+    islands = np.arange(fitness.shape[0])
+    f = fitness[islands, rows]
+    better = f < stack.best_ever_f
+    if better.any():
+        won = islands[better]
+        stack.best_ever_f[won] = f[won]
+        stack.best_ever_x[won] = stack.population[won, rows[won]]
 
 
 def apply_migrants(stack: IslandStack, strategy: Strategy, immigrants: dict[int, Sequence[Migrants]]) -> None:
-    """Apply each island's incoming migrations in order, each replacing the current worst."""
+    """Apply each island's incoming migrations in order, each replacing the current worst.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from island_aoa import METHODS, get_benchmark
+    >>> strategy = METHODS["aoa"].strategy
+    >>> stack = init_stack(get_benchmark("F1", dim=2), strategy, [7], [np.random.SeedSequence(1)], 4, 10)
+    >>> apply_migrants(stack, strategy, {7: [Migrants(np.zeros((1, 2)), np.zeros(1))]})
+    >>> float(stack.best_ever_f[0]), stack.best_ever_x[0].tolist()
+    (0.0, [0.0, 0.0])
+    """
     for i, island in enumerate(stack.ids):
         for m in immigrants.get(island, ()):
             worst = np.argsort(stack.fitness[i], kind="stable")[::-1][: len(m.f)]
@@ -252,6 +264,16 @@ def advance_stack(
     """Take in ``immigrants``, then run ``iterations`` of ask -> evaluate -> tell.
 
     Returns one :class:`IslandReport` per island, with its ``migrants`` best.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from island_aoa import METHODS, get_benchmark
+    >>> problem, strategy = get_benchmark("F1", dim=3), METHODS["apaoa"].strategy
+    >>> stack = init_stack(problem, strategy, [0, 1], np.random.SeedSequence(0).spawn(2), 5, 20)
+    >>> reports = advance_stack(stack, problem, strategy, 20)
+    >>> [r.nfev for r in reports], reports[0].history.shape
+    ([105, 105], (20,))
     """
     if immigrants:
         apply_migrants(stack, strategy, immigrants)
@@ -263,11 +285,12 @@ def advance_stack(
         strategy.tell(stack, candidates, fitness)
         stack.iteration = t
         _update_best(stack)
-        history[:, k] = stack.best_f
+        history[:, k] = stack.best_ever_f
     return island_reports(stack, history, migrants)
 
 
 def island_reports(stack: IslandStack, history: np.ndarray, migrants: int) -> list[IslandReport]:
+    """One :class:`IslandReport` per island: its ``migrants`` best members (copies) and ``history[i]``."""
     order = np.argsort(stack.fitness, axis=1, kind="stable")[:, :migrants]
     reports = []
     for i, island in enumerate(stack.ids):
@@ -284,41 +307,11 @@ def island_reports(stack: IslandStack, history: np.ndarray, migrants: int) -> li
     return reports
 
 
-def split_stack(stack: IslandStack) -> list[IslandStack]:
-    """One single-island stack per island (copies)."""
-    return [
-        IslandStack(
-            ids=(island,),
-            population=stack.population[i : i + 1].copy(),
-            fitness=stack.fitness[i : i + 1].copy(),
-            best_x=stack.best_x[i : i + 1].copy(),
-            best_f=stack.best_f[i : i + 1].copy(),
-            nfev=stack.nfev[i : i + 1].copy(),
-            rngs=[stack.rngs[i]],
-            iteration=stack.iteration,
-            maxiter=stack.maxiter,
-            lower=stack.lower,
-            upper=stack.upper,
-            extra={k: v[i : i + 1].copy() for k, v in stack.extra.items()},
-        )
-        for i, island in enumerate(stack.ids)
-    ]
+def __getattr__(name: str) -> Any:
+    # AOA lived here before every strategy moved to island_aoa.strategies; the
+    # import is deferred because that package imports this module.
+    if name == "AOA":
+        from .strategies.aoa import AOA
 
-
-def stack_islands(stacks: Sequence[IslandStack]) -> IslandStack:
-    """Join stacks (at the same iteration) into one, in the order given."""
-    first = stacks[0]
-    return IslandStack(
-        ids=tuple(i for s in stacks for i in s.ids),
-        population=np.concatenate([s.population for s in stacks]),
-        fitness=np.concatenate([s.fitness for s in stacks]),
-        best_x=np.concatenate([s.best_x for s in stacks]),
-        best_f=np.concatenate([s.best_f for s in stacks]),
-        nfev=np.concatenate([s.nfev for s in stacks]),
-        rngs=[r for s in stacks for r in s.rngs],
-        iteration=first.iteration,
-        maxiter=first.maxiter,
-        lower=first.lower,
-        upper=first.upper,
-        extra={k: np.concatenate([s.extra[k] for s in stacks]) for k in first.extra},
-    )
+        return AOA
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .aoa import AOAParams
-from .baselines import ACOR, GA, PSO
-from .island import AOA, Strategy
+from .island import Strategy
+from .strategies import ACOR, AOA, GA, PSO
 
 __all__ = ["METHODS", "Method"]
 

@@ -1,9 +1,11 @@
-"""Small problems and island stacks shared by the island and baseline tests."""
+"""Small problems and island stacks shared by the island and strategy tests."""
+
+from collections.abc import Sequence
 
 import numpy as np
 
 from island_aoa import Problem
-from island_aoa.island import init_stack
+from island_aoa.island import IslandStack, init_stack
 
 
 def sphere(X):
@@ -24,9 +26,49 @@ def make(problem, strategy, islands=4, size=10, maxiter=60, seed=3):
     return init_stack(problem, strategy, range(islands), seeds, size, maxiter)
 
 
+def split_stack(stack: IslandStack) -> list[IslandStack]:
+    """One single-island stack per island (copies)."""
+    return [
+        IslandStack(
+            ids=(island,),
+            population=stack.population[i : i + 1].copy(),
+            fitness=stack.fitness[i : i + 1].copy(),
+            best_ever_x=stack.best_ever_x[i : i + 1].copy(),
+            best_ever_f=stack.best_ever_f[i : i + 1].copy(),
+            nfev=stack.nfev[i : i + 1].copy(),
+            rngs=[stack.rngs[i]],
+            iteration=stack.iteration,
+            maxiter=stack.maxiter,
+            lower=stack.lower,
+            upper=stack.upper,
+            extra={k: v[i : i + 1].copy() for k, v in stack.extra.items()},
+        )
+        for i, island in enumerate(stack.ids)
+    ]
+
+
+def stack_islands(stacks: Sequence[IslandStack]) -> IslandStack:
+    """Join stacks (at the same iteration) into one, in the order given."""
+    first = stacks[0]
+    return IslandStack(
+        ids=tuple(i for s in stacks for i in s.ids),
+        population=np.concatenate([s.population for s in stacks]),
+        fitness=np.concatenate([s.fitness for s in stacks]),
+        best_ever_x=np.concatenate([s.best_ever_x for s in stacks]),
+        best_ever_f=np.concatenate([s.best_ever_f for s in stacks]),
+        nfev=np.concatenate([s.nfev for s in stacks]),
+        rngs=[r for s in stacks for r in s.rngs],
+        iteration=first.iteration,
+        maxiter=first.maxiter,
+        lower=first.lower,
+        upper=first.upper,
+        extra={k: np.concatenate([s.extra[k] for s in stacks]) for k in first.extra},
+    )
+
+
 def assert_same_stack(a, b):
     """Every array and the island ids and extra state of two stacks are equal."""
-    for name in ("population", "fitness", "best_x", "best_f", "nfev"):
+    for name in ("population", "fitness", "best_ever_x", "best_ever_f", "nfev"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     assert a.ids == b.ids and a.extra.keys() == b.extra.keys()
     for k in a.extra:

@@ -5,14 +5,14 @@ import copy
 import numpy as np
 import pytest
 import stacks
-from stacks import NOISY, SPHERE, assert_same_stack, sphere
+from stacks import NOISY, SPHERE, assert_same_stack, sphere, split_stack, stack_islands
 
 from island_aoa import METHODS, Problem, minimize
-from island_aoa.baselines import ACOR, GA, PSO
-from island_aoa.baselines.aco import acor_sample, acor_select, acor_sigma, acor_weights
-from island_aoa.baselines.ga import blx_crossover, gaussian_mutation, keep_best, mutation_scale, tournament
-from island_aoa.baselines.pso import inertia_weight, pso_update
-from island_aoa.island import Migrants, advance_stack, apply_migrants, split_stack, stack_islands
+from island_aoa.island import Migrants, advance_stack, apply_migrants
+from island_aoa.strategies import ACOR, GA, PSO
+from island_aoa.strategies.aco import acor_sample, acor_select, acor_sigma, acor_weights
+from island_aoa.strategies.ga import blx_crossover, gaussian_mutation, keep_best, mutation_scale, tournament
+from island_aoa.strategies.pso import inertia_weight, pso_update
 
 BASELINES = {"pso": PSO(), "ga": GA(), "aco": ACOR()}
 BOUNDS5 = [(-5.0, 5.0)] * 5
@@ -74,7 +74,7 @@ def test_pso_ask_uses_the_island_best_and_its_own_draws():
             x0[i],
             v0[i],
             pbest[i],
-            stack.best_x[i][None],
+            stack.best_ever_x[i][None],
             r[0],
             r[1],
             0.98**5,
@@ -369,7 +369,7 @@ def test_nan_never_becomes_the_best(name):
     stack = make(problem, strategy, islands=2, size=8, maxiter=20)
     advance_stack(stack, problem, strategy, 20)
     assert not np.isnan(stack.fitness).any()
-    assert np.all(np.isfinite(stack.best_f)) and np.all(stack.best_x[:, 0] <= 0)
+    assert np.all(np.isfinite(stack.best_ever_f)) and np.all(stack.best_ever_x[:, 0] <= 0)
     res = minimize(half_nan, [(-1.0, 1.0)] * 3, method=name, maxiter=30, vectorized=True, seed=0)
     assert res.success and np.isfinite(res.fun) and res.x[0] <= 0
 

@@ -6,10 +6,11 @@ import sys
 
 import numpy as np
 import pytest
+from stacks import split_stack
 
 from island_aoa import METHODS, get_benchmark, minimize
 from island_aoa.backends.dask_backend import advance_island, init_island, is_dask_target
-from island_aoa.island import Migrants, advance_stack, init_stack, split_stack
+from island_aoa.island import Migrants, advance_stack, init_stack
 
 BOUNDS = [(-5.0, 5.0)] * 3
 

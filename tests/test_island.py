@@ -2,16 +2,10 @@
 
 import numpy as np
 import pytest
-from stacks import NOISY, SPHERE, assert_same_stack, make
+from stacks import NOISY, SPHERE, assert_same_stack, make, split_stack, stack_islands
 
 from island_aoa import AOA, AOAParams, Problem
-from island_aoa.island import (
-    Migrants,
-    advance_stack,
-    apply_migrants,
-    split_stack,
-    stack_islands,
-)
+from island_aoa.island import Migrants, advance_stack, apply_migrants
 
 STRATEGIES = {"aoa": AOA(AOAParams()), "apaoa": AOA(AOAParams(adaptive_alpha=True))}
 
@@ -78,8 +72,8 @@ def test_migrants_replace_the_worst_in_order():
         worst_two
     )
     np.testing.assert_array_equal(stack.population[1, keep], kept)
-    assert stack.best_f[1] == 0.0
-    np.testing.assert_array_equal(stack.best_x[1], np.zeros(6))
+    assert stack.best_ever_f[1] == 0.0
+    np.testing.assert_array_equal(stack.best_ever_x[1], np.zeros(6))
 
 
 def test_nan_ranks_worst_and_never_becomes_best():
@@ -92,5 +86,5 @@ def test_nan_ranks_worst_and_never_becomes_best():
     stack = make(problem, STRATEGIES["apaoa"], islands=2, size=8, maxiter=20)
     advance_stack(stack, problem, STRATEGIES["apaoa"], 20)
     assert not np.isnan(stack.fitness).any()
-    assert np.all(np.isfinite(stack.best_f))
-    assert np.all(stack.best_x[:, 0] <= 0)
+    assert np.all(np.isfinite(stack.best_ever_f))
+    assert np.all(stack.best_ever_x[:, 0] <= 0)

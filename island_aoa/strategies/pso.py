@@ -141,7 +141,7 @@ class PSO(Strategy):
             stack.extra["position"],
             stack.extra["velocity"],
             stack.population,
-            stack.best_x[:, None, :],
+            stack.best_ever_x[:, None, :],
             r[:, 0],
             r[:, 1],
             inertia_weight(t, self.w, self.w_damp),

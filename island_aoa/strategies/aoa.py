@@ -1,0 +1,56 @@
+"""AOA and APAOA as a :class:`~island_aoa.island.Strategy`: the equations of
+:mod:`island_aoa.aoa` applied to every island of a stack at once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..aoa import AOAParams, adaptive_alpha, aoa_candidates, moa, mop
+from ..island import IslandStack, Strategy
+
+__all__ = ["AOA"]
+
+
+@dataclass(frozen=True)
+class AOA(Strategy):
+    """AOA (fixed alpha) or, with ``params.adaptive_alpha``, the APAOA step.
+
+    Examples
+    --------
+    >>> import island_aoa
+    >>> res = island_aoa.minimize(island_aoa.get_benchmark("F1", dim=5), method=AOA(AOAParams(alpha=3.0)),
+    ...                           maxiter=100, seed=0)
+    >>> res.nfev
+    4040
+    """
+
+    params: AOAParams = AOAParams()
+
+    def ask(self, stack: IslandStack, t: int) -> np.ndarray:
+        p = self.params
+        lower, upper = stack.lower, stack.upper
+        n, d = stack.population.shape[1:]
+        # r1 picks the phase; one more number picks the operator within it (r2
+        # when exploring, r3 when exploiting: never both for one coordinate).
+        r = np.empty((len(stack.rngs), 2, n, d))
+        for i, rng in enumerate(stack.rngs):
+            rng.random(out=r[i])
+        r = r.transpose(1, 0, 2, 3)
+        if p.adaptive_alpha:
+            alpha = adaptive_alpha(stack.fitness, p.alpha_min, p.alpha_max, p.epsilon)[..., None]
+        else:
+            alpha = p.alpha
+        return aoa_candidates(
+            stack.best_ever_x[:, None, :],
+            mop(t, stack.maxiter, alpha),
+            moa(t, stack.maxiter, p.moa_min, p.moa_max),
+            r[0],
+            r[1],
+            r[1],
+            lower,
+            upper,
+            p.mu,
+            p.epsilon,
+        )
