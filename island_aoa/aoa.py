@@ -111,12 +111,14 @@ def adaptive_alpha(
       An island with no finite value gives alpha' = alpha_min everywhere.
     """
     f = np.asarray(fitness, dtype=float)
-    finite = np.isfinite(f)
-    if finite.all():
-        f_min = f.min(axis=-1, keepdims=True)
-        f_max = f.max(axis=-1, keepdims=True)
-        f_avg = f.mean(axis=-1, keepdims=True)
+    # The ufunc reductions are those of all/min/max/mean without their
+    # Python wrappers (this runs once per iteration on a few dozen numbers).
+    if np.logical_and.reduce(np.isfinite(f), axis=None):
+        f_min = np.minimum.reduce(f, axis=-1, keepdims=True)
+        f_max = np.maximum.reduce(f, axis=-1, keepdims=True)
+        f_avg = np.add.reduce(f, axis=-1, keepdims=True) / f.shape[-1]
     else:
+        finite = np.isfinite(f)
         count = finite.sum(axis=-1, keepdims=True)
         f_min = np.where(finite, f, np.inf).min(axis=-1, keepdims=True)
         f_max = np.where(finite, f, -np.inf).max(axis=-1, keepdims=True)
@@ -128,12 +130,13 @@ def adaptive_alpha(
     below = f <= f_avg
     num = np.where(below, f - f_min, f_max - f)
     den = np.where(below, f_avg - f_min, f_max - f_avg)
+    # Rounding is monotone, so 0 <= num <= den wherever den > 0: the ratio is
+    # in [0, 1] without clipping, even where f_avg is rounded.
     ratio = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
-    # Rounding in f_avg can leave a ratio a hair outside [0, 1].
-    np.minimum(np.maximum(ratio, 0.0, out=ratio), 1.0, out=ratio)
     # alpha' = alpha_min + (alpha_max - alpha_min) * ratio       eq. 5
     # alpha  = 1 - alpha' + epsilon                               eq. 6
-    return (1.0 - alpha_min + epsilon) - (alpha_max - alpha_min) * ratio
+    np.multiply(ratio, alpha_max - alpha_min, out=ratio)
+    return np.subtract(1.0 - alpha_min + epsilon, ratio, out=ratio)
 
 
 def aoa_candidates(
@@ -181,7 +184,9 @@ def aoa_candidates(
     """
     scale = (upper - lower) * mu + lower
     step = mop_value * scale
-    explore = best * np.where(r2 < 0.5, scale / (mop_value + epsilon), step)  # eq. 3
-    exploit = best + np.where(r3 < 0.5, -step, step)  # eq. 4
+    low2 = r2 < 0.5
+    low3 = low2 if r3 is r2 else r3 < 0.5  # one operator draw serves both phases
+    explore = best * np.where(low2, scale / (mop_value + epsilon), step)  # eq. 3
+    exploit = best + np.where(low3, -step, step)  # eq. 4
     out = np.where(r1 > moa_value, explore, exploit)
     return np.minimum(np.maximum(out, lower, out=out), upper, out=out)

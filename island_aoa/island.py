@@ -292,19 +292,15 @@ def advance_stack(
 def island_reports(stack: IslandStack, history: np.ndarray, migrants: int) -> list[IslandReport]:
     """One :class:`IslandReport` per island: its ``migrants`` best members (copies) and ``history[i]``."""
     order = np.argsort(stack.fitness, axis=1, kind="stable")[:, :migrants]
-    reports = []
-    for i, island in enumerate(stack.ids):
-        rows = order[i]
-        reports.append(
-            IslandReport(
-                island=island,
-                best_x=stack.population[i, rows].copy(),
-                best_f=stack.fitness[i, rows].copy(),
-                history=history[i].copy(),
-                nfev=int(stack.nfev[i]),
-            )
-        )
-    return reports
+    islands = np.arange(len(stack.ids))[:, None]
+    # Fancy indexing copies: the reports share nothing with the stack.
+    best_x = stack.population[islands, order]
+    best_f = stack.fitness[islands, order]
+    history = np.array(history, dtype=float)
+    return [
+        IslandReport(island=island, best_x=best_x[i], best_f=best_f[i], history=history[i], nfev=int(nfev))
+        for i, (island, nfev) in enumerate(zip(stack.ids, stack.nfev.tolist()))
+    ]
 
 
 def __getattr__(name: str) -> Any:

@@ -30,27 +30,28 @@ class AOA(Strategy):
 
     def ask(self, stack: IslandStack, t: int) -> np.ndarray:
         p = self.params
-        lower, upper = stack.lower, stack.upper
-        n, d = stack.population.shape[1:]
-        # r1 picks the phase; one more number picks the operator within it (r2
-        # when exploring, r3 when exploiting: never both for one coordinate).
-        r = np.empty((len(stack.rngs), 2, n, d))
+        islands, n, d = stack.population.shape
+        # Per island, r1 (the phase) then one number that picks the operator
+        # within the phase (r2 when exploring, r3 when exploiting: never both
+        # for one coordinate), each island from its own generator.
+        r = np.empty((islands, 2, n, d))
         for i, rng in enumerate(stack.rngs):
             rng.random(out=r[i])
-        r = r.transpose(1, 0, 2, 3)
         if p.adaptive_alpha:
             alpha = adaptive_alpha(stack.fitness, p.alpha_min, p.alpha_max, p.epsilon)[..., None]
+            mop_value: float | np.ndarray = mop(t, stack.maxiter, alpha)
         else:
-            alpha = p.alpha
+            mop_value = mop(t, stack.maxiter, p.alpha)
+        r1, r_op = r[:, 0], r[:, 1]
         return aoa_candidates(
             stack.best_ever_x[:, None, :],
-            mop(t, stack.maxiter, alpha),
+            mop_value,
             moa(t, stack.maxiter, p.moa_min, p.moa_max),
-            r[0],
-            r[1],
-            r[1],
-            lower,
-            upper,
+            r1,
+            r_op,
+            r_op,
+            stack.lower,
+            stack.upper,
             p.mu,
             p.epsilon,
         )
