@@ -1,29 +1,69 @@
-"""Cost of one APAOA iteration and of a full run, beside mealpy's OriginalAOA.
+"""Cost of one APAOA step, of a full run beside mealpy's OriginalAOA, and of ``import island_aoa``.
 
-The figures are wall times on the machine at hand, so they are meant to be
-read as ratios measured in one run: our runs and mealpy's are interleaved
-(ours, mealpy's, ours, ...) so that a change of load hits both alike.
+Everything is measured as ratios within one run, with the things compared
+interleaved (A, B, A, B, ...) so that a change of load on the shared machine
+hits both alike:
+
+* the step: one iteration of APAOA (4 islands of 10) and of AOA (1 island of
+  40) on F1, 30-D, split into the strategy's ``ask`` (draws, adaptive alpha,
+  candidates) and the whole iteration (ask, evaluate, tell, best update);
+* the limit: the step per coordinate against numpy's bound for the same
+  arithmetic, the candidates formula alone on precomputed random numbers
+  and MOP, and against one bare numpy pass over arrays of the same size;
+* full ``minimize`` runs at the paper's budget beside mealpy's OriginalAOA
+  (its ``solve()`` timed inside its own environment);
+* ``import island_aoa`` against ``import numpy``, each in a fresh interpreter.
+
+In-process step timings use the CPU time of this thread (``time.thread_time``),
+which time spent waiting for a core does not inflate; the full runs and the
+imports are wall times, as mealpy's ``solve_time`` is.
 """
 
 from __future__ import annotations
 
+import os
+import platform
 import statistics
+import subprocess
+import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from island_aoa.aoa import aoa_candidates, mop
 from island_aoa.benchmarks import get_benchmark
 from island_aoa.island import advance_stack, init_stack
 from island_aoa.methods import METHODS
-from island_aoa.optimize import minimize
 
-__all__ = ["StepTiming", "compare_with_mealpy", "time_full_run", "time_step"]
+__all__ = [
+    "StepTiming",
+    "compare_with_mealpy",
+    "render_markdown",
+    "run_bench",
+    "time_full_run",
+    "time_imports",
+    "time_limit",
+    "time_step",
+    "time_steps",
+]
+
+ROOT = Path(__file__).resolve().parents[1]
 
 #: mealpy's OriginalAOA at the paper's settings, as near as mealpy allows
 #: (it rejects moa_max = 1.0 and takes alpha as an integer).
 MEALPY_AOA_PARAMS = {"alpha": 5, "miu": 0.499, "moa_min": 0.2, "moa_max": 0.999999}
+
+#: the targets the figures are read against: (key, what, bound, direction)
+TARGETS = (
+    ("mealpy_ratio", "serial APAOA beside mealpy OriginalAOA, same budget (median/median)", 40.0, ">="),
+    ("step_ratio", "APAOA step / AOA step (ask, median CPU time)", 1.3, "<="),
+    ("iteration_ratio", "APAOA iteration / AOA iteration (with evaluation, median CPU time)", 1.3, "<="),
+    ("import_ratio", "import island_aoa / import numpy (fresh interpreters, median)", 2.5, "<="),
+)
 
 
 @dataclass
@@ -39,6 +79,17 @@ class StepTiming:
     def median(self) -> float:
         return statistics.median(self.seconds)
 
+    def as_dict(self) -> dict:
+        return {"best": self.best, "median": self.median, "runs": len(self.seconds)}
+
+
+def _stack(method: str, function: str, dim: int, pop_size: int, maxiter: int, seed: int):
+    problem = get_benchmark(function, dim)
+    spec = METHODS[method]
+    seeds = np.random.SeedSequence(seed).spawn(spec.islands)
+    stack = init_stack(problem, spec.strategy, range(spec.islands), seeds, pop_size // spec.islands, maxiter)
+    return problem, spec.strategy, stack
+
 
 def time_step(
     method: str = "apaoa",
@@ -49,21 +100,87 @@ def time_step(
     repeats: int = 5,
     seed: int = 0,
 ) -> StepTiming:
-    """Seconds per iteration of ``method`` (islands as in ``METHODS``), stepped in-process."""
-    problem = get_benchmark(function, dim)
-    spec = METHODS[method]
-    n = pop_size // spec.islands
+    """Wall seconds per iteration of ``method`` (islands as in ``METHODS``), stepped in-process."""
     timing = StepTiming(method)
     for r in range(repeats):
-        seeds = np.random.SeedSequence([seed, r]).spawn(spec.islands)
-        stack = init_stack(problem, spec.strategy, range(spec.islands), seeds, n, iterations)
+        problem, strategy, stack = _stack(method, function, dim, pop_size, iterations, seed + r)
         start = time.perf_counter()
-        advance_stack(stack, problem, spec.strategy, iterations)
+        advance_stack(stack, problem, strategy, iterations)
         timing.seconds.append((time.perf_counter() - start) / iterations)
     return timing
 
 
+def _interleaved(
+    fns: dict[str, Callable[[], Any]], rounds: int, number: int, per_call: dict[str, int] | None = None
+) -> dict[str, list[float]]:
+    """CPU seconds per unit of each function: ``rounds`` rounds, each timing ``number`` calls of each in turn.
+
+    A call counts ``per_call[name]`` units (1 by default).
+    """
+    per_call = per_call or {}
+    out: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(rounds):
+        for name, fn in fns.items():
+            start = time.thread_time()
+            for _ in range(number):
+                fn()
+            out[name].append((time.thread_time() - start) / (number * per_call.get(name, 1)))
+    return out
+
+
+def time_steps(
+    function: str = "F1",
+    dim: int = 30,
+    pop_size: int = 40,
+    rounds: int = 30,
+    number: int = 20,
+    methods: Sequence[str] = ("apaoa", "aoa"),
+) -> dict[str, dict]:
+    """The ask and the whole iteration of each method, interleaved (CPU seconds per call).
+
+    Each method's stack is first advanced 50 iterations (a population that
+    has started to converge) with a budget far beyond what is timed, so the
+    schedules stay mid-run.  An iteration is timed as a tenth of a
+    10-iteration ``advance_stack`` (one epoch's report included).
+    """
+    fns: dict[str, Callable[[], Any]] = {}
+    for method in methods:
+        problem, strategy, stack = _stack(method, function, dim, pop_size, 10**9, 0)
+        advance_stack(stack, problem, strategy, 50)
+        fns[f"{method} ask"] = lambda s=strategy, st=stack: s.ask(st, 100)
+        fns[f"{method} iteration"] = lambda s=strategy, st=stack, p=problem: advance_stack(st, p, s, 10)
+    per_call = {f"{m} iteration": 10 for m in methods}
+    times = _interleaved(fns, rounds, number, per_call)
+    return {name: StepTiming(name, t).as_dict() for name, t in times.items()}
+
+
+def time_limit(
+    dim: int = 30, pop_size: int = 40, islands: int = 4, rounds: int = 30, number: int = 50, seed: int = 0
+) -> dict[str, dict]:
+    """What numpy can do on arrays of the step's size (CPU seconds per call).
+
+    ``"candidates"``: :func:`~island_aoa.aoa.aoa_candidates`, the whole
+    arithmetic of eqs. 3-4 with clipping, on precomputed uniform numbers and
+    one MOP per individual; ``"one pass"``: a single ``np.multiply`` into a
+    preallocated array, the cheapest numpy expression over that many numbers.
+    """
+    rng = np.random.default_rng(seed)
+    n = pop_size // islands
+    lower, upper = np.full(dim, -100.0), np.full(dim, 100.0)
+    best = rng.uniform(-100.0, 100.0, (islands, 1, dim))
+    r1, r_op = rng.random((islands, n, dim)), rng.random((islands, n, dim))
+    mop_value = mop(100, 500, rng.uniform(0.1, 0.9, (islands, n, 1)))
+    a, b, out = rng.random((islands, n, dim)), rng.random((islands, n, dim)), np.empty((islands, n, dim))
+    fns = {
+        "candidates": lambda: aoa_candidates(best, mop_value, 0.6, r1, r_op, r_op, lower, upper),
+        "one pass": lambda: np.multiply(a, b, out=out),
+    }
+    return {name: StepTiming(name, t).as_dict() for name, t in _interleaved(fns, rounds, number).items()}
+
+
 def _one_run(method: str, problem, pop_size: int, maxiter: int, seed: int) -> tuple[float, float]:
+    from island_aoa.optimize import minimize
+
     start = time.perf_counter()
     res = minimize(problem, method=method, pop_size=pop_size, maxiter=maxiter, seed=seed)
     return time.perf_counter() - start, res.fun
@@ -104,7 +221,9 @@ def compare_with_mealpy(
     problem = get_benchmark(function, dim)
     ours = {m: StepTiming(m) for m in ("apaoa", "aoa")}
     mealpy = StepTiming("mealpy OriginalAOA")
-    finals = {"apaoa": [], "aoa": [], "mealpy": []}
+    finals: dict[str, list[float]] = {"apaoa": [], "aoa": [], "mealpy": []}
+    versions: dict = {}
+    nfev_mealpy = None
     for seed in seeds:
         for m in ours:
             seconds, fun = _one_run(m, problem, pop_size, maxiter, seed)
@@ -126,12 +245,256 @@ def compare_with_mealpy(
         )
         mealpy.seconds.append(res["solve_time"])
         finals["mealpy"].append(res["best_fitness"])
-        versions = res["versions"]
+        versions, nfev_mealpy = res["versions"], res["nfev"]
     return {
         "ours": ours,
         "mealpy": mealpy,
         "finals": finals,
         "versions": versions,
-        "nfev_mealpy": res["nfev"],
+        "nfev_mealpy": nfev_mealpy,
         "nfev_ours": pop_size * (maxiter + 1),
     }
+
+
+_IMPORT_SNIPPET = "import time; t = time.perf_counter(); import {0}; print(time.perf_counter() - t)"
+
+
+def _import_seconds(module: str) -> tuple[float, float]:
+    """(seconds of the import statement, wall seconds of the whole interpreter) in a fresh interpreter."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
+    start = time.perf_counter()
+    proc = subprocess.run(
+        [sys.executable, "-c", _IMPORT_SNIPPET.format(module)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+        check=True,
+    )
+    return float(proc.stdout.strip()), time.perf_counter() - start
+
+
+def time_imports(repeats: int = 9, modules: Sequence[str] = ("numpy", "island_aoa")) -> dict[str, dict]:
+    """Import time of each module in fresh interpreters, interleaved (wall seconds).
+
+    ``import`` is the import statement alone; ``process`` the whole
+    interpreter run (start-up included).
+    """
+    statement: dict[str, list[float]] = {m: [] for m in modules}
+    process: dict[str, list[float]] = {m: [] for m in modules}
+    for _ in range(repeats):
+        for m in modules:
+            s, p = _import_seconds(m)
+            statement[m].append(s)
+            process[m].append(p)
+    return {
+        m: {"import": StepTiming(m, statement[m]).as_dict(), "process": StepTiming(m, process[m]).as_dict()}
+        for m in modules
+    }
+
+
+def _load() -> list[float] | None:
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        return None
+
+
+def run_bench(
+    quick: bool = False,
+    mealpy_env: str | os.PathLike | None = None,
+    seeds: int = 5,
+    progress: Callable[[str], None] | None = None,
+) -> dict:
+    """Measure every figure of ``docs/performance-step.md``; returns a plain (JSON-able) dict.
+
+    ``quick`` is a test of the machinery (50 iterations, few rounds), not a
+    measurement.  Without ``mealpy_env`` the mealpy comparison is skipped.
+    """
+    say = progress or (lambda _msg: None)
+    maxiter = 50 if quick else 500
+    rounds = 3 if quick else 40
+    data: dict[str, Any] = {
+        "settings": {"function": "F1", "dim": 30, "pop_size": 40, "maxiter": maxiter, "quick": quick},
+        "machine": {
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "cpu_count": os.cpu_count(),
+            "platform": platform.platform(),
+            "niceness": os.nice(0) if hasattr(os, "nice") else None,
+        },
+        "load_before": _load(),
+    }
+    say("step")
+    data["step"] = time_steps(rounds=rounds, number=5 if quick else 20)
+    say("limit")
+    data["limit"] = time_limit(rounds=rounds, number=10 if quick else 50)
+    say("imports")
+    data["imports"] = time_imports(repeats=2 if quick else 9)
+    say("full runs")
+    data["full_run"] = {
+        m: time_full_run(m, maxiter=maxiter, seeds=range(2 if quick else seeds)).as_dict()
+        for m in ("apaoa", "aoa")
+    }
+    if mealpy_env is not None:
+        say("mealpy")
+        cmp = compare_with_mealpy(mealpy_env, maxiter=maxiter, seeds=range(2 if quick else seeds))
+        data["mealpy"] = {
+            "versions": cmp["versions"],
+            "nfev_ours": cmp["nfev_ours"],
+            "nfev_mealpy": cmp["nfev_mealpy"],
+            "mealpy": {**cmp["mealpy"].as_dict(), "seconds": cmp["mealpy"].seconds},
+            "ours": {m: {**t.as_dict(), "seconds": t.seconds} for m, t in cmp["ours"].items()},
+            "finals": cmp["finals"],
+        }
+    data["load_after"] = _load()
+    data["figures"] = figures(data)
+    return data
+
+
+def figures(data: dict) -> dict[str, float | None]:
+    """The ratios the targets are read against (None where not measured)."""
+    step, imports = data["step"], data["imports"]
+    out: dict[str, float | None] = {
+        "step_ratio": step["apaoa ask"]["median"] / step["aoa ask"]["median"],
+        "iteration_ratio": step["apaoa iteration"]["median"] / step["aoa iteration"]["median"],
+        "import_ratio": imports["island_aoa"]["import"]["median"] / imports["numpy"]["import"]["median"],
+        "mealpy_ratio": None,
+        "mealpy_ratio_aoa": None,
+    }
+    if "mealpy" in data:
+        m = data["mealpy"]
+        out["mealpy_ratio"] = m["mealpy"]["median"] / m["ours"]["apaoa"]["median"]
+        out["mealpy_ratio_aoa"] = m["mealpy"]["median"] / m["ours"]["aoa"]["median"]
+    return out
+
+
+def _us(seconds: float) -> str:
+    return f"{seconds * 1e6:.1f} µs"
+
+
+def _ns(seconds: float) -> str:
+    return f"{seconds * 1e9:.1f} ns"
+
+
+def _met(value: float | None, bound: float, direction: str) -> str:
+    if value is None:
+        return "not measured"
+    ok = value >= bound if direction == ">=" else value <= bound
+    return "yes" if ok else "**no**"
+
+
+def render_markdown(data: dict, json_name: str = "performance-step.json") -> str:
+    """``docs/performance-step.md`` from the measured data (every number comes from ``data``)."""
+    s, lim, imp, fig = data["step"], data["limit"], data["imports"], data["figures"]
+    settings, machine = data["settings"], data["machine"]
+    coords = settings["pop_size"] * settings["dim"]
+    lines = [
+        "# Cost of one step, of a full run, and of the import",
+        "",
+        f"Generated by `python scripts/bench_step.py --write` from [{json_name}]({json_name}); "
+        "the logic is `benchmarks/bench.py`. Do not edit by hand.",
+        "",
+        f"- machine: {machine['cpu_count']} cores, {machine['platform']}, niceness {machine['niceness']}",
+        f"- Python {machine['python']}, numpy {machine['numpy']}",
+        f"- load average (1, 5, 15 min) before: {data['load_before']}, after: {data['load_after']} "
+        "(the machine is shared: every comparison is interleaved, and ratios are read within this run)",
+        f"- problem: {settings['function']}, {settings['dim']}-D, population {settings['pop_size']} "
+        f"(APAOA: 4 islands of 10; AOA: 1 of 40), {settings['maxiter']} iterations per full run"
+        + (" — **quick mode: a test of the script, not a measurement**" if settings["quick"] else ""),
+        "",
+        "## Targets",
+        "",
+        "| what | target | measured | met |",
+        "| --- | --- | --- | --- |",
+    ]
+    for key, what, bound, direction in TARGETS:
+        value = fig.get(key)
+        shown = "—" if value is None else f"{value:.2f}×"
+        sign = "≥" if direction == ">=" else "≤"
+        lines.append(f"| {what} | {sign} {bound:g}× | {shown} | {_met(value, bound, direction)} |")
+    lines += [
+        "",
+        "## The step",
+        "",
+        "CPU time of this thread per call (`time.thread_time`), the calls of the four rows interleaved; "
+        "`ask` draws the islands' random numbers, computes the adaptive alpha (APAOA) and MOP and "
+        "returns the candidates; an iteration adds the evaluation of F1 (once per island), the greedy "
+        "tell and the best-ever update.",
+        "",
+        "| | median | best |",
+        "| --- | --- | --- |",
+    ]
+    for name in ("apaoa ask", "aoa ask", "apaoa iteration", "aoa iteration"):
+        lines.append(f"| {name} | {_us(s[name]['median'])} | {_us(s[name]['best'])} |")
+    per = s["apaoa ask"]["median"] / coords
+    lines += [
+        "",
+        "## The limit",
+        "",
+        f"Per coordinate ({coords} coordinates a step): the APAOA step against what numpy can do on arrays "
+        "of the same size. The bound is the candidates formula alone (eqs. 3-4 with clipping, "
+        "`aoa_candidates`) on precomputed random numbers and one MOP per individual; the floor is a "
+        "single `np.multiply` into a preallocated array.",
+        "",
+        "| | per coordinate (median) | per step (median) | × the bound |",
+        "| --- | --- | --- | --- |",
+        f"| APAOA step (`ask`) | {_ns(per)} | {_us(s['apaoa ask']['median'])} | "
+        f"{s['apaoa ask']['median'] / lim['candidates']['median']:.2f}× |",
+        f"| numpy bound: the candidates formula | {_ns(lim['candidates']['median'] / coords)} | "
+        f"{_us(lim['candidates']['median'])} | 1.00× |",
+        f"| numpy floor: one pass | {_ns(lim['one pass']['median'] / coords)} | {_us(lim['one pass']['median'])} | "
+        f"{lim['one pass']['median'] / lim['candidates']['median']:.2f}× |",
+        "",
+        "## Import",
+        "",
+        "Fresh interpreters, interleaved; `import` is the statement alone, `process` the whole "
+        "interpreter run.",
+        "",
+        "| | import (median) | process (median) |",
+        "| --- | --- | --- |",
+    ]
+    for m in ("numpy", "island_aoa"):
+        lines.append(
+            f"| `import {m}` | {imp[m]['import']['median'] * 1e3:.0f} ms | {imp[m]['process']['median'] * 1e3:.0f} ms |"
+        )
+    full = data["full_run"]
+    lines += [
+        "",
+        "## Full runs",
+        "",
+        f"`minimize` at {settings['maxiter']} iterations, wall time.",
+        "",
+        "| method | median | best |",
+        "| --- | --- | --- |",
+    ]
+    for m in ("apaoa", "aoa"):
+        lines.append(f"| {m} | {full[m]['median'] * 1e3:.1f} ms | {full[m]['best'] * 1e3:.1f} ms |")
+    if "mealpy" in data:
+        mp = data["mealpy"]
+        v = mp["versions"]
+        lines += [
+            "",
+            "## Beside mealpy's OriginalAOA",
+            "",
+            f"mealpy {v.get('mealpy')} (numpy {v.get('numpy')}, in its own environment), the same budget "
+            f"({mp['nfev_ours']} evaluations ours, {mp['nfev_mealpy']} counted in mealpy), runs interleaved "
+            "(APAOA, AOA, mealpy, ...); mealpy's time is its `solve()`, ours the whole `minimize`; wall time.",
+            "",
+            "| | median | best | mealpy median / this median |",
+            "| --- | --- | --- | --- |",
+            f"| mealpy OriginalAOA | {mp['mealpy']['median']:.3f} s | {mp['mealpy']['best']:.3f} s | 1.0× |",
+        ]
+        for m in ("apaoa", "aoa"):
+            t = mp["ours"][m]
+            lines.append(
+                f"| island_aoa {m} | {t['median'] * 1e3:.1f} ms | {t['best'] * 1e3:.1f} ms | "
+                f"{mp['mealpy']['median'] / t['median']:.1f}× |"
+            )
+        lines += [
+            "",
+            "Final F1 values: "
+            + "; ".join(f"{k} " + ", ".join(f"{f:.3g}" for f in vals) for k, vals in mp["finals"].items()),
+        ]
+    return "\n".join(lines) + "\n"

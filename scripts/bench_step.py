@@ -1,9 +1,11 @@
-"""Cost of one APAOA iteration (pop 40 x 30D, F1) and of a full paper-budget run.
+"""Cost of one APAOA step (pop 40 x 30D, F1), its numpy limit, a full run beside mealpy, and the import.
 
-    python scripts/bench_step.py                          # our timings only
-    python scripts/bench_step.py --mealpy-env .cache/mealpy-env --create-mealpy-env
+    python scripts/bench_step.py                          # print the figures
+    python scripts/bench_step.py --mealpy-env /work/mealpy-env --create-mealpy-env
                                                           # beside mealpy 3.0.3 OriginalAOA
-    python scripts/bench_step.py --quick                  # a few repeats, 50 iterations
+    python scripts/bench_step.py --mealpy-env ENV --write # and write docs/performance-step.{json,md}
+    python scripts/bench_step.py --render                 # regenerate the page from the committed JSON
+    python scripts/bench_step.py --quick                  # a few rounds, 50 iterations (for tests)
 
 mealpy pins numpy < 1.27, so it runs in a virtual environment of its own that
 this script creates on request (--create-mealpy-env); it is never a dependency.
@@ -18,54 +20,96 @@ from pathlib import Path as _Path
 _sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
 
 import argparse
-import platform
+import json
+from pathlib import Path
 
-import numpy as np
+from benchmarks.bench import render_markdown, run_bench
+from island_aoa.atomic import write_json, write_text
 
-from benchmarks.bench import compare_with_mealpy, time_full_run, time_step
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+
+
+def _print(data: dict) -> None:
+    s, lim, imp, fig = data["step"], data["limit"], data["imports"], data["figures"]
+    st = data["settings"]
+    print(f"python {data['machine']['python']}, numpy {data['machine']['numpy']}, load {data['load_before']}")
+    print(f"{st['function']}, {st['dim']}D, pop {st['pop_size']}, {st['maxiter']} iterations\n")
+    for m in ("apaoa", "aoa"):
+        t = s[f"{m} iteration"]
+        print(
+            f"one {m:5s} iteration: best {t['best'] * 1e6:7.1f} us, median {t['median'] * 1e6:7.1f} us (CPU)"
+        )
+    for m in ("apaoa", "aoa"):
+        t = s[f"{m} ask"]
+        print(
+            f"one {m:5s} ask      : best {t['best'] * 1e6:7.1f} us, median {t['median'] * 1e6:7.1f} us (CPU)"
+        )
+    for m in ("apaoa", "aoa"):
+        t = data["full_run"][m]
+        print(f"full {m:5s} run     : best {t['best'] * 1e3:7.1f} ms, median {t['median'] * 1e3:7.1f} ms")
+    coords = st["pop_size"] * st["dim"]
+    print(
+        f"\nper coordinate: APAOA step {s['apaoa ask']['median'] / coords * 1e9:.1f} ns, numpy bound (candidates "
+        f"formula) {lim['candidates']['median'] / coords * 1e9:.1f} ns, one numpy pass "
+        f"{lim['one pass']['median'] / coords * 1e9:.1f} ns"
+    )
+    print(
+        f"import numpy {imp['numpy']['import']['median'] * 1e3:.0f} ms, import island_aoa "
+        f"{imp['island_aoa']['import']['median'] * 1e3:.0f} ms (medians, fresh interpreters)"
+    )
+    print(
+        f"\nAPAOA/AOA: ask {fig['step_ratio']:.2f}x, iteration {fig['iteration_ratio']:.2f}x; "
+        f"import island_aoa / import numpy {fig['import_ratio']:.2f}x"
+    )
+    if fig["mealpy_ratio"] is not None:
+        mp = data["mealpy"]
+        print(
+            f"beside mealpy {mp['versions'].get('mealpy')} OriginalAOA (median {mp['mealpy']['median']:.3f} s): "
+            f"APAOA {fig['mealpy_ratio']:.1f}x faster, AOA {fig['mealpy_ratio_aoa']:.1f}x (median/median)"
+        )
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--quick", action="store_true", help="few repeats and 50 iterations (for tests)")
+    parser.add_argument("--quick", action="store_true", help="few rounds and 50 iterations (for tests)")
     parser.add_argument("--mealpy-env", help="path of the mealpy virtual environment")
     parser.add_argument("--create-mealpy-env", action="store_true", help="create it if missing (needs PyPI)")
-    parser.add_argument("--seeds", type=int, default=5, help="full runs per method")
+    parser.add_argument("--seeds", type=int, default=5, help="full runs per method (and mealpy runs)")
+    parser.add_argument("--write", action="store_true", help="write docs/performance-step.json and .md")
+    parser.add_argument("--json", type=Path, help="write the figures to this JSON file")
+    parser.add_argument("--markdown", type=Path, help="write the page to this file")
+    parser.add_argument("--render", action="store_true", help="only regenerate the page from the JSON file")
     args = parser.parse_args(argv)
-    iterations = 50 if args.quick else 500
-    repeats = 2 if args.quick else args.seeds
+    if args.seeds < 1:
+        parser.error(f"--seeds must be >= 1; got {args.seeds}")
+    if args.create_mealpy_env and not args.mealpy_env:
+        parser.error("--create-mealpy-env needs --mealpy-env PATH")
+    json_path = args.json or (DOCS / "performance-step.json" if args.write or args.render else None)
+    md_path = args.markdown or (DOCS / "performance-step.md" if args.write or args.render else None)
 
-    print(f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}")
-    print(f"F1, 30D, pop 40, {iterations} iterations\n")
-    for method in ("apaoa", "aoa"):
-        t = time_step(method, iterations=iterations, repeats=repeats)
-        print(f"one {method:5s} iteration: best {t.best * 1e6:7.1f} us, median {t.median * 1e6:7.1f} us")
-    for method in ("apaoa", "aoa"):
-        t = time_full_run(method, maxiter=iterations, seeds=range(repeats))
-        print(f"full {method:5s} run     : best {t.best * 1e3:7.1f} ms, median {t.median * 1e3:7.1f} ms")
-
-    if args.mealpy_env:
-        if args.create_mealpy_env:
+    if args.render:
+        data = json.loads(Path(json_path).read_text())
+    else:
+        if args.mealpy_env and args.create_mealpy_env:
             from benchmarks.mealpy_bridge import ensure_mealpy_env
 
             ensure_mealpy_env(args.mealpy_env)
-        cmp = compare_with_mealpy(args.mealpy_env, maxiter=iterations, seeds=range(max(2, repeats // 2 + 1)))
-        v = cmp["versions"]
-        print(
-            f"\nbeside mealpy {v.get('mealpy')} OriginalAOA (numpy {v.get('numpy')}), same budget "
-            f"({cmp['nfev_ours']} evaluations ours, {cmp['nfev_mealpy']} counted in mealpy), runs interleaved:"
+        data = run_bench(
+            quick=args.quick,
+            mealpy_env=args.mealpy_env,
+            seeds=args.seeds,
+            progress=lambda msg: print(f"measuring: {msg}", file=_sys.stderr, flush=True),
         )
-        m = cmp["mealpy"]
-        print(f"  mealpy OriginalAOA solve(): median {m.median:.3f} s, best {m.best:.3f} s")
-        for name, t in cmp["ours"].items():
-            print(
-                f"  island_aoa {name:5s}       : median {t.median * 1e3:.1f} ms  ->  "
-                f"{m.median / t.median:.1f}x faster (median/median), {m.best / t.best:.1f}x (best/best)"
-            )
-        for name, finals in cmp["finals"].items():
-            print(f"  final F1 values {name:6s}: " + ", ".join(f"{f:.3g}" for f in finals))
+        _print(data)
+        if json_path is not None:
+            write_json(json_path, data, indent=1)
+    if md_path is not None:
+        write_text(
+            md_path, render_markdown(data, json_name=Path(json_path).name if json_path else "the JSON")
+        )
+        print(f"wrote {md_path}")
 
 
 if __name__ == "__main__":
