@@ -138,3 +138,35 @@ def test_params_validation():
         AOAParams(moa_min=0.8, moa_max=0.5)
     with pytest.raises(ValueError, match="alpha_min"):
         AOAParams(alpha_min=2.0)
+
+
+def test_one_operator_draw_gives_what_two_equal_draws_give():
+    # aoa_candidates compares r2 once when r3 is the same array: bit for bit the general path
+    rng = np.random.default_rng(4)
+    r1, r = rng.random((3, 5, 7)), rng.random((3, 5, 7))
+    best = rng.uniform(-3, 3, (3, 1, 7))
+    lower, upper = np.full(7, -3.0), np.full(7, 3.0)
+    for m in (0.3, rng.random((3, 5, 1))):
+        shared = aoa_candidates(best, m, 0.5, r1, r, r, lower, upper)
+        separate = aoa_candidates(best, m, 0.5, r1, r, r.copy(), lower, upper)
+        assert np.array_equal(shared.view(np.int64), separate.view(np.int64))
+
+
+def test_adaptive_alpha_finite_path_equals_the_masked_path_bit_for_bit():
+    # an overflowing but finite island takes the masked path; on finite data both agree exactly
+    rng = np.random.default_rng(5)
+    f = rng.lognormal(0, 3, (4, 10))
+    fast = adaptive_alpha(f)
+    masked = adaptive_alpha(np.concatenate([f, np.full((4, 1), np.nan)], axis=1))[:, :-1]
+    assert np.array_equal(fast, masked)
+    huge = np.array([[1.7e308, 1.7e308, 1.0]])  # the sum overflows to inf
+    with np.errstate(over="ignore"):
+        out = adaptive_alpha(huge)
+    assert out.shape == (1, 3)
+
+
+def test_adaptive_alpha_warns_about_nothing_with_infinities():
+    f = np.array([[1.0, np.inf, -np.inf, 2.0], [np.inf, np.inf, 3.0, 3.0]])
+    with np.errstate(all="raise"):
+        out = adaptive_alpha(f)
+    assert np.all((out >= EPSILON) & (out <= 0.9 + EPSILON))

@@ -4,16 +4,16 @@ import numpy as np
 import pytest
 from stacks import NOISY, SPHERE, assert_same_stack, make, split_stack, stack_islands
 
-from island_aoa import AOA, AOAParams, Problem
-from island_aoa.island import Migrants, advance_stack, apply_migrants
+from island_aoa import AOA, METHODS, AOAParams, Problem
+from island_aoa.island import Migrants, advance_stack, apply_migrants, island_reports
 
 STRATEGIES = {"aoa": AOA(AOAParams()), "apaoa": AOA(AOAParams(adaptive_alpha=True))}
 
 
 @pytest.mark.parametrize("problem", [SPHERE, NOISY], ids=["sphere", "noisy"])
-@pytest.mark.parametrize("name", sorted(STRATEGIES))
+@pytest.mark.parametrize("name", sorted(METHODS))
 def test_stacked_islands_equal_islands_advanced_one_by_one(problem, name):
-    strategy = STRATEGIES[name]
+    strategy = METHODS[name].strategy
     stacked = make(problem, strategy)
     alone = split_stack(make(problem, strategy))
     immigrants = {2: [Migrants(np.zeros((1, 6)), np.zeros(1))]}
@@ -88,3 +88,36 @@ def test_nan_ranks_worst_and_never_becomes_best():
     assert not np.isnan(stack.fitness).any()
     assert np.all(np.isfinite(stack.best_ever_f))
     assert np.all(stack.best_ever_x[:, 0] <= 0)
+
+
+@pytest.mark.parametrize("name", sorted(METHODS))
+def test_ask_returns_a_fresh_array_and_reports_share_nothing_with_the_stack(name):
+    # an objective may keep the points it was given; the stack is updated in place
+    strategy = METHODS[name].strategy
+    stack = make(SPHERE, strategy, islands=2, size=6)
+    first = strategy.ask(stack, 1)
+    kept = first.copy()
+    reports = advance_stack(stack, SPHERE, strategy, 5, migrants=2)
+    np.testing.assert_array_equal(first, kept)
+    snapshot = [(r.best_x.copy(), r.best_f.copy(), r.history.copy()) for r in reports]
+    advance_stack(stack, SPHERE, strategy, 5)
+    stack.population[:] = 0.0
+    for r, (x, f, h) in zip(reports, snapshot):
+        np.testing.assert_array_equal(r.best_x, x)
+        np.testing.assert_array_equal(r.best_f, f)
+        np.testing.assert_array_equal(r.history, h)
+
+
+def test_best_ever_is_the_best_so_far_and_a_report_the_current_best():
+    strategy = STRATEGIES["apaoa"]
+    stack = make(SPHERE, strategy, islands=2, size=5)
+    reports = advance_stack(stack, SPHERE, strategy, 10, migrants=3)
+    for i, r in enumerate(reports):
+        assert stack.best_ever_f[i] == r.history[-1] == r.best_f[0]
+        np.testing.assert_array_equal(stack.best_ever_x[i], r.best_x[0])
+        assert np.all(np.diff(r.best_f) >= 0) and r.best_x.shape == (3, 6)
+    # a migrant worse than the whole island replaces its worst: the best ever is unchanged
+    before = stack.best_ever_f.copy()
+    apply_migrants(stack, strategy, {0: [Migrants(np.full((1, 6), 4.0), np.array([96.0]))]})
+    np.testing.assert_array_equal(stack.best_ever_f, before)
+    assert island_reports(stack, np.empty((2, 0)), 1)[0].best_f[0] == before[0]
