@@ -227,7 +227,7 @@ def _update_best(stack: IslandStack) -> None:
     islands = np.arange(fitness.shape[0])
     f = fitness[islands, rows]
     better = f < stack.best_ever_f
-    if better.any():
+    if np.logical_or.reduce(better):
         won = islands[better]
         stack.best_ever_f[won] = f[won]
         stack.best_ever_x[won] = stack.population[won, rows[won]]
@@ -248,7 +248,12 @@ def apply_migrants(stack: IslandStack, strategy: Strategy, immigrants: dict[int,
     """
     for i, island in enumerate(stack.ids):
         for m in immigrants.get(island, ()):
-            worst = np.argsort(stack.fitness[i], kind="stable")[::-1][: len(m.f)]
+            f = stack.fitness[i]
+            if len(m.f) == 1:
+                # the last of the equal worst, as the reversed stable sort below puts first
+                worst = np.array([f.size - 1 - int(f[::-1].argmax())])
+            else:
+                worst = np.argsort(f, kind="stable")[::-1][: len(m.f)]
             strategy.replace(stack, i, worst, m)
     _update_best(stack)
 
