@@ -228,9 +228,8 @@ def _update_best(stack: IslandStack) -> None:
     f = fitness[islands, rows]
     better = f < stack.best_ever_f
     if np.logical_or.reduce(better):
-        won = islands[better]
-        stack.best_ever_f[won] = f[won]
-        stack.best_ever_x[won] = stack.population[won, rows[won]]
+        np.copyto(stack.best_ever_f, f, where=better)
+        np.copyto(stack.best_ever_x, stack.population[islands, rows], where=better[:, None])
 
 
 def apply_migrants(stack: IslandStack, strategy: Strategy, immigrants: dict[int, Sequence[Migrants]]) -> None:
