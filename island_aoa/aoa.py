@@ -21,6 +21,7 @@ __all__ = [
     "aoa_candidates",
     "moa",
     "mop",
+    "step_scale",
 ]
 
 #: machine epsilon; the "small number" of eqs. 3 and 6
@@ -139,6 +140,40 @@ def adaptive_alpha(
     return np.subtract(1.0 - alpha_min + epsilon, ratio, out=ratio)
 
 
+#: step scales of read-only bounds, by identity: (lower, upper, mu) -> (lower, upper, scale)
+_SCALES: dict[tuple[int, int, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def step_scale(lower: np.ndarray, upper: np.ndarray, mu: float) -> np.ndarray:
+    """The step scale ``(upper - lower) * mu + lower`` of eqs. 3-4.
+
+    A run asks for it every iteration with the same bounds; for read-only
+    bounds that own their data (a :class:`~island_aoa.problem.Problem`'s do)
+    it is computed once and kept while those arrays live (the cache holds
+    them, so their ids stay theirs).
+
+    Examples
+    --------
+    >>> step_scale(np.array([-10.0, 0.0]), np.array([10.0, 4.0]), 0.5)
+    array([0., 2.])
+    """
+    fixed = (
+        not (lower.flags.writeable or upper.flags.writeable) and lower.flags.owndata and upper.flags.owndata
+    )
+    if not fixed:
+        return (upper - lower) * mu + lower
+    key = (id(lower), id(upper), mu)
+    hit = _SCALES.get(key)
+    if hit is not None and hit[0] is lower and hit[1] is upper:
+        return hit[2]
+    scale = (upper - lower) * mu + lower
+    scale.setflags(write=False)
+    if len(_SCALES) >= 16:
+        _SCALES.clear()
+    _SCALES[key] = (lower, upper, scale)
+    return scale
+
+
 def aoa_candidates(
     best: np.ndarray,
     mop_value: float | np.ndarray,
@@ -182,7 +217,7 @@ def aoa_candidates(
     ...                np.array([-10.0, -10.0]), np.array([10.0, 10.0]), mu=0.5)
     array([[ 0., -2.]])
     """
-    scale = (upper - lower) * mu + lower
+    scale = step_scale(lower, upper, mu)
     step = mop_value * scale
     low2 = r2 < 0.5
     low3 = low2 if r3 is r2 else r3 < 0.5  # one operator draw serves both phases

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from island_aoa.aoa import EPSILON, AOAParams, adaptive_alpha, aoa_candidates, moa, mop
+from island_aoa.aoa import EPSILON, AOAParams, adaptive_alpha, aoa_candidates, moa, mop, step_scale
 
 
 def test_moa_eq1():
@@ -170,3 +170,19 @@ def test_adaptive_alpha_warns_about_nothing_with_infinities():
     with np.errstate(all="raise"):
         out = adaptive_alpha(f)
     assert np.all((out >= EPSILON) & (out <= 0.9 + EPSILON))
+
+
+def test_step_scale_is_kept_only_for_fixed_bounds():
+    lower, upper = np.array([-10.0, 0.5]), np.array([10.0, 4.0])
+    expected = (upper - lower) * 0.499 + lower
+    np.testing.assert_array_equal(step_scale(lower, upper, 0.499), expected)
+    lower[0] = -20.0  # writable bounds are never cached
+    np.testing.assert_array_equal(step_scale(lower, upper, 0.499), (upper - lower) * 0.499 + lower)
+    lower.setflags(write=False)
+    upper.setflags(write=False)
+    first = step_scale(lower, upper, 0.499)
+    assert step_scale(lower, upper, 0.499) is first and not first.flags.writeable
+    np.testing.assert_array_equal(first, (upper - lower) * 0.499 + lower)
+    assert step_scale(lower, upper, 0.3) is not first  # another mu, another scale
+    view = lower[:]  # read-only but not the owner of its data: computed afresh
+    assert step_scale(view, upper, 0.499) is not first
