@@ -32,7 +32,9 @@ if TYPE_CHECKING:
     from .backends import IslandPool, WorkerDied, WorkerError
     from .optimize import DEFAULT_MIGRATION_INTERVAL, minimize
 
-#: public names imported on first access (PEP 562), and the module each comes from
+#: public names imported on first access (PEP 562), and the module each comes from;
+#: a new public name from a heavy module goes here (and in ``__all__``), a light one
+#: is imported above
 _LAZY = {
     "DEFAULT_MIGRATION_INTERVAL": ".optimize",
     "minimize": ".optimize",

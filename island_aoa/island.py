@@ -66,7 +66,10 @@ class IslandStack:
     velocities, say) in ``extra`` as arrays with the island axis first.
     ``best_ever_x``/``best_ever_f`` are each island's best member found since
     the start; an :class:`IslandReport`'s ``best_x``/``best_f`` are the
-    island's *current* best members.
+    island's *current* best members.  ``iteration`` counts the iterations
+    done and ``maxiter`` is the run's budget, which the strategies' schedules
+    (MOA, MOP, the GA's mutation) read: a worker builds its stack from the
+    run's settings, and ``Strategy.ask(stack, t)`` sees nothing else.
 
     The arrays are updated in place: a stack is owned by whoever advances it.
     """
