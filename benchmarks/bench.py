@@ -447,6 +447,16 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
         f"| numpy floor: one pass | {_ns(lim['one pass']['median'] / coords)} | {_us(lim['one pass']['median'])} | "
         f"{lim['one pass']['median'] / lim['candidates']['median']:.2f}× |",
         "",
+        "",
+        f"Reading: APAOA's step is {s['apaoa ask']['median'] / lim['candidates']['median']:.2f}× the candidates "
+        "formula alone; the rest is the four islands' draws (one generator call each), the adaptive alpha and MOP "
+        "(about twenty numpy calls on 40 numbers, each costing its call overhead rather than its arithmetic), "
+        "and the formula costs more between the other calls of a step than repeated in a loop of its own. "
+        f"Its iteration is {fig['iteration_ratio']:.2f}× AOA's: beyond alpha, APAOA makes four draws and four "
+        "objective calls per iteration where AOA's single island makes one of each, since each island draws from "
+        "its own generator and is evaluated on its own block (what keeps an island's results the same alone, "
+        "stacked, or in another process).",
+        "",
         "## Import",
         "",
         "Fresh interpreters, interleaved; `import` is the statement alone, `process` the whole "
