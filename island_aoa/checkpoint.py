@@ -8,7 +8,7 @@ cannot execute code.  It holds
   settings (to refuse resuming under other ones), the coordinator's state
   (iteration, status, its generator's ``bit_generator.state``) and each
   island generator's ``bit_generator.state``;
-- the islands' arrays (``population``, ``fitness``, ``best_x``, ``best_f``,
+- the islands' arrays (``population``, ``fitness``, ``best_ever_x``, ``best_ever_f``,
   ``nfev``, and every array a strategy keeps in ``IslandStack.extra`` as
   ``extra.<name>``) and the run's ``history``.
 
@@ -137,8 +137,8 @@ def stack_arrays(stack: IslandStack) -> tuple[dict, dict[str, np.ndarray]]:
     arrays = {
         "population": stack.population,
         "fitness": stack.fitness,
-        "best_x": stack.best_x,
-        "best_f": stack.best_f,
+        "best_ever_x": stack.best_ever_x,
+        "best_ever_f": stack.best_ever_f,
         "nfev": np.asarray(stack.nfev, dtype=np.int64),
     }
     for name, value in stack.extra.items():
@@ -156,8 +156,8 @@ def stack_from_arrays(
     expected = {
         "population": ((islands, n, d), "f"),
         "fitness": ((islands, n), "f"),
-        "best_x": ((islands, d), "f"),
-        "best_f": ((islands,), "f"),
+        "best_ever_x": ((islands, d), "f"),
+        "best_ever_f": ((islands,), "f"),
         "nfev": ((islands,), "i"),
     }
     for name, (want, kind) in expected.items():
@@ -185,8 +185,8 @@ def stack_from_arrays(
         ids=tuple(ids),
         population=arrays["population"].astype(float),
         fitness=arrays["fitness"].astype(float),
-        best_x=arrays["best_x"].astype(float),
-        best_f=arrays["best_f"].astype(float),
+        best_ever_x=arrays["best_ever_x"].astype(float),
+        best_ever_f=arrays["best_ever_f"].astype(float),
         nfev=arrays["nfev"].astype(np.int64),
         rngs=[generator_from_state(s, path, f"island {i}'s generator") for i, s in enumerate(rngs)],
         iteration=iteration,

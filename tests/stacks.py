@@ -1,9 +1,11 @@
-"""Small problems and island stacks shared by the island and baseline tests."""
+"""Small problems and island stacks shared by the island and strategy tests."""
+
+from collections.abc import Sequence
 
 import numpy as np
 
 from island_aoa import Problem
-from island_aoa.island import init_stack
+from island_aoa.island import IslandStack, init_stack, stack_islands  # noqa: F401 (re-exported for the tests)
 
 
 def sphere(X):
@@ -24,9 +26,30 @@ def make(problem, strategy, islands=4, size=10, maxiter=60, seed=3):
     return init_stack(problem, strategy, range(islands), seeds, size, maxiter)
 
 
+def split_stack(stack: IslandStack) -> list[IslandStack]:
+    """One single-island stack per island (copies)."""
+    return [
+        IslandStack(
+            ids=(island,),
+            population=stack.population[i : i + 1].copy(),
+            fitness=stack.fitness[i : i + 1].copy(),
+            best_ever_x=stack.best_ever_x[i : i + 1].copy(),
+            best_ever_f=stack.best_ever_f[i : i + 1].copy(),
+            nfev=stack.nfev[i : i + 1].copy(),
+            rngs=[stack.rngs[i]],
+            iteration=stack.iteration,
+            maxiter=stack.maxiter,
+            lower=stack.lower,
+            upper=stack.upper,
+            extra={k: v[i : i + 1].copy() for k, v in stack.extra.items()},
+        )
+        for i, island in enumerate(stack.ids)
+    ]
+
+
 def assert_same_stack(a, b):
     """Every array and the island ids and extra state of two stacks are equal."""
-    for name in ("population", "fitness", "best_x", "best_f", "nfev"):
+    for name in ("population", "fitness", "best_ever_x", "best_ever_f", "nfev"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     assert a.ids == b.ids and a.extra.keys() == b.extra.keys()
     for k in a.extra:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from island_aoa.aoa import EPSILON, AOAParams, adaptive_alpha, aoa_candidates, moa, mop
+from island_aoa.aoa import EPSILON, AOAParams, adaptive_alpha, aoa_candidates, moa, mop, step_scale
 
 
 def test_moa_eq1():
@@ -138,3 +138,51 @@ def test_params_validation():
         AOAParams(moa_min=0.8, moa_max=0.5)
     with pytest.raises(ValueError, match="alpha_min"):
         AOAParams(alpha_min=2.0)
+
+
+def test_one_operator_draw_gives_what_two_equal_draws_give():
+    # aoa_candidates compares r2 once when r3 is the same array: bit for bit the general path
+    rng = np.random.default_rng(4)
+    r1, r = rng.random((3, 5, 7)), rng.random((3, 5, 7))
+    best = rng.uniform(-3, 3, (3, 1, 7))
+    lower, upper = np.full(7, -3.0), np.full(7, 3.0)
+    for m in (0.3, rng.random((3, 5, 1))):
+        shared = aoa_candidates(best, m, 0.5, r1, r, r, lower, upper)
+        separate = aoa_candidates(best, m, 0.5, r1, r, r.copy(), lower, upper)
+        assert np.array_equal(shared.view(np.int64), separate.view(np.int64))
+
+
+def test_adaptive_alpha_finite_path_equals_the_masked_path_bit_for_bit():
+    # an overflowing but finite island takes the masked path; on finite data both agree exactly
+    rng = np.random.default_rng(5)
+    f = rng.lognormal(0, 3, (4, 10))
+    fast = adaptive_alpha(f)
+    masked = adaptive_alpha(np.concatenate([f, np.full((4, 1), np.nan)], axis=1))[:, :-1]
+    assert np.array_equal(fast, masked)
+    huge = np.array([[1.7e308, 1.7e308, 1.0]])  # the sum overflows to inf
+    with np.errstate(over="ignore"):
+        out = adaptive_alpha(huge)
+    assert out.shape == (1, 3)
+
+
+def test_adaptive_alpha_warns_about_nothing_with_infinities():
+    f = np.array([[1.0, np.inf, -np.inf, 2.0], [np.inf, np.inf, 3.0, 3.0]])
+    with np.errstate(all="raise"):
+        out = adaptive_alpha(f)
+    assert np.all((out >= EPSILON) & (out <= 0.9 + EPSILON))
+
+
+def test_step_scale_is_kept_only_for_fixed_bounds():
+    lower, upper = np.array([-10.0, 0.5]), np.array([10.0, 4.0])
+    expected = (upper - lower) * 0.499 + lower
+    np.testing.assert_array_equal(step_scale(lower, upper, 0.499), expected)
+    lower[0] = -20.0  # writable bounds are never cached
+    np.testing.assert_array_equal(step_scale(lower, upper, 0.499), (upper - lower) * 0.499 + lower)
+    lower.setflags(write=False)
+    upper.setflags(write=False)
+    first = step_scale(lower, upper, 0.499)
+    assert step_scale(lower, upper, 0.499) is first and not first.flags.writeable
+    np.testing.assert_array_equal(first, (upper - lower) * 0.499 + lower)
+    assert step_scale(lower, upper, 0.3) is not first  # another mu, another scale
+    view = lower[:]  # read-only but not the owner of its data: computed afresh
+    assert step_scale(view, upper, 0.499) is not first

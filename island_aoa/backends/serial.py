@@ -23,9 +23,11 @@ from ..island import (
     advance_stack,
     apply_migrants,
     evaluate_islands,
+    draw_stack,
     init_stack,
     island_reports,
-    stack_islands,
+    start_stack,
+    tell_stack,
 )
 from ..problem import Problem, _ScalarAdapter, real_values, scalar_value
 from .base import Backend, RunSpec
@@ -112,16 +114,6 @@ class MapEvaluator:
         return np.where(np.isnan(out), np.inf, out)
 
 
-def _update_best(stack: IslandStack) -> None:
-    # the same arithmetic as advance_stack's update of the island bests
-    rows = np.argmin(stack.fitness, axis=1)
-    islands = np.arange(len(stack.ids))
-    f = stack.fitness[islands, rows]
-    better = f < stack.best_f
-    stack.best_f = np.where(better, f, stack.best_f)
-    stack.best_x = np.where(better[:, None], stack.population[islands, rows], stack.best_x)
-
-
 class SerialBackend(Backend):
     """All islands in one :class:`~island_aoa.island.IslandStack` in this process.
 
@@ -165,7 +157,7 @@ class SerialBackend(Backend):
         history = np.empty((len(self.stack.ids), iterations))
         for k in range(iterations):
             self._tell(self._evaluate(self.ask()))
-            history[:, k] = self.stack.best_f
+            history[:, k] = self.stack.best_ever_f
         return island_reports(self.stack, history, self.migrants)
 
     def snapshot(self) -> list[IslandStack]:
@@ -187,28 +179,8 @@ class SerialBackend(Backend):
             self.stack = join_state(spec.state, spec.islands)
             self._initial = False
             return
-        problem = spec.problem
-        lower, upper = problem.bounds
-        rngs = [np.random.default_rng(s) for s in spec.seeds]
-        # the draw of init_stack, so that both give the same islands
-        population = np.stack(
-            [lower + rng.random((spec.island_size, problem.dim)) * (upper - lower) for rng in rngs]
-        )
-        if spec.initial is not None:
-            given = ~np.isnan(spec.initial).any(axis=-1)
-            population[given] = spec.initial[given]
-        self.stack = IslandStack(
-            ids=tuple(range(spec.islands)),
-            population=population,
-            fitness=np.empty(population.shape[:2]),
-            best_x=np.empty((len(rngs), problem.dim)),
-            best_f=np.full(len(rngs), np.inf),
-            nfev=np.zeros(len(rngs), dtype=np.int64),
-            rngs=rngs,
-            iteration=0,
-            maxiter=spec.maxiter,
-            lower=lower,
-            upper=upper,
+        self.stack = draw_stack(
+            spec.problem, range(spec.islands), spec.seeds, spec.island_size, spec.maxiter, spec.initial
         )
         self._initial = True
 
@@ -247,7 +219,9 @@ class SerialBackend(Backend):
         was_initial = self._initial
         self._tell(evaluated)
         assert self.stack is not None
-        history = np.empty((len(self.stack.ids), 0)) if was_initial else self.stack.best_f[:, None].copy()
+        history = (
+            np.empty((len(self.stack.ids), 0)) if was_initial else self.stack.best_ever_f[:, None].copy()
+        )
         return island_reports(self.stack, history, self.migrants)
 
     def _tell(self, evaluated: tuple[np.ndarray, np.ndarray]) -> None:
@@ -255,18 +229,10 @@ class SerialBackend(Backend):
         assert stack is not None
         X, f = evaluated
         if self._initial:
-            stack.fitness = f
-            islands = np.arange(len(stack.ids))
-            rows = np.argmin(f, axis=1)
-            stack.best_x = stack.population[islands, rows]
-            stack.best_f = f[islands, rows]
-            self.strategy.initialize(stack)
+            start_stack(stack, self.strategy, f)
             self._initial = False
             return
-        t = stack.iteration + 1
-        self.strategy.tell(stack, X, f)
-        stack.iteration = t
-        _update_best(stack)
+        tell_stack(stack, self.strategy, X, f)
 
     def reports(self) -> list[IslandReport]:
         """The islands' reports as of now (empty histories)."""
