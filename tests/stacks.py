@@ -1,7 +1,5 @@
 """Small problems and island stacks shared by the island and strategy tests."""
 
-from collections.abc import Sequence
-
 import numpy as np
 
 from island_aoa import Problem

@@ -22,10 +22,11 @@ from ..island import (
     Strategy,
     advance_stack,
     apply_migrants,
-    evaluate_islands,
     draw_stack,
+    evaluate_islands,
     init_stack,
     island_reports,
+    stack_islands,
     start_stack,
     tell_stack,
 )
