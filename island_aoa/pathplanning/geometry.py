@@ -27,19 +27,35 @@ if TYPE_CHECKING:  # pragma: no cover
     from .scene import Scene
 
 __all__ = [
+    "NoPathError",
     "ShortestPath",
+    "homotopy_paths",
     "overlapping_obstacles",
+    "path_collides",
     "paths_collision_free",
     "polyline_collides",
     "polyline_length",
+    "scene_clearance",
     "segment_disc_distances",
+    "segment_polygon_sq_distances",
     "segment_sq_distances",
     "segments_hit_discs",
     "shortest_path",
     "shortest_path_length",
+    "winding_signature",
 ]
 
 _TWO_PI = 2.0 * np.pi
+
+
+class NoPathError(ValueError):
+    """No collision-free path joins start and goal; the message says why.
+
+    Raised by :func:`shortest_path` (and by the planner, which calls it before
+    any optimisation) when overlapping obstacles wall the goal or the start in,
+    when obstacles crossing the workspace walls seal it, or when the start or
+    goal lies inside an obstacle grown by the robot radius.
+    """
 
 
 def _as_obstacles(obstacles) -> np.ndarray:
@@ -238,6 +254,282 @@ def overlapping_obstacles(obstacles) -> list[tuple[int, int]]:
 
 
 # --------------------------------------------------------------------------
+# Convex polygons: distances, penetration, clearance
+# --------------------------------------------------------------------------
+
+
+def _ccw_polygon(polygon) -> np.ndarray:
+    V = np.asarray(polygon, dtype=float)
+    if V.ndim != 2 or V.shape[1] != 2 or V.shape[0] < 3:
+        raise ValueError(f"polygon must have shape (v, 2) with v >= 3; got shape {V.shape}")
+    area2 = np.sum(V[:, 0] * np.roll(V[:, 1], -1) - np.roll(V[:, 0], -1) * V[:, 1])
+    return V[::-1] if area2 < 0 else V
+
+
+def _segment_ends(P, Q):
+    P = np.asarray(P, dtype=float)
+    Q = np.asarray(Q, dtype=float)
+    P, Q = np.broadcast_arrays(P, Q)
+    if P.shape[-1:] != (2,):
+        raise ValueError(f"segment end points must have shape (..., 2); got shape {P.shape}")
+    return P, Q
+
+
+def _clip_to_polygon(P, D, V):
+    """Cyrus-Beck: ``(t_lo, t_hi)`` of the part of ``P + t D``, ``t in [0, 1]``, in the closed polygon.
+
+    ``V`` is counter-clockwise; the part is empty when ``t_lo > t_hi``.
+    """
+    E = np.roll(V, -1, axis=0) - V
+    W = P[..., None, :] - V  # (..., v, 2)
+    a = E[:, 0] * W[..., 1] - E[:, 1] * W[..., 0]  # >= 0 inside edge i's half-plane at t = 0
+    b = E[:, 0] * D[..., None, 1] - E[:, 1] * D[..., None, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = -a / b
+    lo = np.where(b > 0, t, -np.inf).max(axis=-1)
+    hi = np.where(b < 0, t, np.inf).min(axis=-1)
+    parallel_outside = np.any((b == 0) & (a < 0), axis=-1)
+    t_lo = np.maximum(lo, 0.0)
+    t_hi = np.minimum(hi, 1.0)
+    t_hi = np.where(parallel_outside, -np.inf, t_hi)
+    return t_lo, t_hi
+
+
+def segment_polygon_sq_distances(P, Q, polygon) -> np.ndarray:
+    """Squared distance from each segment ``P -> Q`` to a closed convex polygon; 0 when they meet.
+
+    Exact: two disjoint convex polygons are closest at a vertex of one and
+    an edge of the other, so the answer is the least of the polygon's
+    vertices to the segment and the segment's end points to the polygon's
+    edges, all from :func:`segment_sq_distances`; a segment that touches or
+    enters the polygon (Cyrus-Beck clipping) gets 0.
+
+    Parameters
+    ----------
+    P, Q : array_like, shape (..., 2)
+        Segment end points (broadcast); ``P == Q`` is the point ``P``.
+    polygon : array_like, shape (v, 2)
+        A convex polygon, either orientation.
+
+    Returns
+    -------
+    ndarray, shape (...)
+
+    Examples
+    --------
+    >>> square = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    >>> segment_polygon_sq_distances([[2, 0], [-1, 0.5], [3, 3]], [[2, 1], [2, 0.5], [3, 3]], square)
+    array([1., 0., 8.])
+    """
+    P, Q = _segment_ends(P, Q)
+    V = _ccw_polygon(polygon)
+    E = np.roll(V, -1, axis=0) - V
+    D = Q - P
+    vertex = segment_sq_distances(
+        P[..., None, 0], P[..., None, 1], D[..., None, 0], D[..., None, 1], V[:, 0], V[:, 1]
+    )
+    from_p = segment_sq_distances(V[:, 0], V[:, 1], E[:, 0], E[:, 1], P[..., None, 0], P[..., None, 1])
+    from_q = segment_sq_distances(V[:, 0], V[:, 1], E[:, 0], E[:, 1], Q[..., None, 0], Q[..., None, 1])
+    d2 = np.minimum(np.minimum(vertex, from_p), from_q).min(axis=-1)
+    t_lo, t_hi = _clip_to_polygon(P, D, V)
+    return np.where(t_lo <= t_hi, 0.0, d2)
+
+
+def _segment_polygon_depths(P, Q, V) -> np.ndarray:
+    """How deep each segment reaches into the open convex polygon ``V`` (ccw): > 0 iff it enters.
+
+    The depth of a point is its distance to the nearest edge line, ``min_i
+    h_i(x)``, positive inside; along a segment it is concave and piecewise
+    linear in ``t``, so its maximum is at ``t = 0``, ``t = 1`` or where two
+    edge terms are equal.
+    """
+    E = np.roll(V, -1, axis=0) - V
+    length = np.hypot(E[:, 0], E[:, 1])
+    D = Q - P
+    W = P[..., None, :] - V
+    a = (E[:, 0] * W[..., 1] - E[:, 1] * W[..., 0]) / length  # (..., v)
+    b = (E[:, 0] * D[..., None, 1] - E[:, 1] * D[..., None, 0]) / length
+    i, j = np.triu_indices(V.shape[0], k=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (a[..., j] - a[..., i]) / (b[..., i] - b[..., j])
+    t = np.where(np.isfinite(t), np.clip(t, 0.0, 1.0), 0.0)
+    zeros = np.zeros(P.shape[:-1] + (1,))
+    t = np.concatenate([zeros, zeros + 1.0, t], axis=-1)  # (..., C)
+    depth = (a[..., None, :] + t[..., :, None] * b[..., None, :]).min(axis=-1)
+    return depth.max(axis=-1)
+
+
+def _polyline_segments(points):
+    points = np.asarray(points, dtype=float)
+    if points.ndim < 2 or points.shape[-1] != 2 or points.shape[-2] < 1:
+        raise ValueError(f"points must have shape (..., m, 2) with m >= 1; got shape {points.shape}")
+    if points.shape[-2] == 1:
+        return points, points
+    return points[..., :-1, :], points[..., 1:, :]
+
+
+def _obstacle_gaps(P, Q, scene, robot_radius: float):
+    """Per obstacle: (gap, collides) of the segments, reduced over the segment axis.
+
+    ``gap`` is the signed clearance (distance to the true shape, negative
+    inside); ``collides`` is the exact test ``gap < robot_radius`` done on
+    squared distances where possible, as :func:`segments_hit_discs` does.
+    """
+    gaps, hits = [], []
+    obstacles = np.asarray(scene.obstacles, dtype=float)
+    if len(obstacles):
+        d2 = _segment_sq_distances_to_discs(P, Q, obstacles)  # (..., s, b)
+        gaps.append((np.sqrt(d2) - obstacles[:, 2]).min(axis=-2))
+        grown = obstacles[:, 2] + robot_radius
+        hits.append((d2 < grown * grown).any(axis=-2))
+    for polygon in scene.polygons:
+        V = _ccw_polygon(polygon)
+        d2 = segment_polygon_sq_distances(P, Q, V)
+        depth = _segment_polygon_depths(P, Q, V)
+        gap = np.where(depth > 0, -depth, np.sqrt(d2)).min(axis=-1)
+        gaps.append(gap[..., None])
+        hit = depth > 0 if robot_radius == 0 else d2 < robot_radius * robot_radius
+        hits.append(hit.any(axis=-1)[..., None])
+    return gaps, hits
+
+
+def scene_clearance(points, scene: Scene) -> np.ndarray | float:
+    """Least distance from a polyline (or a stack of them) to the obstacles' true shapes.
+
+    For each segment and obstacle: the exact distance to the disc minus its
+    radius, or the exact distance to the polygon; when a segment enters an
+    obstacle, minus how deep it reaches (for a polygon, the largest distance
+    from a point of the segment to the polygon's boundary).  Positive:
+    collision-free with that margin; zero: touching; negative: inside.
+
+    Parameters
+    ----------
+    points : array_like, shape (..., m, 2)
+        Polyline vertices, ``m >= 1``.
+    scene : Scene
+
+    Returns
+    -------
+    float or ndarray, shape (...)
+        ``inf`` for a scene without obstacles.
+
+    Examples
+    --------
+    >>> from island_aoa.pathplanning import Scene
+    >>> sc = Scene(start=(0, 0), goal=(4, 0), obstacles=[(2, 2, 1)], bounds=((-5, 5), (-5, 5)),
+    ...            polygons=[[(3, -1), (4, -1), (4, -0.5)]])
+    >>> float(scene_clearance([(0, 0), (4, 0)], sc))
+    0.5
+    """
+    P, Q = _polyline_segments(points)
+    gaps, _ = _obstacle_gaps(P, Q, scene, 0.0)
+    if not gaps:
+        out = np.full(P.shape[:-2], np.inf)
+    else:
+        out = np.concatenate(gaps, axis=-1).min(axis=-1)
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def path_collides(points, scene: Scene, robot_radius: float = 0.0, tol: float = 0.0) -> np.ndarray | bool:
+    """Whether a robot of radius ``robot_radius`` following the polyline touches an obstacle.
+
+    True when the clearance (:func:`scene_clearance`) is below
+    ``robot_radius - tol``.  Passing at exactly ``robot_radius`` is **not** a
+    collision (open obstacles, as for the discs).  With ``tol = 0`` the disc
+    test is ``d^2 < (r + robot_radius)^2`` on the squared distance of
+    :func:`segment_sq_distances`, bit for bit the test of
+    :func:`polyline_collides` when ``robot_radius = 0``; a polygon is hit
+    when the polyline enters its interior (radius 0) or comes closer than
+    ``robot_radius``.  A positive ``tol`` forgives grazes up to ``tol`` deep.
+
+    Parameters
+    ----------
+    points : array_like, shape (..., m, 2)
+    scene : Scene
+    robot_radius : float
+        The robot's radius, ``>= 0``.
+    tol : float
+        Tolerance on the distance, default 0 (exact).
+
+    Returns
+    -------
+    bool or ndarray of bool, shape (...)
+
+    Examples
+    --------
+    >>> from island_aoa.pathplanning import Scene
+    >>> sc = Scene(start=(0, 0), goal=(4, 0), obstacles=[(2, 2, 1)], bounds=((-5, 5), (-5, 5)))
+    >>> path_collides([(0, 0), (4, 0)], sc), path_collides([(0, 0), (4, 0)], sc, robot_radius=1.0)
+    (False, False)
+    >>> path_collides([(0, 0), (4, 0)], sc, robot_radius=1.01)
+    True
+    """
+    robot_radius = float(robot_radius)
+    if not (robot_radius >= 0 and np.isfinite(robot_radius)):
+        raise ValueError(f"robot_radius must be a finite number >= 0; got {robot_radius!r}")
+    P, Q = _polyline_segments(points)
+    if tol == 0:
+        _, hits = _obstacle_gaps(P, Q, scene, robot_radius)
+        if not hits:
+            out = np.zeros(P.shape[:-2], dtype=bool)
+        else:
+            out = np.concatenate(hits, axis=-1).any(axis=-1)
+    else:
+        out = np.asarray(scene_clearance(points, scene) < robot_radius - tol)
+    return bool(out) if out.ndim == 0 else out
+
+
+def _reference_points(scene: Scene) -> np.ndarray:
+    """One interior point per obstacle (disc centres, then polygon vertex means)."""
+    refs = [np.asarray(scene.obstacles, dtype=float)[:, :2]]
+    refs += [np.asarray(p, dtype=float).mean(axis=0)[None, :] for p in scene.polygons]
+    return np.vstack(refs) if refs else np.zeros((0, 2))
+
+
+def winding_signature(points, scene: Scene) -> tuple[int, ...]:
+    """Which way a start-goal path goes round each obstacle, as one integer per obstacle.
+
+    For obstacle ``k`` (discs first, then polygons) with interior reference
+    point ``c`` (a disc's centre, a polygon's vertex mean), the entry is the
+    winding number about ``c`` of the closed loop "the path, then the
+    straight segment from goal back to start": the angle the path sweeps
+    round ``c`` minus the angle the straight segment sweeps, over ``2 pi``.
+    0: the path passes ``c`` on the same side as the straight segment; +1:
+    it goes round ``c`` counter-clockwise relative to it (passing it on the
+    left of the segment when the segment has it on its right); -1 the other
+    way; larger values wrap more than once.  When the straight segment runs
+    through ``c``, its sweep counts as ``+pi`` (the segment is taken to pass
+    just right of ``c``).  Paths that can be deformed into each other
+    without crossing an obstacle have the same signature, so distinct
+    signatures mean distinct homotopy classes.
+
+    Examples
+    --------
+    >>> from island_aoa.pathplanning import Scene
+    >>> sc = Scene(start=(0, 0), goal=(4, 0), obstacles=[(2, 0.5, 1)], bounds=((-5, 5), (-5, 5)))
+    >>> winding_signature([(0, 0), (2, -1), (4, 0)], sc), winding_signature([(0, 0), (2, 2), (4, 0)], sc)
+    ((0,), (-1,))
+    """
+    points = np.asarray(points, dtype=float)
+    refs = _reference_points(scene)
+    if len(refs) == 0:
+        return ()
+    start, goal = points[0], points[-1]
+
+    def sweep(polyline):
+        v = polyline[None, :, :] - refs[:, None, :]  # (k, m, 2)
+        a, b = v[:, :-1], v[:, 1:]
+        cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+        dot = np.sum(a * b, axis=-1)
+        return np.arctan2(cross, dot).sum(axis=-1)
+
+    path_sweep = sweep(points) if len(points) > 1 else np.zeros(len(refs))
+    chord_sweep = sweep(np.stack([start, goal]))
+    # A chord through c sweeps +/- pi; arctan2 gives +pi for cross == 0, dot < 0 ("just right of c").
+    return tuple(int(w) for w in np.rint((path_sweep - chord_sweep) / _TWO_PI))
+
+
+# --------------------------------------------------------------------------
 # Exact shortest path: the tangent visibility graph
 # --------------------------------------------------------------------------
 
@@ -263,7 +555,14 @@ class ShortestPath:
         so the workspace walls changed the answer (``length`` is then the
         optimum inside the workspace).
     unconstrained_length : float
-        Shortest length among the discs when the workspace walls are ignored.
+        Shortest length among the obstacles when the workspace walls are ignored.
+    signature : tuple of int
+        :func:`winding_signature` of the path: one winding number per
+        obstacle (discs, then polygons); paths with different signatures are
+        in different homotopy classes.
+    robot_radius : float
+        The robot radius the path was planned for (its clearance from every
+        obstacle is at least this).
     """
 
     length: float
@@ -271,6 +570,8 @@ class ShortestPath:
     nodes: np.ndarray
     bounds_active: bool
     unconstrained_length: float
+    signature: tuple[int, ...] = ()
+    robot_radius: float = 0.0
 
 
 def _point_tangents(p: np.ndarray, centres: np.ndarray, radii: np.ndarray):
@@ -374,10 +675,10 @@ def _arcs_intersect(centres, radii, start, sweep, P, Q) -> np.ndarray:
     return hit
 
 
-def shortest_path(
+def _disjoint_disc_shortest_path(
     scene: Scene, *, respect_bounds: bool = True, barriers=None, arc_step: float = np.radians(3.0)
 ) -> ShortestPath:
-    """Exact shortest collision-free path from start to goal among disjoint discs.
+    """Exact shortest collision-free path from start to goal among disjoint discs (dense graph).
 
     The shortest path in the plane minus open discs is a chain of straight
     segments tangent to the discs, joined by arcs of their boundaries.  The
@@ -593,7 +894,7 @@ def shortest_path(
         edge_inside &= everything
     free_length, pred = solve(everything)
     if not np.isfinite(free_length):
-        raise ValueError(
+        raise NoPathError(
             "no collision-free path from start to goal"
             + (" that crosses none of the barriers" if barriers is not None else "")
         )
@@ -619,7 +920,7 @@ def shortest_path(
         bounds_active = True
         length, pred = solve(edge_inside)
         if not np.isfinite(length):
-            raise ValueError(
+            raise NoPathError(
                 "no collision-free path from start to goal inside the workspace bounds: "
                 "obstacles crossing the walls close every way through"
             )
@@ -658,6 +959,222 @@ def shortest_path(
         bounds_active=bounds_active,
         unconstrained_length=float(free_length),
     )
+
+
+def _check_robot_radius(robot_radius) -> float:
+    try:
+        value = float(robot_radius)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"robot_radius must be a finite number >= 0; got {robot_radius!r}") from exc
+    if not (np.isfinite(value) and value >= 0):
+        raise ValueError(f"robot_radius must be a finite number >= 0; got {robot_radius!r}")
+    return value
+
+
+def _check_ends_free(scene: Scene, robot_radius: float) -> None:
+    """NoPathError when start or goal is closer than ``robot_radius`` to an obstacle."""
+    for label, p in (("start", scene.start), ("goal", scene.goal)):
+        point = np.asarray(p, dtype=float)[None, :]
+        if not path_collides(point, scene, robot_radius):
+            continue
+        clearance = scene_clearance(point, scene)
+        raise NoPathError(
+            f"{label} {tuple(point[0].tolist())} lies inside an obstacle grown by the robot radius "
+            f"{robot_radius:g} (its clearance is {clearance:.6g}); no path can leave it"
+        )
+
+
+def shortest_path(
+    scene: Scene,
+    *,
+    robot_radius: float = 0.0,
+    respect_bounds: bool = True,
+    barriers=None,
+    arc_step: float = np.radians(3.0),
+) -> ShortestPath:
+    """Exact shortest path from start to goal for a round robot among the obstacles.
+
+    Parameters
+    ----------
+    scene : Scene
+        Start, goal, disc and polygon obstacles (which may overlap) and the
+        workspace bounds.
+    robot_radius : float
+        The robot's radius ``>= 0``: the path keeps at least this distance
+        from every obstacle.  The workspace walls bound the robot's centre
+        (the path itself stays inside ``bounds``); they are not grown.
+    respect_bounds : bool
+        Keep the path inside the workspace (default).  If False the walls are
+        ignored.
+    barriers : array_like, shape (w, 2, 2), optional
+        Line segments ``((x0, y0), (x1, y1))`` the path may not cross or
+        touch; a ray from an obstacle to the wall forces the path round its
+        other side (see :func:`homotopy_paths`).
+    arc_step : float
+        Largest angle (radians) of one polygon edge when drawing an arc.
+
+    Returns
+    -------
+    ShortestPath
+        For ``start == goal``: length 0 and the single point ``[start]``.
+
+    Raises
+    ------
+    NoPathError
+        When no path exists (see :class:`NoPathError`).
+    ValueError
+        For a bad ``robot_radius``.
+
+    Examples
+    --------
+    >>> from island_aoa.pathplanning import Scene
+    >>> scene = Scene(start=(0, 0), goal=(4, 0), obstacles=[(2, 0, 1)], bounds=((-5, 5), (-5, 5)))
+    >>> round(shortest_path(scene).length, 6)   # 2 sqrt(3) + pi/3
+    4.511299
+    """
+    robot_radius = _check_robot_radius(robot_radius)
+    _check_ends_free(scene, robot_radius)
+    start = np.asarray(scene.start, dtype=float)
+    if np.array_equal(start, scene.goal):
+        return _trivial_path(scene, robot_radius)
+    if scene.polygons:
+        raise NotImplementedError("polygon obstacles in the exact solver are not available yet")
+    from .scene import Scene as _Scene
+
+    grown = np.asarray(scene.obstacles, dtype=float).copy()
+    grown[:, 2] += robot_radius
+    relaxed = object.__new__(_Scene)
+    for field, value in (
+        ("start", scene.start),
+        ("goal", scene.goal),
+        ("obstacles", grown),
+        ("bounds", scene.bounds),
+    ):
+        object.__setattr__(relaxed, field, value)
+    object.__setattr__(relaxed, "polygons", ())
+    object.__setattr__(relaxed, "name", scene.name)
+    try:
+        result = _disjoint_disc_shortest_path(
+            relaxed, respect_bounds=respect_bounds, barriers=barriers, arc_step=arc_step
+        )
+    except NoPathError:
+        raise
+    return ShortestPath(
+        length=result.length,
+        points=result.points,
+        nodes=result.nodes,
+        bounds_active=result.bounds_active,
+        unconstrained_length=result.unconstrained_length,
+        signature=winding_signature(result.points, scene),
+        robot_radius=robot_radius,
+    )
+
+
+def _trivial_path(scene: Scene, robot_radius: float) -> ShortestPath:
+    point = np.asarray(scene.start, dtype=float)[None, :].copy()
+    point.setflags(write=False)
+    return ShortestPath(
+        length=0.0,
+        points=point,
+        nodes=point,
+        bounds_active=False,
+        unconstrained_length=0.0,
+        signature=winding_signature(point, scene),
+        robot_radius=robot_radius,
+    )
+
+
+def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int = 4) -> list[ShortestPath]:
+    """Up to ``max_classes`` shortest paths in distinct homotopy classes, shortest first.
+
+    The first is the optimum (:func:`shortest_path`).  The others are the
+    best paths that pass an obstacle near the optimum on its other side:
+    for each obstacle the optimum wraps round or passes closely, a barrier
+    from the obstacle away through the optimum's side to the wall forbids
+    that side, and the shortest path that crosses no barrier is solved.
+    Paths are told apart by :attr:`ShortestPath.signature`; duplicates are
+    dropped.
+
+    Parameters
+    ----------
+    scene : Scene
+    robot_radius : float
+        As for :func:`shortest_path`.
+    max_classes : int
+        Most paths returned, ``>= 1``.
+
+    Returns
+    -------
+    list of ShortestPath
+        Distinct signatures, increasing length; the first is the optimum.
+
+    Raises
+    ------
+    NoPathError
+        When no path exists at all.
+
+    Examples
+    --------
+    >>> from island_aoa.pathplanning import Scene
+    >>> sc = Scene(start=(0, 0), goal=(4, 0), obstacles=[(2, 0.2, 1)], bounds=((-5, 5), (-5, 5)))
+    >>> [(round(p.length, 4), p.signature) for p in homotopy_paths(sc)]
+    [(4.3293, (0,)), (4.7279, (-1,))]
+    """
+    robot_radius = _check_robot_radius(robot_radius)
+    if isinstance(max_classes, bool) or not isinstance(max_classes, (int, np.integer)) or max_classes < 1:
+        raise ValueError(f"max_classes must be an integer >= 1; got {max_classes!r}")
+    best = shortest_path(scene, robot_radius=robot_radius)
+    found = {best.signature: best}
+    if best.length == 0 or max_classes == 1:
+        return [best]
+    for barrier in _flip_barriers(scene, best, robot_radius):
+        try:
+            other = shortest_path(scene, robot_radius=robot_radius, barriers=barrier)
+        except NoPathError:
+            continue
+        if other.signature not in found or other.length < found[other.signature].length:
+            found[other.signature] = other
+    ordered = sorted(found.values(), key=lambda p: p.length)
+    return ordered[:max_classes]
+
+
+def _flip_barriers(scene: Scene, best: ShortestPath, robot_radius: float):
+    """Barriers that each forbid the side on which ``best`` passes one nearby obstacle."""
+    refs = _reference_points(scene)
+    if len(refs) == 0:
+        return []
+    pts = np.asarray(best.points, dtype=float)
+    P, Q = pts[:-1], pts[1:]
+    span = float(np.max(scene.upper - scene.lower))
+    reach = 4.0 * span + float(np.max(np.abs(pts))) + float(np.max(np.abs(refs)))
+    sizes = (
+        np.concatenate(
+            [np.asarray(scene.obstacles, dtype=float)[:, 2]]
+            + [
+                [float(np.max(np.hypot(*(np.asarray(p) - np.asarray(p).mean(axis=0)).T)))]
+                for p in scene.polygons
+            ]
+        )
+        + robot_radius
+    )
+    d2 = _segment_sq_distances_to_discs(P, Q, np.column_stack([refs, np.zeros(len(refs))]))  # (s, k)
+    nearest_seg = np.argmin(d2, axis=0)
+    gap = np.sqrt(d2[nearest_seg, np.arange(len(refs))]) - sizes
+    near = np.flatnonzero(gap <= np.maximum(0.5 * sizes, 1e-9 * span))
+    near = near[np.argsort(gap[near])]
+    barriers = []
+    for k in near:
+        s = nearest_seg[k]
+        d = Q[s] - P[s]
+        len2 = float(d @ d)
+        t = 0.0 if len2 == 0 else float(np.clip((refs[k] - P[s]) @ d / len2, 0.0, 1.0))
+        closest = P[s] + t * d
+        direction = closest - refs[k]
+        norm = float(np.hypot(*direction))
+        if norm == 0:
+            continue
+        barriers.append([[refs[k], refs[k] + reach * direction / norm]])
+    return barriers
 
 
 def shortest_path_length(scene: Scene, *, respect_bounds: bool = True) -> float:

@@ -1,22 +1,29 @@
-"""Planning scenes: start, goal, circular obstacles and a rectangular workspace.
+"""Planning scenes: start, goal, disc and convex-polygon obstacles, a rectangular workspace.
 
 A scene is immutable (its arrays are read-only), validated on construction,
 and round-trips through a plain dict and a JSON file::
 
     {"name": "yarpiz3", "start": [0, 0], "goal": [4, 6],
      "bounds": [[-10, 10], [-10, 10]],
-     "obstacles": [[1.5, 4.5, 1.5], [4.0, 3.0, 1.0], [1.2, 1.5, 0.8]]}
+     "obstacles": [[1.5, 4.5, 1.5], [4.0, 3.0, 1.0], [1.2, 1.5, 0.8]],
+     "polygons": [[[6, 6], [8, 6], [7, 8]]]}
 
-Obstacles are open discs ``(cx, cy, r)``; the workspace is the closed box
-``((xmin, xmax), (ymin, ymax))``, so a start or goal on its edge is allowed.
-Overlapping obstacles are allowed in a scene; only the exact optimum
-(:func:`island_aoa.pathplanning.geometry.shortest_path`) needs disjoint discs.
+Obstacles are open discs ``(cx, cy, r)`` and open convex polygons (vertex
+lists, stored counter-clockwise; the ``"polygons"`` key is optional).  The
+workspace is the closed box ``((xmin, xmax), (ymin, ymax))``, so a start or
+goal on its edge is allowed.  Obstacles may overlap each other.
+
+Files are untrusted: :meth:`Scene.load` answers every malformed file (missing,
+too large, not UTF-8, not JSON, NaN literals, absurd numbers, wrong types)
+with a :class:`SceneError` whose message starts with the file name.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
+import unicodedata
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,10 +33,17 @@ import numpy as np
 
 from ..atomic import write_text
 
-__all__ = ["SCENES", "Scene", "SceneError"]
+__all__ = ["MAX_FILE_BYTES", "MAX_NAME_LENGTH", "SCENES", "Scene", "SceneError"]
 
 _FIELDS = ("start", "goal", "obstacles", "bounds")
-_OPTIONAL_FIELDS = ("name",)
+_OPTIONAL_FIELDS = ("polygons", "name")
+
+#: Largest scene file :meth:`Scene.load` reads, in bytes (checked before reading).
+MAX_FILE_BYTES = 10 * 1024 * 1024
+#: Longest allowed scene name, in characters.
+MAX_NAME_LENGTH = 200
+# Relative tolerance under which three consecutive polygon vertices count as collinear.
+_COLLINEAR_RTOL = 1e-12
 
 
 class SceneError(ValueError):
@@ -40,7 +54,7 @@ def _numeric_array(value: Any, field_name: str, shape: tuple, shape_text: str) -
     """``value`` as a float array of ``shape`` (``-1`` = any length), or a SceneError naming the field."""
     try:
         raw = np.asarray(value)
-    except (TypeError, ValueError) as exc:  # ragged nesting
+    except (TypeError, ValueError, OverflowError, RecursionError) as exc:  # ragged or absurd nesting
         raise SceneError(f"scene field {field_name!r} must be {shape_text}; got {value!r}") from exc
     if raw.dtype.kind not in "iuf" and not (raw.size == 0 and raw.dtype.kind in "fO"):
         raise SceneError(f"scene field {field_name!r} must be {shape_text} of numbers; got {value!r}")
@@ -52,6 +66,70 @@ def _numeric_array(value: Any, field_name: str, shape: tuple, shape_text: str) -
     if not np.all(np.isfinite(arr)):
         raise SceneError(f"scene field {field_name!r} must be finite; got {value!r}")
     return arr
+
+
+def _polygon(value: Any, k: int) -> np.ndarray:
+    """Polygon ``k`` as a counter-clockwise ``(v, 2)`` float array, or a SceneError naming it."""
+    field_name = f"polygons[{k}]"
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__"):
+        raise SceneError(
+            f"scene field 'polygons': polygon {k} must be a list of [x, y] vertices; got {value!r:.200}"
+        )
+    arr = _numeric_array(value, field_name, (-1, 2), "a list of [x, y] vertices")
+    v = arr.shape[0]
+    if v < 3:
+        raise SceneError(f"scene field 'polygons': polygon {k} has {v} vertices; a polygon needs at least 3")
+    area2 = float(np.sum(arr[:, 0] * np.roll(arr[:, 1], -1) - np.roll(arr[:, 0], -1) * arr[:, 1]))
+    if area2 < 0:
+        arr = arr[::-1].copy()
+    edges = np.roll(arr, -1, axis=0) - arr  # edge i runs from vertex i to vertex i + 1
+    lengths = np.hypot(edges[:, 0], edges[:, 1])
+    repeated = np.flatnonzero(lengths == 0)
+    if repeated.size:
+        i = int(repeated[0])
+        raise SceneError(
+            f"scene field 'polygons': polygon {k} repeats vertex {_fmt(arr[i])} "
+            f"(consecutive vertices must differ)"
+        )
+    prev = np.roll(edges, 1, axis=0)  # edge arriving at vertex i
+    turn = prev[:, 0] * edges[:, 1] - prev[:, 1] * edges[:, 0]
+    flat = np.flatnonzero(np.abs(turn) <= _COLLINEAR_RTOL * np.roll(lengths, 1) * lengths)
+    if flat.size:
+        i = int(flat[0])
+        raise SceneError(
+            f"scene field 'polygons': polygon {k} is degenerate at vertex {_fmt(arr[i])}: "
+            f"it is collinear with its neighbours (a convex polygon needs a strict turn at every vertex)"
+        )
+    # Convex: every turn to the left and the edge directions wind round exactly once
+    # (a pentagram turns left at every vertex but winds twice).
+    winding = float(np.sum(np.arctan2(turn, np.sum(prev * edges, axis=1))))
+    if np.any(turn < 0) or not math.isclose(winding, 2 * math.pi, rel_tol=1e-9):
+        i = int(np.flatnonzero(turn < 0)[0]) if np.any(turn < 0) else 0
+        raise SceneError(
+            f"scene field 'polygons': polygon {k} is not convex (at vertex {_fmt(arr[i])}); "
+            f"split a non-convex obstacle into convex polygons, which may overlap"
+        )
+    arr.setflags(write=False)
+    return arr
+
+
+def _inside_polygon(p: np.ndarray, polygon: np.ndarray) -> bool:
+    """Whether ``p`` lies strictly inside the counter-clockwise convex ``polygon``."""
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    w = p - polygon
+    return bool(np.all(edges[:, 0] * w[:, 1] - edges[:, 1] * w[:, 0] > 0))
+
+
+def _check_name(name: Any) -> None:
+    if not isinstance(name, str):
+        raise SceneError(f"scene field 'name' must be a string; got {name!r:.100}")
+    if not name or len(name) > MAX_NAME_LENGTH:
+        raise SceneError(f"scene field 'name' must have 1 to {MAX_NAME_LENGTH} characters; got {len(name)}")
+    bad = [c for c in name if unicodedata.category(c) in ("Cc", "Cs", "Zl", "Zp")]
+    if bad:
+        raise SceneError(
+            f"scene field 'name' must not contain control characters; got {bad[0]!r} in {name[:60]!r}"
+        )
 
 
 def _fmt(point) -> str:
@@ -71,21 +149,32 @@ class Scene:
         One ``(cx, cy, r)`` row per circular obstacle, ``r > 0``; ``b`` may be 0.
     bounds : array_like, shape (2, 2)
         The workspace ``((xmin, xmax), (ymin, ymax))``.
+    polygons : sequence of array_like, each shape (v, 2)
+        Convex polygon obstacles, one vertex list ``[(x, y), ...]`` each, in
+        either orientation (stored counter-clockwise), ``v >= 3``, every
+        vertex a strict turn.  Default: none.
     name : str
-        Short name used in messages and tables.
+        Short name used in messages, tables and output file names: 1 to
+        ``MAX_NAME_LENGTH`` characters, no control characters.
+
+    Obstacles (discs and polygons) may overlap each other.
 
     Raises
     ------
     SceneError
-        Naming the field: a wrong shape or type, a non-positive radius, empty
-        bounds, or a start/goal outside the workspace or inside an obstacle
-        (saying which obstacle).
+        Naming the field: a wrong shape or type, a non-positive radius, a
+        polygon with too few, repeated or collinear vertices or not convex
+        (saying which polygon), empty bounds, a bad name, or a start/goal
+        outside the workspace or inside an obstacle (saying which).
 
     Examples
     --------
-    >>> scene = Scene(start=(0, 0), goal=(4, 6), obstacles=[(2, 3, 1)], bounds=((0, 6), (0, 6)))
+    >>> scene = Scene(start=(0, 0), goal=(4, 6), obstacles=[(2, 3, 1)], bounds=((0, 6), (0, 6)),
+    ...               polygons=[[(4, 1), (5, 1), (5, 2)]])
     >>> scene.radii
     array([1.])
+    >>> scene.polygons[0].tolist()
+    [[4.0, 1.0], [5.0, 1.0], [5.0, 2.0]]
     >>> Scene.from_dict(scene.to_dict()) == scene
     True
     """
@@ -94,6 +183,7 @@ class Scene:
     goal: np.ndarray
     obstacles: np.ndarray
     bounds: np.ndarray
+    polygons: tuple[np.ndarray, ...] = ()
     name: str = "scene"
 
     def __post_init__(self) -> None:
@@ -101,8 +191,20 @@ class Scene:
         goal = _numeric_array(self.goal, "goal", (2,), "a point [x, y]")
         obstacles = _numeric_array(self.obstacles, "obstacles", (-1, 3), "a list of [cx, cy, r] triples")
         bounds = _numeric_array(self.bounds, "bounds", (2, 2), "[[xmin, xmax], [ymin, ymax]]")
-        if not isinstance(self.name, str):
-            raise SceneError(f"scene field 'name' must be a string; got {self.name!r}")
+        raw_polygons = self.polygons
+        if isinstance(raw_polygons, (str, bytes, Mapping)):
+            raise SceneError(
+                f"scene field 'polygons' must be a list of polygons (lists of [x, y] vertices); "
+                f"got {type(raw_polygons).__name__}"
+            )
+        try:
+            raw_list = list(raw_polygons)
+        except TypeError as exc:
+            raise SceneError(
+                f"scene field 'polygons' must be a list of polygons; got {type(raw_polygons).__name__}"
+            ) from exc
+        polygons = tuple(_polygon(value, k) for k, value in enumerate(raw_list))
+        _check_name(self.name)
         for axis, (low, high) in zip("xy", bounds):
             if not low < high:
                 raise SceneError(
@@ -129,9 +231,16 @@ class Scene:
                     f"scene field {label!r}: {_fmt(p)} lies inside obstacle {k} "
                     f"(centre {_fmt(obstacles[k, :2])}, radius {obstacles[k, 2]:g})"
                 )
+            for k, polygon in enumerate(polygons):
+                if _inside_polygon(p, polygon):
+                    raise SceneError(
+                        f"scene field {label!r}: {_fmt(p)} lies inside polygon {k} "
+                        f"(vertices {', '.join(_fmt(v) for v in polygon)})"
+                    )
         for name, arr in (("start", start), ("goal", goal), ("obstacles", obstacles), ("bounds", bounds)):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+        object.__setattr__(self, "polygons", polygons)
 
     # ---- derived quantities -------------------------------------------------
     @property
@@ -174,24 +283,33 @@ class Scene:
             and np.array_equal(self.goal, other.goal)
             and np.array_equal(self.obstacles, other.obstacles)
             and np.array_equal(self.bounds, other.bounds)
+            and len(self.polygons) == len(other.polygons)
+            and all(np.array_equal(a, b) for a, b in zip(self.polygons, other.polygons))
         )
 
     __hash__ = None  # type: ignore[assignment]  # holds arrays
 
     # ---- dict and JSON ------------------------------------------------------
     def to_dict(self) -> dict:
-        """Plain-Python dict (lists of floats) accepted by :meth:`from_dict`."""
-        return {
+        """Plain-Python dict (lists of floats) accepted by :meth:`from_dict`.
+
+        The ``"polygons"`` key is present only when the scene has polygons, so
+        a disc-only scene writes the same file as before polygons existed.
+        """
+        data = {
             "name": self.name,
             "start": self.start.tolist(),
             "goal": self.goal.tolist(),
             "bounds": self.bounds.tolist(),
             "obstacles": self.obstacles.tolist(),
         }
+        if self.polygons:
+            data["polygons"] = [polygon.tolist() for polygon in self.polygons]
+        return data
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Scene:
-        """Build and validate a scene from a dict with keys start, goal, obstacles, bounds (name optional).
+        """Build and validate a scene from a dict with keys start, goal, obstacles, bounds (polygons, name optional).
 
         Raises
         ------
@@ -211,41 +329,88 @@ class Scene:
             raise SceneError(
                 f"scene is missing required field {missing[0]!r} (a scene needs {', '.join(_FIELDS)})"
             )
-        unknown = sorted(set(data) - set(_FIELDS) - set(_OPTIONAL_FIELDS))
+        unknown = sorted(str(k) for k in set(data) - set(_FIELDS) - set(_OPTIONAL_FIELDS))
         if unknown:
             raise SceneError(
-                f"scene has unknown field {unknown[0]!r} (allowed: {', '.join(_FIELDS + _OPTIONAL_FIELDS)})"
+                f"scene has unknown field {unknown[0][:60]!r} (allowed: {', '.join(_FIELDS + _OPTIONAL_FIELDS)})"
+            )
+        polygons = data.get("polygons", [])
+        if not isinstance(polygons, list):
+            raise SceneError(
+                f"scene field 'polygons' must be a list of polygons (lists of [x, y] vertices); "
+                f"got {type(polygons).__name__}"
             )
         return cls(
             start=data["start"],
             goal=data["goal"],
             obstacles=data["obstacles"],
             bounds=data["bounds"],
+            polygons=polygons,
             name=data.get("name", "scene"),
         )
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Scene:
-        """Read a scene from a JSON file.
+        """Read a scene from a JSON file (untrusted input).
 
         Raises
         ------
         SceneError
-            Naming the file: invalid JSON (with line and column) or an invalid
-            scene (with the field).
+            Its message starts with the file name, then says what is wrong:
+            the file cannot be read (missing, a directory, no permission), is
+            larger than ``MAX_FILE_BYTES`` (checked before reading it), is not
+            UTF-8, is not JSON (with line and column), nests too deeply,
+            holds a number too long to convert or a ``NaN``/``Infinity``
+            literal, or is not a valid scene (with the field).
+
+        Examples
+        --------
+        >>> import tempfile, pathlib
+        >>> folder = pathlib.Path(tempfile.mkdtemp())
+        >>> _ = (folder / "bad.json").write_text('{"start": [0, NaN]}')
+        >>> try:
+        ...     Scene.load(folder / "bad.json")
+        ... except SceneError as exc:
+        ...     print(str(exc).split(": ", 1)[1])
+        invalid JSON: the literal NaN is not allowed (numbers must be finite)
         """
         path = Path(path)
-        text = path.read_text(encoding="utf-8")
         try:
-            data = json.loads(text)
+            with open(path, "rb") as handle:
+                size = os.fstat(handle.fileno()).st_size
+                if size > MAX_FILE_BYTES:
+                    raise SceneError(
+                        f"{path}: file is {size} bytes; a scene file may hold at most {MAX_FILE_BYTES}"
+                    )
+                raw = handle.read(MAX_FILE_BYTES + 1)
+        except OSError as exc:
+            raise SceneError(f"{path}: cannot read the scene file: {exc.strerror or exc}") from exc
+        if len(raw) > MAX_FILE_BYTES:  # grew while being read, or not a regular file
+            raise SceneError(
+                f"{path}: file is larger than {MAX_FILE_BYTES} bytes, the most a scene file may hold"
+            )
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise SceneError(f"{path}: not UTF-8 text (invalid byte at offset {exc.start})") from exc
+        try:
+            data = json.loads(text, parse_constant=_refuse_constant)
         except json.JSONDecodeError as exc:
             raise SceneError(
                 f"{path}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
             ) from exc
+        except _ConstantError as exc:
+            raise SceneError(f"{path}: invalid JSON: {exc}") from exc
+        except RecursionError as exc:
+            raise SceneError(f"{path}: invalid JSON: nested too deeply") from exc
+        except ValueError as exc:  # e.g. an integer beyond the int conversion limit
+            raise SceneError(f"{path}: invalid JSON: {str(exc)[:200]}") from exc
         try:
             return cls.from_dict(data)
         except SceneError as exc:
             raise SceneError(f"{path}: {exc}") from exc
+        except RecursionError as exc:
+            raise SceneError(f"{path}: invalid scene: nested too deeply") from exc
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the scene as JSON, atomically.
@@ -255,6 +420,14 @@ class Scene:
         half-written file, and a failed write leaves any old file untouched.
         """
         write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
+
+
+class _ConstantError(ValueError):
+    pass
+
+
+def _refuse_constant(literal: str) -> Any:
+    raise _ConstantError(f"the literal {literal} is not allowed (numbers must be finite)")
 
 
 def _scene(name, obstacles, bounds=((0.0, 6.0), (0.0, 6.0)), start=(0.0, 0.0), goal=(4.0, 6.0)) -> Scene:
