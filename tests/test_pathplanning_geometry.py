@@ -229,13 +229,17 @@ class TestShortestPath:
         assert blocked.length == pytest.approx(detour_length_offset(-0.2))
         assert np.all(blocked.points[:, 1] >= -1e-9)
 
-    def test_overlapping_discs_are_refused(self):
+    def test_overlapping_and_touching_discs_are_solved(self):
+        # Round the union of two overlapping discs, and of two touching ones: no way
+        # between them, the path follows the outer bitangent.
         sc = scene([(2.0, 0.0, 1.0), (3.5, 0.0, 1.0)], goal=(6.0, 0.0))
         assert sc.overlapping_obstacles() == [(0, 1)]
-        with pytest.raises(ValueError, match=r"disjoint.*obstacles 0 and 1"):
-            shortest_path_length(sc)
-        with pytest.raises(ValueError, match="disjoint"):
-            shortest_path_length(scene([(2.0, 0.0, 1.0), (4.0, 0.0, 1.0)], goal=(6.0, 3.0)))  # touching
+        result = shortest_path(sc)
+        assert not polyline_collides(result.points, sc.obstacles, tol=1e-9)
+        touching = scene([(2.0, 0.0, 1.0), (4.0, 0.0, 1.0)], goal=(6.0, 3.0))
+        result = shortest_path(touching)
+        assert not polyline_collides(result.points, touching.obstacles, tol=1e-9)
+        assert result.length > math.hypot(6.0, 3.0)
 
 
 def detour_length_offset(h, r=1.0):

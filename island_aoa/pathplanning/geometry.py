@@ -1,17 +1,23 @@
-"""Exact planar geometry for disc obstacles: collisions and the shortest path.
+"""Exact planar geometry for disc and convex-polygon obstacles: collisions, clearance, shortest paths.
 
 Conventions used throughout the package:
 
-* an obstacle is an *open* disc ``(cx, cy, r)``: a point or segment at
-  distance exactly ``r`` from the centre (tangency) does **not** collide;
+* an obstacle is an *open* disc ``(cx, cy, r)`` or an *open* convex polygon:
+  a point or segment at distance exactly ``r`` from a centre, or on a
+  polygon's boundary (tangency), does **not** collide;
 * a path is a polyline, an array of points of shape ``(..., m, 2)``, and it
   collides when one of its ``m - 1`` segments comes closer than ``r`` to a
-  centre -- the exact segment distance, not just the distance of the points
-  (computed as ``d^2 < r^2``, see :func:`segment_sq_distances`).
+  centre or enters a polygon -- the exact segment distance, not just the
+  distance of the points (computed as ``d^2 < r^2``, see
+  :func:`segment_sq_distances`);
+* a robot of radius ``R`` collides when it comes closer than ``R`` to an
+  obstacle (:func:`path_collides`); the workspace walls bound its centre.
 
-The exact optimum (:func:`shortest_path`) is the shortest path in the closed
-free space among pairwise disjoint discs, found on the tangent visibility
-graph (tangent segments plus arcs of the disc boundaries) with Dijkstra.
+The exact optimum (:func:`shortest_path`, built by
+:mod:`~island_aoa.pathplanning.visibility`) is the shortest path among the
+obstacles grown by ``R``, overlapping or not, found on the tangent
+visibility graph with Dijkstra; :func:`homotopy_paths` gives the best path of
+several homotopy classes.
 """
 
 from __future__ import annotations
@@ -20,8 +26,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
 if TYPE_CHECKING:  # pragma: no cover
     from .scene import Scene
@@ -208,7 +212,7 @@ def polyline_collides(points, obstacles, tol: float = 0.0) -> np.ndarray | bool:
     else:
         P, Q = points[..., :-1, :], points[..., 1:, :]
     hits = segments_hit_discs(P, Q, obstacles, tol)
-    out = hits.any(axis=(-1, -2))
+    out = np.asarray(hits.any(axis=(-1, -2)))
     return bool(out) if out.ndim == 0 else out
 
 
@@ -388,8 +392,8 @@ def _obstacle_gaps(P, Q, scene, robot_radius: float):
         depth = _segment_polygon_depths(P, Q, V)
         gap = np.where(depth > 0, -depth, np.sqrt(d2)).min(axis=-1)
         gaps.append(gap[..., None])
-        hit = depth > 0 if robot_radius == 0 else d2 < robot_radius * robot_radius
-        hits.append(hit.any(axis=-1)[..., None])
+        hit = np.asarray(depth > 0 if robot_radius == 0 else d2 < robot_radius * robot_radius)
+        hits.append(np.asarray(hit.any(axis=-1))[..., None])
     return gaps, hits
 
 
@@ -473,7 +477,7 @@ def path_collides(points, scene: Scene, robot_radius: float = 0.0, tol: float = 
         if not hits:
             out = np.zeros(P.shape[:-2], dtype=bool)
         else:
-            out = np.concatenate(hits, axis=-1).any(axis=-1)
+            out = np.asarray(np.concatenate(hits, axis=-1).any(axis=-1))
     else:
         out = np.asarray(scene_clearance(points, scene) < robot_radius - tol)
     return bool(out) if out.ndim == 0 else out
@@ -574,393 +578,6 @@ class ShortestPath:
     robot_radius: float = 0.0
 
 
-def _point_tangents(p: np.ndarray, centres: np.ndarray, radii: np.ndarray):
-    """Tangent points from ``p`` to every circle: angles (b, 2) and tangent length (b,)."""
-    v = p - centres
-    dist = np.hypot(v[:, 0], v[:, 1])
-    base = np.arctan2(v[:, 1], v[:, 0])
-    half = np.arccos(np.clip(radii / dist, -1.0, 1.0))
-    angles = np.stack([base + half, base - half], axis=1)
-    return angles, np.sqrt(np.maximum(dist**2 - radii**2, 0.0))
-
-
-def _on_circle(centres, radii, angles):
-    return centres + radii[..., None] * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
-
-
-def _arc_bounding_box(centre, radius, start_angle, sweep):
-    """Axis-aligned bounding box of a counter-clockwise arc (sweep >= 0)."""
-    end = start_angle + sweep
-    xs = [np.cos(start_angle), np.cos(end)]
-    ys = [np.sin(start_angle), np.sin(end)]
-    # Axis extremes reached inside the arc: angles 0, pi/2, pi, 3pi/2 (mod 2pi).
-    for k, (ux, uy) in enumerate([(1, 0), (0, 1), (-1, 0), (0, -1)]):
-        a = k * np.pi / 2
-        offset = (a - start_angle) % _TWO_PI
-        if offset <= sweep:
-            xs.append(ux)
-            ys.append(uy)
-    xs = centre[0] + radius * np.array(xs)
-    ys = centre[1] + radius * np.array(ys)
-    return xs.min(), xs.max(), ys.min(), ys.max()
-
-
-def _sample_arc(centre, radius, start_angle, sweep, max_step):
-    """Vertices (excluding the first end point) of a circumscribed polygon along an arc.
-
-    ``sweep`` is signed (positive = counter-clockwise).  The polygon's edges are
-    tangent to the circle at ``n + 1`` equally spaced angles, so the drawn path
-    stays outside the open disc.
-    """
-    n = max(1, int(np.ceil(abs(sweep) / max_step)))
-    step = sweep / n
-    mid = start_angle + step * (np.arange(n) + 0.5)
-    rho = radius / np.cos(step / 2)
-    inner = centre + rho * np.stack([np.cos(mid), np.sin(mid)], axis=1)
-    end = centre + radius * np.array([np.cos(start_angle + sweep), np.sin(start_angle + sweep)])
-    return np.vstack([inner, end])
-
-
-def _cross2(ax, ay, bx, by):
-    return ax * by - ay * bx
-
-
-def _segments_intersect(A, B, P, Q) -> np.ndarray:
-    """``(E, w)``: closed segments ``A[e] B[e]`` and ``P[j] Q[j]`` share a point."""
-    A, B = A[:, None, :], B[:, None, :]
-    P, Q = P[None, :, :], Q[None, :, :]
-
-    def orient(o, a, b):
-        return np.sign(
-            _cross2(
-                a[..., 0] - o[..., 0], a[..., 1] - o[..., 1], b[..., 0] - o[..., 0], b[..., 1] - o[..., 1]
-            )
-        )
-
-    def within(o, a, b):  # b collinear with o-a: inside its bounding box
-        return (
-            (np.minimum(o[..., 0], a[..., 0]) <= b[..., 0])
-            & (b[..., 0] <= np.maximum(o[..., 0], a[..., 0]))
-            & (np.minimum(o[..., 1], a[..., 1]) <= b[..., 1])
-            & (b[..., 1] <= np.maximum(o[..., 1], a[..., 1]))
-        )
-
-    o1, o2, o3, o4 = orient(A, B, P), orient(A, B, Q), orient(P, Q, A), orient(P, Q, B)
-    proper = (o1 * o2 < 0) & (o3 * o4 < 0)
-    touching = (
-        ((o1 == 0) & within(A, B, P))
-        | ((o2 == 0) & within(A, B, Q))
-        | ((o3 == 0) & within(P, Q, A))
-        | ((o4 == 0) & within(P, Q, B))
-    )
-    return proper | touching
-
-
-def _arcs_intersect(centres, radii, start, sweep, P, Q) -> np.ndarray:
-    """``(E, w)``: counter-clockwise arcs (sweep >= 0) meet segments ``P[j] Q[j]``."""
-    d = (Q - P)[None, :, :]
-    f = P[None, :, :] - centres[:, None, :]
-    a = np.einsum("...i,...i->...", d, d)
-    b = 2 * np.einsum("...i,...i->...", f, d)
-    c = np.einsum("...i,...i->...", f, f) - radii[:, None] ** 2
-    disc = b * b - 4 * a * c
-    root = np.sqrt(np.maximum(disc, 0.0))
-    hit = np.zeros(disc.shape, dtype=bool)
-    for sign in (-1.0, 1.0):
-        t = (-b + sign * root) / (2 * a)
-        point = f + t[..., None] * d
-        angle = np.arctan2(point[..., 1], point[..., 0])
-        on_arc = np.mod(angle - start[:, None], _TWO_PI) <= sweep[:, None]
-        hit |= (disc >= 0) & (t >= 0) & (t <= 1) & on_arc
-    return hit
-
-
-def _disjoint_disc_shortest_path(
-    scene: Scene, *, respect_bounds: bool = True, barriers=None, arc_step: float = np.radians(3.0)
-) -> ShortestPath:
-    """Exact shortest collision-free path from start to goal among disjoint discs (dense graph).
-
-    The shortest path in the plane minus open discs is a chain of straight
-    segments tangent to the discs, joined by arcs of their boundaries.  The
-    tangent visibility graph holds every such piece: start/goal-to-disc
-    tangents, the outer and inner bitangents of every pair of discs, the
-    straight start-goal segment, and the arcs between consecutive tangent
-    points on each circle.  A segment is kept only if it enters no disc
-    (tangency allowed); arcs cannot enter another disc because the discs are
-    disjoint.  Dijkstra (``scipy.sparse.csgraph``) then gives the optimum.
-
-    The workspace walls are handled exactly: the workspace is convex, so a
-    segment between two points inside it stays inside, and a taut path never
-    bends at a wall.  The shortest path among the discs alone is computed
-    first; if it leaves the workspace (and ``respect_bounds``), the search is
-    repeated on the graph without the tangent points and arcs outside it,
-    which gives the optimum inside the workspace, and ``bounds_active`` is set.
-
-    Parameters
-    ----------
-    scene : Scene
-        Start, goal, obstacles and workspace bounds.
-    respect_bounds : bool
-        Keep the path inside the workspace (default).  If False the walls are
-        ignored.
-    barriers : array_like, shape (w, 2, 2), optional
-        Line segments ``((x0, y0), (x1, y1))`` the path may not cross or
-        touch.  A ray from an obstacle's centre to the wall restricts the
-        path to pass that obstacle on the other side, so barriers give the
-        shortest path of one homotopy class.
-    arc_step : float
-        Largest angle (radians) of one polygon edge when drawing an arc.
-
-    Returns
-    -------
-    ShortestPath
-
-    Raises
-    ------
-    ValueError
-        If two discs overlap or touch (the method needs pairwise disjoint
-        discs), if start or goal lies inside a disc, or if no collision-free
-        path exists inside the workspace.
-
-    Examples
-    --------
-    >>> from island_aoa.pathplanning import Scene
-    >>> scene = Scene(start=(0, 0), goal=(4, 0), obstacles=[(2, 0, 1)], bounds=((-5, 5), (-5, 5)))
-    >>> round(shortest_path(scene).length, 6)   # 2 sqrt(3) + pi/3
-    4.511299
-    """
-    obstacles = np.asarray(scene.obstacles, dtype=float)
-    centres, radii = obstacles[:, :2], obstacles[:, 2]
-    start = np.asarray(scene.start, dtype=float)
-    goal = np.asarray(scene.goal, dtype=float)
-    pairs = overlapping_obstacles(obstacles)
-    if pairs:
-        i, j = pairs[0]
-        gap = float(np.hypot(*(centres[i] - centres[j])))
-        raise ValueError(
-            f"the exact shortest path needs pairwise disjoint discs, but obstacles {i} and {j} "
-            f"overlap or touch (centre distance {gap:.6g} <= r{i} + r{j} = {radii[i] + radii[j]:.6g})"
-            + (f"; {len(pairs)} overlapping pairs in all" if len(pairs) > 1 else "")
-        )
-    for label, p in (("start", start), ("goal", goal)):
-        inside = np.flatnonzero(np.hypot(*(p - centres).T) < radii) if len(radii) else []
-        if len(inside):
-            k = int(inside[0])
-            raise ValueError(
-                f"{label} {tuple(p.tolist())} lies inside obstacle {k} "
-                f"(centre {tuple(centres[k].tolist())}, radius {radii[k]:g})"
-            )
-
-    b = len(radii)
-    node_xy = [start[None, :], goal[None, :]]
-    node_disc = [np.array([-1, -1])]
-    node_angle = [np.array([0.0, 0.0])]
-    seg_u, seg_v, seg_len, seg_own = [], [], [], []
-    n_nodes = 2
-
-    def add_nodes(discs, angles):
-        nonlocal n_nodes
-        discs = np.asarray(discs).ravel()
-        angles = np.asarray(angles, dtype=float).ravel()
-        node_xy.append(_on_circle(centres[discs], radii[discs], angles))
-        node_disc.append(discs)
-        node_angle.append(np.mod(angles, _TWO_PI))
-        ids = np.arange(n_nodes, n_nodes + discs.size)
-        n_nodes += discs.size
-        return ids
-
-    # Straight start-goal segment.
-    seg_u.append(np.array([0])), seg_v.append(np.array([1]))
-    seg_len.append(np.array([np.hypot(*(goal - start))]))
-    seg_own.append(np.array([[-1, -1]]))
-
-    if b:
-        # Start/goal to disc tangents: two tangent points per disc.
-        for node, p in ((0, start), (1, goal)):
-            angles, lengths = _point_tangents(p, centres, radii)
-            discs = np.repeat(np.arange(b), 2)
-            ids = add_nodes(discs, angles)
-            seg_u.append(np.full(ids.size, node)), seg_v.append(ids)
-            seg_len.append(np.repeat(lengths, 2))
-            seg_own.append(np.stack([discs, np.full(ids.size, -1)], axis=1))
-
-        # Bitangents of every pair i < j: two outer, two inner.
-        i, j = np.triu_indices(b, k=1)
-        if i.size:
-            delta = centres[j] - centres[i]
-            dist = np.hypot(delta[:, 0], delta[:, 1])
-            base = np.arctan2(delta[:, 1], delta[:, 0])
-            outer = np.arccos((radii[i] - radii[j]) / dist)
-            inner = np.arccos((radii[i] + radii[j]) / dist)
-            # Outer: the same normal n at both ends, n.(cj - ci) = ri - rj.
-            # Inner: opposite normals, n.(cj - ci) = ri + rj; the point on j is at -n.
-            ang_i = np.stack([base + outer, base - outer, base + inner, base - inner], axis=1)
-            ang_j = np.stack([base + outer, base - outer, base + inner + np.pi, base - inner + np.pi], axis=1)
-            lengths = np.stack(
-                [np.sqrt(dist**2 - (radii[i] - radii[j]) ** 2)] * 2
-                + [np.sqrt(dist**2 - (radii[i] + radii[j]) ** 2)] * 2,
-                axis=1,
-            )
-            di = np.repeat(i, 4)
-            dj = np.repeat(j, 4)
-            ids_i = add_nodes(di, ang_i)
-            ids_j = add_nodes(dj, ang_j)
-            seg_u.append(ids_i), seg_v.append(ids_j), seg_len.append(lengths.ravel())
-            seg_own.append(np.stack([di, dj], axis=1))
-
-    node_xy = np.vstack(node_xy)
-    node_disc = np.concatenate(node_disc)
-    node_angle = np.concatenate(node_angle)
-    seg_u, seg_v = np.concatenate(seg_u), np.concatenate(seg_v)
-    seg_len, seg_own = np.concatenate(seg_len), np.concatenate(seg_own)
-
-    # Keep the segments that enter no disc; the discs a segment is tangent to
-    # by construction are left out of its test (rounding could flag them).
-    if b:
-        d2 = _segment_sq_distances_to_discs(node_xy[seg_u], node_xy[seg_v], obstacles)
-        rows = np.arange(seg_u.size)
-        for col in range(2):
-            own = seg_own[:, col]
-            mask = own >= 0
-            d2[rows[mask], own[mask]] = np.inf
-        visible = np.all(d2 >= radii * radii, axis=1)
-    else:
-        visible = np.ones(seg_u.size, dtype=bool)
-    seg_u, seg_v, seg_len = seg_u[visible], seg_v[visible], seg_len[visible]
-
-    # Arcs between angularly consecutive tangent points on each circle.
-    arc_u, arc_v, arc_len, arc_start, arc_sweep, arc_disc = [], [], [], [], [], []
-    for k in range(b):
-        # Every circle holds at least the four start/goal tangent points, so
-        # consecutive pairs are distinct and no node pair gets two arcs.
-        ids = np.flatnonzero(node_disc == k)
-        ids = ids[np.argsort(node_angle[ids], kind="stable")]
-        a = node_angle[ids]
-        nxt = np.roll(ids, -1)
-        sweep = np.mod(np.roll(a, -1) - a, _TWO_PI)
-        arc_u.append(ids), arc_v.append(nxt), arc_len.append(radii[k] * sweep)
-        arc_start.append(a), arc_sweep.append(sweep), arc_disc.append(np.full(ids.size, k))
-    if arc_u:
-        arc_u, arc_v = np.concatenate(arc_u), np.concatenate(arc_v)
-        arc_len, arc_start = np.concatenate(arc_len), np.concatenate(arc_start)
-        arc_sweep, arc_disc = np.concatenate(arc_sweep), np.concatenate(arc_disc)
-    else:
-        arc_u = arc_v = arc_disc = np.zeros(0, dtype=int)
-        arc_len = arc_start = arc_sweep = np.zeros(0)
-
-    n = node_xy.shape[0]
-    lower = np.asarray(scene.bounds, dtype=float)[:, 0]
-    upper = np.asarray(scene.bounds, dtype=float)[:, 1]
-    eps = 1e-12 * (1.0 + np.abs(scene.bounds).max())
-    node_inside = np.all((node_xy >= lower - eps) & (node_xy <= upper + eps), axis=1)
-    arc_inside = np.ones(arc_u.size, dtype=bool)
-    for e in range(arc_u.size):
-        x0, x1, y0, y1 = _arc_bounding_box(
-            centres[arc_disc[e]], radii[arc_disc[e]], arc_start[e], arc_sweep[e]
-        )
-        arc_inside[e] = (
-            x0 >= lower[0] - eps and x1 <= upper[0] + eps and y0 >= lower[1] - eps and y1 <= upper[1] + eps
-        )
-
-    # Edge table: segments then arcs; the graph is undirected.
-    edge_u = np.concatenate([seg_u, arc_u])
-    edge_v = np.concatenate([seg_v, arc_v])
-    edge_len = np.concatenate([seg_len, arc_len])
-    edge_inside = np.concatenate(
-        [node_inside[seg_u] & node_inside[seg_v], arc_inside & node_inside[arc_u] & node_inside[arc_v]]
-    )
-    n_seg = seg_u.size
-
-    def solve(keep):
-        # Zero-length edges (a start on a circle) must survive as explicit
-        # entries, so the matrix is built from COO without summing duplicates
-        # (each node pair appears once by construction).
-        u, v, w = edge_u[keep], edge_v[keep], edge_len[keep]
-        graph = coo_matrix(
-            (np.concatenate([w, w]), (np.concatenate([u, v]), np.concatenate([v, u]))), shape=(n, n)
-        ).tocsr()
-        dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
-        return dist[1], pred
-
-    everything = np.ones(edge_u.size, dtype=bool)
-    if barriers is not None:
-        barriers = np.asarray(barriers, dtype=float).reshape(-1, 2, 2)
-        P, Q = barriers[:, 0], barriers[:, 1]
-        everything[:n_seg] = ~_segments_intersect(node_xy[seg_u], node_xy[seg_v], P, Q).any(axis=1)
-        if arc_u.size:
-            everything[n_seg:] = ~_arcs_intersect(
-                centres[arc_disc], radii[arc_disc], arc_start, arc_sweep, P, Q
-            ).any(axis=1)
-        edge_inside &= everything
-    free_length, pred = solve(everything)
-    if not np.isfinite(free_length):
-        raise NoPathError(
-            "no collision-free path from start to goal"
-            + (" that crosses none of the barriers" if barriers is not None else "")
-        )
-
-    def node_path(pred):
-        seq = [1]
-        while seq[-1] != 0:
-            seq.append(int(pred[seq[-1]]))
-        return seq[::-1]
-
-    seq = node_path(pred)
-    lookup = {}
-    for e in range(edge_u.size):
-        lookup[(int(edge_u[e]), int(edge_v[e]))] = (e, +1)
-        lookup[(int(edge_v[e]), int(edge_u[e]))] = (e, -1)
-
-    def path_inside(seq):
-        return all(edge_inside[lookup[(a, c)][0]] for a, c in zip(seq[:-1], seq[1:]))
-
-    bounds_active = False
-    length = float(free_length)
-    if respect_bounds and not path_inside(seq):
-        bounds_active = True
-        length, pred = solve(edge_inside)
-        if not np.isfinite(length):
-            raise NoPathError(
-                "no collision-free path from start to goal inside the workspace bounds: "
-                "obstacles crossing the walls close every way through"
-            )
-        length = float(length)
-        seq = node_path(pred)
-
-    # Drawing: tangent segments as they are, arcs as circumscribed polygons.
-    points = [node_xy[seq[0]][None, :]]
-    for a, c in zip(seq[:-1], seq[1:]):
-        e, direction = lookup[(a, c)]
-        if e < n_seg:
-            points.append(node_xy[c][None, :])
-            continue
-        k = e - n_seg
-        disc = arc_disc[k]
-        if direction > 0:
-            start_angle, sweep = arc_start[k], arc_sweep[k]
-        else:
-            start_angle, sweep = arc_start[k] + arc_sweep[k], -arc_sweep[k]
-        if sweep == 0:
-            continue
-        pts = _sample_arc(centres[disc], radii[disc], start_angle, sweep, arc_step)
-        pts[-1] = node_xy[c]
-        points.append(pts)
-    points = np.vstack(points)
-    # Junctions only: drop tangent points the path merely passes along an arc.
-    is_segment = [lookup[(a, c)][0] < n_seg for a, c in zip(seq[:-1], seq[1:])]
-    keep = [0] + [i for i in range(1, len(seq) - 1) if is_segment[i - 1] or is_segment[i]] + [len(seq) - 1]
-    nodes = node_xy[[seq[i] for i in keep]]
-    points.setflags(write=False)
-    nodes.setflags(write=False)
-    return ShortestPath(
-        length=length,
-        points=points,
-        nodes=nodes,
-        bounds_active=bounds_active,
-        unconstrained_length=float(free_length),
-    )
-
-
 def _check_robot_radius(robot_radius) -> float:
     try:
         value = float(robot_radius)
@@ -1034,40 +651,12 @@ def shortest_path(
     """
     robot_radius = _check_robot_radius(robot_radius)
     _check_ends_free(scene, robot_radius)
-    start = np.asarray(scene.start, dtype=float)
-    if np.array_equal(start, scene.goal):
+    if np.array_equal(scene.start, scene.goal):
         return _trivial_path(scene, robot_radius)
-    if scene.polygons:
-        raise NotImplementedError("polygon obstacles in the exact solver are not available yet")
-    from .scene import Scene as _Scene
+    from .visibility import TangentGraph
 
-    grown = np.asarray(scene.obstacles, dtype=float).copy()
-    grown[:, 2] += robot_radius
-    relaxed = object.__new__(_Scene)
-    for field, value in (
-        ("start", scene.start),
-        ("goal", scene.goal),
-        ("obstacles", grown),
-        ("bounds", scene.bounds),
-    ):
-        object.__setattr__(relaxed, field, value)
-    object.__setattr__(relaxed, "polygons", ())
-    object.__setattr__(relaxed, "name", scene.name)
-    try:
-        result = _disjoint_disc_shortest_path(
-            relaxed, respect_bounds=respect_bounds, barriers=barriers, arc_step=arc_step
-        )
-    except NoPathError:
-        raise
-    return ShortestPath(
-        length=result.length,
-        points=result.points,
-        nodes=result.nodes,
-        bounds_active=result.bounds_active,
-        unconstrained_length=result.unconstrained_length,
-        signature=winding_signature(result.points, scene),
-        robot_radius=robot_radius,
-    )
+    graph = TangentGraph(scene, robot_radius)
+    return graph.solve(respect_bounds=respect_bounds, barriers=barriers, arc_step=arc_step)
 
 
 def _trivial_path(scene: Scene, robot_radius: float) -> ShortestPath:
@@ -1123,13 +712,19 @@ def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int 
     robot_radius = _check_robot_radius(robot_radius)
     if isinstance(max_classes, bool) or not isinstance(max_classes, (int, np.integer)) or max_classes < 1:
         raise ValueError(f"max_classes must be an integer >= 1; got {max_classes!r}")
-    best = shortest_path(scene, robot_radius=robot_radius)
+    _check_ends_free(scene, robot_radius)
+    if np.array_equal(scene.start, scene.goal):
+        return [_trivial_path(scene, robot_radius)]
+    from .visibility import TangentGraph
+
+    graph = TangentGraph(scene, robot_radius)
+    best = graph.solve()
     found = {best.signature: best}
-    if best.length == 0 or max_classes == 1:
+    if max_classes == 1:
         return [best]
     for barrier in _flip_barriers(scene, best, robot_radius):
         try:
-            other = shortest_path(scene, robot_radius=robot_radius, barriers=barrier)
+            other = graph.solve(barriers=barrier)
         except NoPathError:
             continue
         if other.signature not in found or other.length < found[other.signature].length:

@@ -24,7 +24,7 @@ import json
 import math
 import os
 import unicodedata
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -183,7 +183,7 @@ class Scene:
     goal: np.ndarray
     obstacles: np.ndarray
     bounds: np.ndarray
-    polygons: tuple[np.ndarray, ...] = ()
+    polygons: Sequence[Any] = ()
     name: str = "scene"
 
     def __post_init__(self) -> None:

@@ -1,0 +1,50 @@
+"""Time and peak memory of the exact shortest path on random disc fields.
+
+    python scripts/bench_exact.py            # 300 and 1000 discs (targets: 2 s and 20 s, < 1 GB)
+    python scripts/bench_exact.py --quick    # 30 and 100 discs, seconds
+    python scripts/bench_exact.py --sizes 100 300 1000 --seed 2
+
+Each size runs in a fresh process; its peak resident memory includes the
+interpreter and the imports (shown as "baseline").
+"""
+
+from __future__ import annotations
+
+import sys as _sys
+from pathlib import Path as _Path
+
+_ROOT = str(_Path(__file__).resolve().parent.parent)
+if _ROOT not in _sys.path:
+    _sys.path.insert(0, _ROOT)
+
+import argparse
+import platform
+
+from benchmarks.exact_geometry import measure
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="small sizes (30 and 100 discs)")
+    parser.add_argument("--sizes", type=int, nargs="+", help="numbers of discs (default 300 1000)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=1, help="solves per size; the best time is shown")
+    args = parser.parse_args(argv)
+    sizes = args.sizes or ([30, 100] if args.quick else [300, 1000])
+    if any(n < 1 for n in sizes):
+        parser.error("--sizes must be positive")
+    print(f"exact shortest path, random disc fields (covered fraction 0.2), seed {args.seed}")
+    print(f"python {platform.python_version()}, {platform.machine()}")
+    print(f"{'discs':>6} {'seconds':>9} {'peak MB':>9} {'baseline MB':>12} {'length':>12}")
+    for n in sizes:
+        row = measure(n, args.seed, args.repeats)
+        length = "no path" if row["length"] is None else f"{row['length']:.6f}"
+        print(
+            f"{row['discs']:>6} {row['seconds']:>9.3f} {row['peak_mb']:>9.1f} "
+            f"{row['baseline_mb']:>12.1f} {length:>12}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
