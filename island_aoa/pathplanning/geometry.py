@@ -676,13 +676,18 @@ def _trivial_path(scene: Scene, robot_radius: float) -> ShortestPath:
 def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int = 4) -> list[ShortestPath]:
     """Up to ``max_classes`` shortest paths in distinct homotopy classes, shortest first.
 
-    The first is the optimum (:func:`shortest_path`).  The others are the
-    best paths that pass an obstacle near the optimum on its other side:
-    for each obstacle the optimum wraps round or passes closely, a barrier
-    from the obstacle away through the optimum's side to the wall forbids
-    that side, and the shortest path that crosses no barrier is solved.
-    Paths are told apart by :attr:`ShortestPath.signature`; duplicates are
-    dropped.
+    The first is the optimum (:func:`shortest_path`).  The others come from a
+    best-first search over *barriers*: for a path found and each obstacle it
+    wraps round or passes closely, a ray from the obstacle's reference point
+    through the path's nearest point out beyond the walls forbids the side
+    the path took, and the shortest path crossing none of the accumulated
+    rays is solved (on the same tangent graph, built once).  A barrier only
+    removes paths, so a child is never shorter than its parent; the search
+    pops the shortest path first and stops once ``max_classes`` classes are
+    known and no open path is shorter than the longest of them, or after a
+    budget of ``8 * max_classes + 8`` solves.  Classes are told apart by
+    :attr:`ShortestPath.signature` (the winding number round every
+    obstacle); for each signature the shortest path found is kept.
 
     Parameters
     ----------
@@ -695,7 +700,9 @@ def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int 
     Returns
     -------
     list of ShortestPath
-        Distinct signatures, increasing length; the first is the optimum.
+        Distinct signatures, by increasing length; the first is the optimum.
+        Fewer than ``max_classes`` when the search finds no more (a scene
+        without obstacles has one class).
 
     Raises
     ------
@@ -709,6 +716,8 @@ def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int 
     >>> [(round(p.length, 4), p.signature) for p in homotopy_paths(sc)]
     [(4.3293, (0,)), (4.7279, (-1,))]
     """
+    import heapq
+
     robot_radius = _check_robot_radius(robot_radius)
     if isinstance(max_classes, bool) or not isinstance(max_classes, (int, np.integer)) or max_classes < 1:
         raise ValueError(f"max_classes must be an integer >= 1; got {max_classes!r}")
@@ -722,23 +731,46 @@ def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int 
     found = {best.signature: best}
     if max_classes == 1:
         return [best]
-    for barrier in _flip_barriers(scene, best, robot_radius):
-        try:
-            other = graph.solve(barriers=barrier)
-        except NoPathError:
-            continue
-        if other.signature not in found or other.length < found[other.signature].length:
-            found[other.signature] = other
+    budget = 8 * max_classes + 8
+    tried: set[tuple] = set()
+    queue: list[tuple[float, int, ShortestPath, list]] = [(best.length, 0, best, [])]
+    counter = 1
+    while queue and budget > 0:
+        length, _, path, barriers = heapq.heappop(queue)
+        if len(found) >= max_classes and length >= sorted(p.length for p in found.values())[max_classes - 1]:
+            break
+        for key, ray in _side_barriers(scene, path, robot_radius):
+            combo = tuple(sorted(set(k for k, _ in barriers) | {key}))
+            if combo in tried or budget <= 0:
+                continue
+            tried.add(combo)
+            budget -= 1
+            new_barriers = barriers + [(key, ray)]
+            try:
+                other = graph.solve(barriers=np.array([r for _, r in new_barriers]))
+            except NoPathError:
+                continue
+            if other.signature not in found or other.length < found[other.signature].length:
+                found[other.signature] = other
+            heapq.heappush(queue, (other.length, counter, other, new_barriers))
+            counter += 1
     ordered = sorted(found.values(), key=lambda p: p.length)
     return ordered[:max_classes]
 
 
-def _flip_barriers(scene: Scene, best: ShortestPath, robot_radius: float):
-    """Barriers that each forbid the side on which ``best`` passes one nearby obstacle."""
+def _side_barriers(scene: Scene, path: ShortestPath, robot_radius: float):
+    """``(key, ray)`` pairs, nearest obstacle first: each ray forbids the side ``path`` passes one obstacle.
+
+    The key ``(obstacle, side)`` names the ray by the obstacle and the side
+    of the start-goal line it points to, so a search does not add the same
+    barrier twice.
+    """
     refs = _reference_points(scene)
     if len(refs) == 0:
         return []
-    pts = np.asarray(best.points, dtype=float)
+    pts = np.asarray(path.points, dtype=float)
+    if len(pts) < 2:
+        return []
     P, Q = pts[:-1], pts[1:]
     span = float(np.max(scene.upper - scene.lower))
     reach = 4.0 * span + float(np.max(np.abs(pts))) + float(np.max(np.abs(refs)))
@@ -756,20 +788,21 @@ def _flip_barriers(scene: Scene, best: ShortestPath, robot_radius: float):
     nearest_seg = np.argmin(d2, axis=0)
     gap = np.sqrt(d2[nearest_seg, np.arange(len(refs))]) - sizes
     near = np.flatnonzero(gap <= np.maximum(0.5 * sizes, 1e-9 * span))
-    near = near[np.argsort(gap[near])]
-    barriers = []
+    near = near[np.argsort(gap[near], kind="stable")]
+    chord = np.asarray(scene.goal, dtype=float) - np.asarray(scene.start, dtype=float)
+    out = []
     for k in near:
         s = nearest_seg[k]
         d = Q[s] - P[s]
         len2 = float(d @ d)
         t = 0.0 if len2 == 0 else float(np.clip((refs[k] - P[s]) @ d / len2, 0.0, 1.0))
-        closest = P[s] + t * d
-        direction = closest - refs[k]
+        direction = P[s] + t * d - refs[k]
         norm = float(np.hypot(*direction))
         if norm == 0:
             continue
-        barriers.append([[refs[k], refs[k] + reach * direction / norm]])
-    return barriers
+        side = int(np.sign(chord[0] * direction[1] - chord[1] * direction[0]))
+        out.append(((int(k), side), [refs[k], refs[k] + reach * direction / norm]))
+    return out
 
 
 def shortest_path_length(scene: Scene, *, respect_bounds: bool = True) -> float:
