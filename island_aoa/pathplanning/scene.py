@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 import unicodedata
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -50,21 +51,29 @@ class SceneError(ValueError):
     """A scene, its dict or its file is invalid; the message names the field."""
 
 
+def _short(value: Any, limit: int = 120) -> str:
+    """``repr(value)``, cut to ``limit`` characters (values may come from untrusted files)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 5] + " ...]"
+
+
 def _numeric_array(value: Any, field_name: str, shape: tuple, shape_text: str) -> np.ndarray:
     """``value`` as a float array of ``shape`` (``-1`` = any length), or a SceneError naming the field."""
     try:
         raw = np.asarray(value)
     except (TypeError, ValueError, OverflowError, RecursionError) as exc:  # ragged or absurd nesting
-        raise SceneError(f"scene field {field_name!r} must be {shape_text}; got {value!r}") from exc
+        raise SceneError(f"scene field {field_name!r} must be {shape_text}; got {_short(value)}") from exc
     if raw.dtype.kind not in "iuf" and not (raw.size == 0 and raw.dtype.kind in "fO"):
-        raise SceneError(f"scene field {field_name!r} must be {shape_text} of numbers; got {value!r}")
+        raise SceneError(f"scene field {field_name!r} must be {shape_text} of numbers; got {_short(value)}")
     arr = raw.astype(float)
     if arr.size == 0 and len(shape) == 2 and shape[0] == -1:
         arr = arr.reshape(0, shape[1])
     if arr.ndim != len(shape) or any(s not in (-1, n) for s, n in zip(shape, arr.shape)):
-        raise SceneError(f"scene field {field_name!r} must be {shape_text}; got shape {arr.shape}: {value!r}")
+        raise SceneError(
+            f"scene field {field_name!r} must be {shape_text}; got shape {arr.shape}: {_short(value)}"
+        )
     if not np.all(np.isfinite(arr)):
-        raise SceneError(f"scene field {field_name!r} must be finite; got {value!r}")
+        raise SceneError(f"scene field {field_name!r} must be finite; got {_short(value)}")
     return arr
 
 
@@ -73,7 +82,7 @@ def _polygon(value: Any, k: int) -> np.ndarray:
     field_name = f"polygons[{k}]"
     if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__"):
         raise SceneError(
-            f"scene field 'polygons': polygon {k} must be a list of [x, y] vertices; got {value!r:.200}"
+            f"scene field 'polygons': polygon {k} must be a list of [x, y] vertices; got {_short(value)}"
         )
     arr = _numeric_array(value, field_name, (-1, 2), "a list of [x, y] vertices")
     v = arr.shape[0]
@@ -122,7 +131,7 @@ def _inside_polygon(p: np.ndarray, polygon: np.ndarray) -> bool:
 
 def _check_name(name: Any) -> None:
     if not isinstance(name, str):
-        raise SceneError(f"scene field 'name' must be a string; got {name!r:.100}")
+        raise SceneError(f"scene field 'name' must be a string; got {_short(name)}")
     if not name or len(name) > MAX_NAME_LENGTH:
         raise SceneError(f"scene field 'name' must have 1 to {MAX_NAME_LENGTH} characters; got {len(name)}")
     bad = [c for c in name if unicodedata.category(c) in ("Cc", "Cs", "Zl", "Zp")]
@@ -376,6 +385,9 @@ class Scene:
         """
         path = Path(path)
         try:
+            # A FIFO or device would block or never end: only regular files are read.
+            if not stat.S_ISREG(os.stat(path).st_mode):
+                raise SceneError(f"{path}: cannot read the scene file: not a regular file")
             with open(path, "rb") as handle:
                 size = os.fstat(handle.fileno()).st_size
                 if size > MAX_FILE_BYTES:
@@ -403,8 +415,9 @@ class Scene:
             raise SceneError(f"{path}: invalid JSON: {exc}") from exc
         except RecursionError as exc:
             raise SceneError(f"{path}: invalid JSON: nested too deeply") from exc
-        except ValueError as exc:  # e.g. an integer beyond the int conversion limit
-            raise SceneError(f"{path}: invalid JSON: {str(exc)[:200]}") from exc
+        except ValueError as exc:  # an integer beyond the int conversion limit
+            reason = "a number has too many digits" if "digits" in str(exc) else str(exc)[:200]
+            raise SceneError(f"{path}: invalid JSON: {reason}") from exc
         try:
             return cls.from_dict(data)
         except SceneError as exc:
