@@ -17,7 +17,7 @@ import numpy as np
 
 from island_aoa.pathplanning import Scene
 
-__all__ = ["measure", "random_disc_scene", "run_child"]
+__all__ = ["builtin_scene_times", "homotopy_times", "measure", "random_disc_scene", "run_child"]
 
 
 def random_disc_scene(n: int, seed: int = 0, density: float = 0.2) -> Scene:
@@ -49,28 +49,34 @@ def random_disc_scene(n: int, seed: int = 0, density: float = 0.2) -> Scene:
 
 
 def run_child(n: int, seed: int, repeats: int) -> dict:
-    """One measurement, in this process: best time of ``repeats`` solves and the peak RSS."""
+    """One measurement, in this process: best wall and CPU time of ``repeats`` solves, peak RSS.
+
+    The CPU time is the steadier figure on a shared machine: the wall time
+    also counts the time other processes held the cores.
+    """
     import resource
 
     from island_aoa.pathplanning import NoPathError, shortest_path
 
     baseline = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     scene = random_disc_scene(n, seed)
-    times = []
+    times, cpu = [], []
     length: float | None = None
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         try:
             length = shortest_path(scene).length
         except NoPathError:
             length = None
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return {
         "n": n,
         "discs": len(scene.radii),
         "seed": seed,
         "seconds": min(times),
+        "cpu_seconds": min(cpu),
         "peak_mb": peak,
         "baseline_mb": baseline,
         "length": length,
@@ -87,3 +93,69 @@ def measure(n: int, seed: int = 0, repeats: int = 1, timeout: float = 600.0) -> 
     if proc.returncode != 0:
         raise RuntimeError(f"the measurement of {n} discs failed:\n{proc.stderr}")
     return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def builtin_scene_times(repeats: int = 5) -> list[dict]:
+    """Best time of :func:`shortest_path` and of :func:`homotopy_paths` on each built-in scene.
+
+    Examples
+    --------
+    >>> rows = builtin_scene_times(repeats=1)
+    >>> [row["scene"] for row in rows]
+    ['paper4', 'paper7', 'yarpiz3']
+    """
+    from island_aoa.pathplanning import SCENES, homotopy_paths, shortest_path
+
+    rows = []
+    for name, scene in SCENES.items():
+        solve, classes = [], []
+        paths = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            shortest_path(scene)
+            solve.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            paths = homotopy_paths(scene)
+            classes.append(time.perf_counter() - start)
+        rows.append(
+            {
+                "scene": name,
+                "shortest_path_s": min(solve),
+                "homotopy_paths_s": min(classes),
+                "class_lengths": [p.length for p in paths],
+            }
+        )
+    return rows
+
+
+def homotopy_times(n_obstacles: int = 10, seeds: range = range(5), repeats: int = 3) -> list[dict]:
+    """Best time of :func:`homotopy_paths` on seeded random scenes of ``n_obstacles`` discs.
+
+    The discs (radius U(0.3, 0.9)) lie in the square ``[0, 10]^2`` between start
+    (0, 0) and goal (10, 10); a disc within 0.1 of either is dropped.
+
+    Examples
+    --------
+    >>> [row["classes"] >= 1 for row in homotopy_times(seeds=range(1), repeats=1)]
+    [True]
+    """
+    from island_aoa.pathplanning import homotopy_paths
+
+    rows = []
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        c = rng.uniform(1, 9, (n_obstacles, 2))
+        r = rng.uniform(0.3, 0.9, n_obstacles)
+        ok = (np.hypot(*c.T) > r + 0.1) & (np.hypot(*(c - 10).T) > r + 0.1)
+        scene = Scene(
+            start=(0, 0), goal=(10, 10), obstacles=np.column_stack([c, r])[ok], bounds=((0, 10), (0, 10))
+        )
+        times, paths = [], []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            paths = homotopy_paths(scene)
+            times.append(time.perf_counter() - start)
+        rows.append(
+            {"seed": seed, "obstacles": len(scene.radii), "seconds": min(times), "classes": len(paths)}
+        )
+    return rows

@@ -4,6 +4,9 @@
     python scripts/bench_exact.py --quick    # 30 and 100 discs, seconds
     python scripts/bench_exact.py --sizes 100 300 1000 --seed 2
 
+It then times shortest_path and homotopy_paths on the built-in scenes, and
+homotopy_paths on random 10-disc scenes.
+
 Each size runs in a fresh process; its peak resident memory includes the
 interpreter and the imports (shown as "baseline").
 """
@@ -20,7 +23,7 @@ if _ROOT not in _sys.path:
 import argparse
 import platform
 
-from benchmarks.exact_geometry import measure
+from benchmarks.exact_geometry import builtin_scene_times, homotopy_times, measure
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -35,13 +38,26 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--sizes must be positive")
     print(f"exact shortest path, random disc fields (covered fraction 0.2), seed {args.seed}")
     print(f"python {platform.python_version()}, {platform.machine()}")
-    print(f"{'discs':>6} {'seconds':>9} {'peak MB':>9} {'baseline MB':>12} {'length':>12}")
+    print(f"{'discs':>6} {'seconds':>9} {'cpu s':>9} {'peak MB':>9} {'baseline MB':>12} {'length':>12}")
     for n in sizes:
         row = measure(n, args.seed, args.repeats)
         length = "no path" if row["length"] is None else f"{row['length']:.6f}"
         print(
-            f"{row['discs']:>6} {row['seconds']:>9.3f} {row['peak_mb']:>9.1f} "
+            f"{row['discs']:>6} {row['seconds']:>9.3f} {row['cpu_seconds']:>9.3f} {row['peak_mb']:>9.1f} "
             f"{row['baseline_mb']:>12.1f} {length:>12}"
+        )
+    print()
+    print("built-in scenes (best of 5): shortest_path, homotopy_paths (max_classes=4) and the class lengths")
+    for row in builtin_scene_times(repeats=5):
+        lengths = ", ".join(f"{x:.4f}" for x in row["class_lengths"])
+        print(
+            f"{row['scene']:>8} {1e3 * row['shortest_path_s']:8.1f} ms {1e3 * row['homotopy_paths_s']:8.1f} ms   {lengths}"
+        )
+    print()
+    print("homotopy_paths on random 10-disc scenes (best of 3)")
+    for row in homotopy_times():
+        print(
+            f"  seed {row['seed']}: {row['obstacles']} discs, {1e3 * row['seconds']:.1f} ms, {row['classes']} classes"
         )
     return 0
 

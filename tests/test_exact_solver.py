@@ -347,6 +347,10 @@ def test_bench_exact_quick_prints_time_and_memory():
         [sys.executable, str(script), "--quick"], capture_output=True, text=True, timeout=120
     )
     assert proc.returncode == 0, proc.stderr
-    rows = re.findall(r"^\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+(\S+.*)$", proc.stdout, flags=re.M)
+    rows = re.findall(
+        r"^\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+(\S+.*)$", proc.stdout, flags=re.M
+    )
     assert [int(r[0]) for r in rows][:1] == [30] and len(rows) == 2
-    assert all(float(r[2]) >= float(r[3]) > 0 for r in rows)  # peak >= baseline
+    assert all(float(r[3]) >= float(r[4]) > 0 for r in rows)  # peak >= baseline
+    for name in SCENES:
+        assert re.search(rf"^\s+{name}\s+[\d.]+ ms\s+[\d.]+ ms\s+\d", proc.stdout, flags=re.M), name

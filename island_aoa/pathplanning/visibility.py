@@ -54,7 +54,6 @@ from .geometry import (
     NoPathError,
     ShortestPath,
     _ccw_polygon,
-    segment_sq_distances,
     winding_signature,
 )
 
@@ -105,6 +104,8 @@ class _Obstacles:
         self.n_discs = len(self.disc_r)
         shrunk = np.maximum(self.disc_r - tol, 0.0)
         self.disc_r2 = shrunk * shrunk
+        self.disc_x = np.ascontiguousarray(self.disc_c[:, 0])
+        self.disc_y = np.ascontiguousarray(self.disc_c[:, 1])
         self.n_cores = len(cores)
         m = max((len(c) for c in cores), default=3)
         # Half-planes n.x < h of each core shrunk by tol; padding edges (n = 0, h = 1) always hold.
@@ -135,30 +136,46 @@ class _Obstacles:
         self.boxes = box[:, [0, 2, 1, 3]]  # (x0, x1, y0, y1)
 
     # ---- segments ------------------------------------------------------
-    def segments_hit(self, A, D, prim) -> np.ndarray:
-        """Whether segments ``A + t D`` enter obstacle primitives ``prim`` (pairwise, 1-D)."""
+    def segments_hit(self, seg, idx, prim) -> np.ndarray:
+        """Whether segments ``idx`` of ``seg`` enter obstacle primitives ``prim`` (pairwise, 1-D).
+
+        ``seg`` is ``(ax, ay, dx, dy)``, the segments ``a + t d`` as four 1-D arrays;
+        each is gathered once per pair (the hot loop of the graph's construction).
+        """
+        if self.n_cores == 0:
+            return self._segments_hit_discs(seg, idx, prim)
         out = np.zeros(prim.shape, dtype=bool)
         is_disc = prim < self.n_discs
         if is_disc.any():
-            k = prim[is_disc]
-            a, d = A[is_disc], D[is_disc]
-            c = self.disc_c[k]
-            d2 = segment_sq_distances(a[:, 0], a[:, 1], d[:, 0], d[:, 1], c[:, 0], c[:, 1])
-            out[is_disc] = d2 < self.disc_r2[k]
+            out[is_disc] = self._segments_hit_discs(seg, idx[is_disc], prim[is_disc])
         if not is_disc.all():
             sel = ~is_disc
-            k = prim[sel] - self.n_discs
-            a, d = A[sel], D[sel]
-            n, h = self.core_n[k], self.core_h[k]  # (p, m, 2), (p, m)
-            room = h - np.einsum("pmi,pi->pm", n, a)  # need t * rate < room
-            rate = np.einsum("pmi,pi->pm", n, d)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = room / rate
-            lo = np.maximum(np.where(rate < 0, t, -np.inf).max(axis=1), 0.0)
-            hi = np.minimum(np.where(rate > 0, t, np.inf).min(axis=1), 1.0)
-            parallel_out = np.any((rate == 0) & (room <= 0), axis=1)
-            out[sel] = (lo < hi) & ~parallel_out
+            out[sel] = self._segments_hit_cores(seg, idx[sel], prim[sel] - self.n_discs)
         return out
+
+    def _segments_hit_discs(self, seg, idx, k) -> np.ndarray:
+        # The clamped-projection distance of segment_sq_distances, written out on 1-D gathers.
+        ax, ay, dx, dy = (v[idx] for v in seg)
+        wx = self.disc_x[k] - ax
+        wy = self.disc_y[k] - ay
+        len2 = dx * dx + dy * dy
+        t = (wx * dx + wy * dy) / np.where(len2 > 0, len2, 1.0)
+        np.clip(t, 0.0, 1.0, out=t)
+        wx -= t * dx
+        wy -= t * dy
+        return wx * wx + wy * wy < self.disc_r2[k]
+
+    def _segments_hit_cores(self, seg, idx, k) -> np.ndarray:
+        ax, ay, dx, dy = (v[idx] for v in seg)
+        n, h = self.core_n[k], self.core_h[k]  # (p, m, 2), (p, m)
+        room = h - (n[..., 0] * ax[:, None] + n[..., 1] * ay[:, None])  # need t * rate < room
+        rate = n[..., 0] * dx[:, None] + n[..., 1] * dy[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = room / rate
+        lo = np.maximum(np.where(rate < 0, t, -np.inf).max(axis=1), 0.0)
+        hi = np.minimum(np.where(rate > 0, t, np.inf).min(axis=1), 1.0)
+        parallel_out = np.any((rate == 0) & (room <= 0), axis=1)
+        return (lo < hi) & ~parallel_out
 
     # ---- arcs ----------------------------------------------------------
     def arcs_hit(self, C, rho, start, sweep, prim) -> np.ndarray:
@@ -474,10 +491,16 @@ class TangentGraph:
 
     # ---- geometry helpers ----------------------------------------------
     def _slot_xy(self, circle, angle, start, goal) -> np.ndarray:
+        c = circle >= 0
+        if c.all():  # bitangents: no start or goal slot
+            r = self.circle_r[circle]
+            out = self.circle_c[circle].copy()
+            out[:, 0] += r * np.cos(angle)
+            out[:, 1] += r * np.sin(angle)
+            return out
         out = np.empty((circle.size, 2))
         out[circle == -1] = start
         out[circle == -2] = goal
-        c = circle >= 0
         k = circle[c]
         out[c] = self.circle_c[k] + self.circle_r[k][:, None] * np.stack(
             [np.cos(angle[c]), np.sin(angle[c])], axis=1
@@ -490,12 +513,13 @@ class TangentGraph:
         D = B - A
         L = np.hypot(D[:, 0], D[:, 1])
         unit = D / np.where(L > 0, L, 1.0)[:, None]
+        seg = tuple(np.ascontiguousarray(v) for v in (A[:, 0], A[:, 1], D[:, 0], D[:, 1]))
 
         def sample(idx, s):
             return A[idx] + s[:, None] * unit[idx]
 
         def test(idx, prim):
-            return self.obstacles.segments_hit(A[idx], D[idx], prim)
+            return self.obstacles.segments_hit(seg, idx, prim)
 
         return _blocked(self.grid, L, sample, test)
 
