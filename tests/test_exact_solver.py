@@ -18,6 +18,7 @@ from island_aoa.pathplanning import (
     polyline_collides,
     polyline_length,
     scene_clearance,
+    segment_polygon_sq_distances,
     segments_hit_discs,
     shortest_path,
 )
@@ -354,3 +355,94 @@ def test_bench_exact_quick_prints_time_and_memory():
     assert all(float(r[3]) >= float(r[4]) > 0 for r in rows)  # peak >= baseline
     for name in SCENES:
         assert re.search(rf"^\s+{name}\s+[\d.]+ ms\s+[\d.]+ ms\s+\d", proc.stdout, flags=re.M), name
+
+
+def polygon_visibility_reference(sc):
+    """Shortest path among open convex polygons (no discs): the classic visibility graph, brute force.
+
+    Nodes are start, goal and every vertex; an edge is kept when the segment
+    does not enter any polygon's interior (path_collides at radius 0).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    pts = np.vstack([sc.start, sc.goal] + list(sc.polygons))
+    n = len(pts)
+    i, j = np.triu_indices(n, k=1)
+    free = ~path_collides(np.stack([pts[i], pts[j]], axis=1), sc)
+    rows, cols = list(i[free]), list(j[free])
+    weights = list(np.hypot(*(pts[j[free]] - pts[i[free]]).T))
+    g = coo_matrix((weights + weights, (rows + cols, cols + rows)), shape=(n, n)).tocsr()
+    return float(dijkstra(g, indices=0)[1])
+
+
+def clear_of_ends(polygon, margin, ends=((0.0, 0.0), (10.0, 0.0))):
+    return all(segment_polygon_sq_distances(e, e, polygon) > margin**2 for e in ends)
+
+
+def random_convex_polygon(rng, centre, size):
+    k = int(rng.integers(3, 8))
+    while True:
+        a = np.sort(rng.uniform(0, 2 * math.pi, k))
+        if np.max(np.diff(np.r_[a, a[0] + 2 * math.pi])) < math.pi * 0.9:
+            break
+    rho = size * np.ones(k)  # points on a circle: convex
+    return np.asarray(centre) + np.column_stack([rho * np.cos(a), rho * np.sin(a)])
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_overlapping_polygons_match_the_brute_force_visibility_graph(seed):
+    rng = np.random.default_rng(100 + seed)
+    polys = [
+        random_convex_polygon(rng, rng.uniform([1, -3], [9, 3]), rng.uniform(0.6, 1.8)) for _ in range(6)
+    ]
+    polys = [p for p in polys if clear_of_ends(p, 0.3)]
+    sc = scene(polygons=polys, goal=(10.0, 0.0), bounds=((-30, 30), (-30, 30)))
+    assert shortest_path(sc).length == pytest.approx(polygon_visibility_reference(sc), abs=1e-9)
+
+
+def rounded_polygon(V, R, n_arc, outer):
+    """A polygon approximating the polygon V (ccw) grown by R: each corner arc by n_arc chords.
+
+    ``outer``: edges tangent to the arc (contains the grown polygon); else chords (inside it).
+    """
+    V = np.asarray(V, float)
+    E = np.roll(V, -1, axis=0) - V
+    normal = np.stack([E[:, 1], -E[:, 0]], axis=1) / np.hypot(E[:, 0], E[:, 1])[:, None]
+    out = []
+    for i in range(len(V)):
+        a0 = math.atan2(*normal[i - 1][::-1])
+        a1 = math.atan2(*normal[i][::-1])
+        sweep = (a1 - a0) % (2 * math.pi)
+        if outer:
+            step = sweep / n_arc
+            rho = R / math.cos(step / 2)
+            angles = a0 + step * (np.arange(n_arc) + 0.5)  # edges tangent at a0, a0 + step, ..., a1
+            out.extend(V[i] + rho * np.column_stack([np.cos(angles), np.sin(angles)]))
+        else:
+            angles = a0 + sweep * np.arange(n_arc + 1) / n_arc
+            out.extend(V[i] + R * np.column_stack([np.cos(angles), np.sin(angles)]))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_grown_polygons_lie_between_inner_and_outer_approximations(seed):
+    # The rounded polygon of radius R sits between a polygon through points of its
+    # corner arcs (inside it) and one with edges tangent to them (outside it).
+    rng = np.random.default_rng(200 + seed)
+    polys = [
+        random_convex_polygon(rng, rng.uniform([2, -2], [8, 2]), rng.uniform(0.8, 1.5)) for _ in range(4)
+    ]
+    R = 0.2
+    sc = scene(polygons=polys, goal=(10.0, 0.0), bounds=((-30, 30), (-30, 30)))
+    if path_collides(np.array([sc.start]), sc, R) or path_collides(np.array([sc.goal]), sc, R):
+        pytest.skip("an end point is inside a grown polygon")
+    exact = shortest_path(sc, robot_radius=R).length
+    approx = {}
+    for outer in (False, True):
+        grown = [rounded_polygon(p, R, 8, outer) for p in sc.polygons]
+        approx[outer] = shortest_path(
+            scene(polygons=grown, goal=(10.0, 0.0), bounds=((-30, 30), (-30, 30)))
+        ).length
+    assert approx[False] <= exact + 1e-9 and exact <= approx[True] + 1e-9
+    assert approx[True] - approx[False] < 2e-3 * exact

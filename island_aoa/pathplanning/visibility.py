@@ -114,6 +114,10 @@ class _Obstacles:
         self.core_a = np.zeros((self.n_cores, m, 2))  # shrunk edges a -> b
         self.core_b = np.zeros((self.n_cores, m, 2))
         self.core_real = np.zeros((self.n_cores, m), dtype=bool)
+        # Bounding circles of the cores (vertex mean, farthest vertex, a little slack).
+        self.core_cx = np.zeros(self.n_cores)
+        self.core_cy = np.zeros(self.n_cores)
+        self.core_r2 = np.zeros(self.n_cores)
         boxes = [np.column_stack([self.disc_c - self.disc_r[:, None], self.disc_c + self.disc_r[:, None]])]
         for k, V in enumerate(cores):
             v = len(V)
@@ -131,6 +135,9 @@ class _Obstacles:
             self.core_a[k, :v] = sv
             self.core_b[k, :v] = np.roll(sv, -1, axis=0)
             self.core_real[k, :v] = True
+            mid = V.mean(axis=0)
+            self.core_cx[k], self.core_cy[k] = mid
+            self.core_r2[k] = (float(np.max(np.hypot(*(V - mid).T))) * (1 + 1e-9) + tol) ** 2
             boxes.append(np.concatenate([V.min(axis=0), V.max(axis=0)])[None, :])
         box = np.vstack(boxes)  # (x0, y0, x1, y1)
         self.boxes = box[:, [0, 2, 1, 3]]  # (x0, x1, y0, y1)
@@ -167,6 +174,18 @@ class _Obstacles:
 
     def _segments_hit_cores(self, seg, idx, k) -> np.ndarray:
         ax, ay, dx, dy = (v[idx] for v in seg)
+        # Only segments that reach the core's bounding circle need the half-plane test.
+        wx = self.core_cx[k] - ax
+        wy = self.core_cy[k] - ay
+        len2 = dx * dx + dy * dy
+        t = np.clip((wx * dx + wy * dy) / np.where(len2 > 0, len2, 1.0), 0.0, 1.0)
+        wx -= t * dx
+        wy -= t * dy
+        out = wx * wx + wy * wy < self.core_r2[k]
+        near = np.flatnonzero(out)
+        if not near.size:
+            return out
+        ax, ay, dx, dy, k = ax[near], ay[near], dx[near], dy[near], k[near]
         n, h = self.core_n[k], self.core_h[k]  # (p, m, 2), (p, m)
         room = h - (n[..., 0] * ax[:, None] + n[..., 1] * ay[:, None])  # need t * rate < room
         rate = n[..., 0] * dx[:, None] + n[..., 1] * dy[:, None]
@@ -175,7 +194,8 @@ class _Obstacles:
         lo = np.maximum(np.where(rate < 0, t, -np.inf).max(axis=1), 0.0)
         hi = np.minimum(np.where(rate > 0, t, np.inf).min(axis=1), 1.0)
         parallel_out = np.any((rate == 0) & (room <= 0), axis=1)
-        return (lo < hi) & ~parallel_out
+        out[near] = (lo < hi) & ~parallel_out
+        return out
 
     # ---- arcs ----------------------------------------------------------
     def arcs_hit(self, C, rho, start, sweep, prim) -> np.ndarray:
