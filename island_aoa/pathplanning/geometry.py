@@ -540,22 +540,22 @@ def winding_signature(points, scene: Scene) -> tuple[int, ...]:
 
 @dataclass(frozen=True, eq=False)
 class ShortestPath:
-    """The exact shortest collision-free path of a scene.
+    """The exact shortest collision-free path of a scene (for a robot of some radius).
 
     Attributes
     ----------
     length : float
-        Exact length: tangent segments plus exact arc lengths.
+        Exact length: tangent segments plus exact arc lengths; 0 when start == goal.
     points : ndarray, shape (m, 2)
         The path as a polyline for drawing: tangent segments, with every arc
         drawn as a circumscribed polygon whose edges touch the circle, so the
-        polyline never enters a disc (up to rounding) and is slightly longer
-        than ``length``.
+        polyline keeps at least ``robot_radius`` from every obstacle and is
+        slightly longer than ``length``.  ``[start]`` when start == goal.
     nodes : ndarray, shape (p, 2)
         Start, the tangent points where the path switches between a
-        segment and an arc, in order, and goal.
+        segment and an arc (or turns at a polygon vertex), in order, and goal.
     bounds_active : bool
-        True if the shortest path among the discs alone leaves the workspace,
+        True if the shortest path among the obstacles alone leaves the workspace,
         so the workspace walls changed the answer (``length`` is then the
         optimum inside the workspace).
     unconstrained_length : float
@@ -805,7 +805,7 @@ def _side_barriers(scene: Scene, path: ShortestPath, robot_radius: float):
     return out
 
 
-def shortest_path_length(scene: Scene, *, respect_bounds: bool = True) -> float:
+def shortest_path_length(scene: Scene, *, robot_radius: float = 0.0, respect_bounds: bool = True) -> float:
     """Exact length of the shortest collision-free start-goal path of ``scene``.
 
     See :func:`shortest_path` for the method, the workspace handling and the
@@ -818,4 +818,4 @@ def shortest_path_length(scene: Scene, *, respect_bounds: bool = True) -> float:
     >>> shortest_path_length(scene)
     5.0
     """
-    return shortest_path(scene, respect_bounds=respect_bounds).length
+    return shortest_path(scene, robot_radius=robot_radius, respect_bounds=respect_bounds).length
