@@ -108,20 +108,22 @@ def builtin_scene_times(repeats: int = 5) -> list[dict]:
 
     rows = []
     for name, scene in SCENES.items():
-        solve, classes = [], []
+        solve, classes, classes_cpu = [], [], []
         paths = []
         for _ in range(repeats):
             start = time.perf_counter()
             shortest_path(scene)
             solve.append(time.perf_counter() - start)
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             paths = homotopy_paths(scene)
             classes.append(time.perf_counter() - start)
+            classes_cpu.append(time.process_time() - start_cpu)
         rows.append(
             {
                 "scene": name,
                 "shortest_path_s": min(solve),
                 "homotopy_paths_s": min(classes),
+                "homotopy_paths_cpu_s": min(classes_cpu),
                 "class_lengths": [p.length for p in paths],
             }
         )
@@ -150,12 +152,19 @@ def homotopy_times(n_obstacles: int = 10, seeds: range = range(5), repeats: int 
         scene = Scene(
             start=(0, 0), goal=(10, 10), obstacles=np.column_stack([c, r])[ok], bounds=((0, 10), (0, 10))
         )
-        times, paths = [], []
+        times, cpu, paths = [], [], []
         for _ in range(repeats):
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             paths = homotopy_paths(scene)
             times.append(time.perf_counter() - start)
+            cpu.append(time.process_time() - start_cpu)
         rows.append(
-            {"seed": seed, "obstacles": len(scene.radii), "seconds": min(times), "classes": len(paths)}
+            {
+                "seed": seed,
+                "obstacles": len(scene.radii),
+                "seconds": min(times),
+                "cpu_seconds": min(cpu),
+                "classes": len(paths),
+            }
         )
     return rows

@@ -47,17 +47,21 @@ def main(argv: list[str] | None = None) -> int:
             f"{row['baseline_mb']:>12.1f} {length:>12}"
         )
     print()
-    print("built-in scenes (best of 5): shortest_path, homotopy_paths (max_classes=4) and the class lengths")
+    print(
+        "built-in scenes (best of 5): shortest_path, homotopy_paths (max_classes=4; wall, CPU), class lengths"
+    )
     for row in builtin_scene_times(repeats=5):
         lengths = ", ".join(f"{x:.4f}" for x in row["class_lengths"])
         print(
-            f"{row['scene']:>8} {1e3 * row['shortest_path_s']:8.1f} ms {1e3 * row['homotopy_paths_s']:8.1f} ms   {lengths}"
+            f"{row['scene']:>8} {1e3 * row['shortest_path_s']:8.1f} ms {1e3 * row['homotopy_paths_s']:8.1f} ms "
+            f"{1e3 * row['homotopy_paths_cpu_s']:8.1f} ms   {lengths}"
         )
     print()
     print("homotopy_paths on random 10-disc scenes (best of 3)")
     for row in homotopy_times():
         print(
-            f"  seed {row['seed']}: {row['obstacles']} discs, {1e3 * row['seconds']:.1f} ms, {row['classes']} classes"
+            f"  seed {row['seed']}: {row['obstacles']} discs, {1e3 * row['seconds']:.1f} ms "
+            f"(CPU {1e3 * row['cpu_seconds']:.1f} ms), {row['classes']} classes"
         )
     return 0
 

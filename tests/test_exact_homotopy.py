@@ -65,9 +65,9 @@ def test_winding_signature_by_hand():
 
 
 def test_paper_scenes_have_the_documented_competing_classes():
-    # docs/pathplanning.md: paper4 7.6051, 7.6521, 7.6543; paper7 7.6275, 7.6521, 7.6562, 7.6668.
+    # docs/pathplanning.md: paper4 7.6051, 7.6521, 7.6543, 8.4841; paper7 7.6275, 7.6521, 7.6562, 7.6668.
     for name, expected in {
-        "paper4": [7.6051, 7.6521, 7.6543],
+        "paper4": [7.6051, 7.6521, 7.6543, 8.4841],
         "paper7": [7.6275, 7.6521, 7.6562, 7.6668],
     }.items():
         paths = homotopy_paths(SCENES[name], max_classes=4)

@@ -354,7 +354,9 @@ def test_bench_exact_quick_prints_time_and_memory():
     assert [int(r[0]) for r in rows][:1] == [30] and len(rows) == 2
     assert all(float(r[3]) >= float(r[4]) > 0 for r in rows)  # peak >= baseline
     for name in SCENES:
-        assert re.search(rf"^\s+{name}\s+[\d.]+ ms\s+[\d.]+ ms\s+\d", proc.stdout, flags=re.M), name
+        assert re.search(rf"^\s+{name}\s+[\d.]+ ms\s+[\d.]+ ms\s+[\d.]+ ms\s+\d", proc.stdout, flags=re.M), (
+            name
+        )
 
 
 def polygon_visibility_reference(sc):

@@ -685,7 +685,9 @@ def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int 
     removes paths, so a child is never shorter than its parent; the search
     pops the shortest path first and stops once ``max_classes`` classes are
     known and no open path is shorter than the longest of them, or after a
-    budget of ``8 * max_classes + 8`` solves.  Classes are told apart by
+    budget of ``8 * max_classes + 8`` solves.  If that finds fewer than
+    ``max_classes`` classes, the search runs again with barriers at every
+    obstacle, near or not.  Classes are told apart by
     :attr:`ShortestPath.signature` (the winding number round every
     obstacle); for each signature the shortest path found is kept.
 
@@ -731,35 +733,45 @@ def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int 
     found = {best.signature: best}
     if max_classes == 1:
         return [best]
-    budget = 8 * max_classes + 8
-    tried: set[tuple] = set()
-    queue: list[tuple[float, int, ShortestPath, list]] = [(best.length, 0, best, [])]
-    counter = 1
-    while queue and budget > 0:
-        length, _, path, barriers = heapq.heappop(queue)
-        if len(found) >= max_classes and length >= sorted(p.length for p in found.values())[max_classes - 1]:
+    # First the obstacles near each path; if that finds too few classes, every obstacle.
+    for every_obstacle in (False, True):
+        if len(found) >= max_classes:
             break
-        for key, ray in _side_barriers(scene, path, robot_radius):
-            combo = tuple(sorted(set(k for k, _ in barriers) | {key}))
-            if combo in tried or budget <= 0:
-                continue
-            tried.add(combo)
-            budget -= 1
-            new_barriers = barriers + [(key, ray)]
-            try:
-                other = graph.solve(barriers=np.array([r for _, r in new_barriers]))
-            except NoPathError:
-                continue
-            if other.signature not in found or other.length < found[other.signature].length:
-                found[other.signature] = other
-            heapq.heappush(queue, (other.length, counter, other, new_barriers))
-            counter += 1
+        budget = 8 * max_classes + 8
+        tried: set[tuple] = set()
+        queue: list[tuple[float, int, ShortestPath, list]] = [(best.length, 0, best, [])]
+        counter = 1
+        while queue and budget > 0:
+            length, _, path, barriers = heapq.heappop(queue)
+            if (
+                len(found) >= max_classes
+                and length >= sorted(p.length for p in found.values())[max_classes - 1]
+            ):
+                break
+            for key, ray in _side_barriers(scene, path, robot_radius, every_obstacle):
+                combo = tuple(sorted(set(k for k, _ in barriers) | {key}))
+                if combo in tried or budget <= 0:
+                    continue
+                tried.add(combo)
+                budget -= 1
+                new_barriers = barriers + [(key, ray)]
+                try:
+                    other = graph.solve(barriers=np.array([r for _, r in new_barriers]))
+                except NoPathError:
+                    continue
+                if other.signature not in found or other.length < found[other.signature].length:
+                    found[other.signature] = other
+                heapq.heappush(queue, (other.length, counter, other, new_barriers))
+                counter += 1
     ordered = sorted(found.values(), key=lambda p: p.length)
     return ordered[:max_classes]
 
 
-def _side_barriers(scene: Scene, path: ShortestPath, robot_radius: float):
+def _side_barriers(scene: Scene, path: ShortestPath, robot_radius: float, every_obstacle: bool = False):
     """``(key, ray)`` pairs, nearest obstacle first: each ray forbids the side ``path`` passes one obstacle.
+
+    The obstacles are those ``path`` wraps round or passes within half their
+    size, or all of them with ``every_obstacle``.
 
     The key ``(obstacle, side)`` names the ray by the obstacle and the side
     of the start-goal line it points to, so a search does not add the same
@@ -787,7 +799,11 @@ def _side_barriers(scene: Scene, path: ShortestPath, robot_radius: float):
     d2 = _segment_sq_distances_to_discs(P, Q, np.column_stack([refs, np.zeros(len(refs))]))  # (s, k)
     nearest_seg = np.argmin(d2, axis=0)
     gap = np.sqrt(d2[nearest_seg, np.arange(len(refs))]) - sizes
-    near = np.flatnonzero(gap <= np.maximum(0.5 * sizes, 1e-9 * span))
+    near = (
+        np.arange(len(refs))
+        if every_obstacle
+        else np.flatnonzero(gap <= np.maximum(0.5 * sizes, 1e-9 * span))
+    )
     near = near[np.argsort(gap[near], kind="stable")]
     chord = np.asarray(scene.goal, dtype=float) - np.asarray(scene.start, dtype=float)
     out = []
