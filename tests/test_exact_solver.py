@@ -448,3 +448,19 @@ def test_grown_polygons_lie_between_inner_and_outer_approximations(seed):
         ).length
     assert approx[False] <= exact + 1e-9 and exact <= approx[True] + 1e-9
     assert approx[True] - approx[False] < 2e-3 * exact
+
+
+def test_bad_arguments_are_named():
+    sc = SCENES["paper4"]
+    with pytest.raises(TypeError, match="scene must be a Scene; got dict"):
+        shortest_path(sc.to_dict())
+    with pytest.raises(ValueError, match=r"barriers must be finite segments .* got shape \(3,\)"):
+        shortest_path(sc, barriers=[1, 2, 3])
+    with pytest.raises(ValueError, match="barriers must be finite"):
+        shortest_path(sc, barriers=[[(0, 0), (1, float("nan"))]])
+    with pytest.raises(ValueError, match=r"arc_step must be an angle in \(0, pi\]"):
+        shortest_path(sc, arc_step=0)
+    with pytest.raises(TypeError, match="scene must be a Scene"):
+        path_collides([(0, 0), (1, 1)], "paper4")
+    # One barrier given as a single segment is accepted.
+    assert shortest_path(sc, barriers=[(10, 10), (11, 11)]).length == shortest_path(sc).length

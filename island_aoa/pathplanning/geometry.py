@@ -425,6 +425,7 @@ def scene_clearance(points, scene: Scene) -> np.ndarray | float:
     >>> float(scene_clearance([(0, 0), (4, 0)], sc))
     0.5
     """
+    _check_scene(scene)
     P, Q = _polyline_segments(points)
     gaps, _ = _obstacle_gaps(P, Q, scene, 0.0)
     if not gaps:
@@ -468,9 +469,8 @@ def path_collides(points, scene: Scene, robot_radius: float = 0.0, tol: float = 
     >>> path_collides([(0, 0), (4, 0)], sc, robot_radius=1.01)
     True
     """
-    robot_radius = float(robot_radius)
-    if not (robot_radius >= 0 and np.isfinite(robot_radius)):
-        raise ValueError(f"robot_radius must be a finite number >= 0; got {robot_radius!r}")
+    _check_scene(scene)
+    robot_radius = _check_robot_radius(robot_radius)
     P, Q = _polyline_segments(points)
     if tol == 0:
         _, hits = _obstacle_gaps(P, Q, scene, robot_radius)
@@ -578,6 +578,31 @@ class ShortestPath:
     robot_radius: float = 0.0
 
 
+def _check_scene(scene) -> None:
+    from .scene import Scene as _Scene
+
+    if not isinstance(scene, _Scene):
+        raise TypeError(f"scene must be a Scene; got {type(scene).__name__}")
+
+
+def _check_barriers(barriers):
+    if barriers is None:
+        return None
+    try:
+        arr = np.asarray(barriers, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            "barriers must be an array of segments ((x0, y0), (x1, y1)), shape (w, 2, 2)"
+        ) from exc
+    if arr.size == 0:
+        return np.zeros((0, 2, 2))
+    if arr.ndim not in (2, 3) or arr.shape[-2:] != (2, 2) or not np.all(np.isfinite(arr)):
+        raise ValueError(
+            f"barriers must be finite segments ((x0, y0), (x1, y1)), shape (w, 2, 2); got shape {arr.shape}"
+        )
+    return arr.reshape(-1, 2, 2)
+
+
 def _check_robot_radius(robot_radius) -> float:
     try:
         value = float(robot_radius)
@@ -649,14 +674,18 @@ def shortest_path(
     >>> round(shortest_path(scene).length, 6)   # 2 sqrt(3) + pi/3
     4.511299
     """
+    _check_scene(scene)
     robot_radius = _check_robot_radius(robot_radius)
+    barriers = _check_barriers(barriers)
+    if not (isinstance(arc_step, (int, float, np.floating, np.integer)) and 0 < arc_step <= np.pi):
+        raise ValueError(f"arc_step must be an angle in (0, pi] radians; got {arc_step!r}")
     _check_ends_free(scene, robot_radius)
     if np.array_equal(scene.start, scene.goal):
         return _trivial_path(scene, robot_radius)
     from .visibility import TangentGraph
 
     graph = TangentGraph(scene, robot_radius)
-    return graph.solve(respect_bounds=respect_bounds, barriers=barriers, arc_step=arc_step)
+    return graph.solve(respect_bounds=bool(respect_bounds), barriers=barriers, arc_step=float(arc_step))
 
 
 def _trivial_path(scene: Scene, robot_radius: float) -> ShortestPath:
@@ -720,6 +749,7 @@ def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int 
     """
     import heapq
 
+    _check_scene(scene)
     robot_radius = _check_robot_radius(robot_radius)
     if isinstance(max_classes, bool) or not isinstance(max_classes, (int, np.integer)) or max_classes < 1:
         raise ValueError(f"max_classes must be an integer >= 1; got {max_classes!r}")
