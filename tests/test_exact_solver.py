@@ -464,3 +464,13 @@ def test_bad_arguments_are_named():
         path_collides([(0, 0), (1, 1)], "paper4")
     # One barrier given as a single segment is accepted.
     assert shortest_path(sc, barriers=[(10, 10), (11, 11)]).length == shortest_path(sc).length
+
+
+def test_start_on_a_circle_runs_along_it():
+    # From the disc's leftmost point: along the arc to the tangent point at -60 degrees
+    # (120 degrees of arc), then the tangent of length sqrt 3 to the goal.
+    sc = scene([(2.0, 0.0, 1.0)], start=(1.0, 0.0))
+    result = shortest_path(sc)
+    assert result.length == pytest.approx(2 * math.pi / 3 + math.sqrt(3), rel=1e-12)
+    np.testing.assert_allclose(result.nodes, [(1, 0), (2.5, -math.sqrt(3) / 2), (4, 0)], atol=1e-12)
+    assert not path_collides(result.points, sc)

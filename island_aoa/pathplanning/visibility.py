@@ -660,11 +660,11 @@ class TangentGraph:
             pts = _sample_arc(self.circle_c[circle], lifted, start_angle, sweep, arc_step)
             pts[-1] = xy[c]
             points.append(pts)
-        drawn = np.vstack(points)
+        drawn = _drop_repeats(np.vstack(points), 1e-12 * self.scale)
         junctions = (
             [0] + [i for i in range(1, len(seq) - 1) if is_segment[i - 1] or is_segment[i]] + [len(seq) - 1]
         )
-        nodes = self.node_xy[[seq[i] for i in junctions]]
+        nodes = _drop_repeats(self.node_xy[[seq[i] for i in junctions]], 1e-12 * self.scale)
         drawn.setflags(write=False)
         nodes.setflags(write=False)
         return ShortestPath(
@@ -676,6 +676,14 @@ class TangentGraph:
             signature=winding_signature(drawn, self.scene),
             robot_radius=self.robot_radius,
         )
+
+
+def _drop_repeats(points: np.ndarray, eps: float) -> np.ndarray:
+    """``points`` without those within ``eps`` of their predecessor (zero-length tangents); ends kept exact."""
+    step = np.hypot(*np.diff(points, axis=0).T)
+    out = points[np.r_[True, step > eps]].copy()
+    out[-1] = points[-1]
+    return out
 
 
 def _arc_boxes(C, rho, start, sweep):
