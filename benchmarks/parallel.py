@@ -5,9 +5,9 @@ stores each result as soon as it arrives, so an interrupted reproduction loses
 only the cells that were running.  Work is split into *tasks*: one cell of
 ours (every run uses ``workers=1`` inside), or a batch of mealpy cells that one
 call of the mealpy runner computes in its own environment.  Tasks go, longest
-first, to the experiments' process pool (:class:`~benchmarks.pool.WorkerPool`:
+first, to the harness's process pool (:func:`~benchmarks.pool.imap_outcomes`:
 spawned workers that ignore SIGINT, one task each at a time, the task of a
-worker that died sent again), or to a Dask scheduler.
+worker that died sent again, none left behind), or to a Dask scheduler.
 A task that fails comes back as a value with its cells and traceback; the
 others are still stored.
 """
@@ -23,7 +23,7 @@ from typing import Any
 
 from benchmarks.cache import Cell, CellCache
 from benchmarks.cells import run_cell, run_mealpy_batch
-from benchmarks.pool import WorkerPool
+from benchmarks.pool import imap_outcomes
 
 __all__ = [
     "RunReport",
@@ -178,10 +178,9 @@ def progress_bar(total: int, desc: str, enabled: bool = True) -> Any:
 
 
 def _pool_results(tasks: list[Task], processes: int) -> Iterable[tuple[Task, Any, Any]]:
-    with WorkerPool(run_task, processes) as pool:
-        for outcome in pool.map_unordered(tasks, lanes=[t.lane for t in tasks]):
-            # run_task returns its own failures; what is left is a worker that kept dying
-            yield outcome.value if outcome.ok else (tasks[outcome.index], None, str(outcome.error))
+    for outcome in imap_outcomes(run_task, tasks, processes, lanes=[t.lane for t in tasks]):
+        # run_task returns its own failures; what is left is a worker that kept dying
+        yield outcome.value if outcome.ok else (tasks[outcome.index], None, str(outcome.error))
 
 
 def check_scheduler() -> None:

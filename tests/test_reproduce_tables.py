@@ -25,7 +25,7 @@ from benchmarks.cache import Cell, CellCache
 from benchmarks.cells import DETERMINISTIC_FIELDS, mealpy_result, run_cell
 from benchmarks.parallel import Task, plan_tasks, run_cells, run_task
 from benchmarks.peers import BudgetRecorder, available, evaluation_grid, run_scipy_de
-from benchmarks.pool import WorkerPool
+from benchmarks.pool import imap_outcomes
 from benchmarks.tables import QUICK, friedman, rank_sum_p, seed_of
 from island_aoa.benchmarks import get_benchmark
 
@@ -364,21 +364,23 @@ def test_a_killed_worker_is_replaced_and_its_task_sent_again():
     import threading
     import time
 
+    from proctree import alive, children, command_line
+
     # about 2 s on a free core, several times that on a loaded one: the kill lands inside it
     slow = Task((Cell("island_aoa", "AOA", "F9", 10, seed=1, maxiter=20000, options=(("method", "aoa"),)),))
     quick_task = Task((Cell("island_aoa", "AOA", "F1", 5, seed=2, maxiter=5, options=(("method", "aoa"),)),))
-    with WorkerPool(run_task, 1) as pool:
-        victim = pool.workers[0].pid
+    victims = []
 
-        def kill():
-            time.sleep(1.0)  # the worker has started and is inside the slow run
-            os.kill(victim, signal.SIGKILL)
+    def kill():
+        time.sleep(1.0)  # the worker has started and is inside the slow run
+        victims.extend(p for p in children(os.getpid()) if "spawn_main" in command_line(p))
+        for pid in victims:
+            os.kill(pid, signal.SIGKILL)
 
-        killer = threading.Thread(target=kill)
-        killer.start()
-        done = [outcome.result() for outcome in pool.map_unordered([slow, quick_task])]
-        killer.join()
-        assert pool.restarts >= 1 and pool.workers[0].pid != victim
+    killer = threading.Thread(target=kill)
+    killer.start()
+    done = [outcome.result() for outcome in imap_outcomes(run_task, [slow, quick_task], 1)]
+    killer.join()
+    assert len(victims) == 1 and not alive(victims[0])
     assert {t.cells[0].seed for t, _, _ in done} == {1, 2}
     assert all(err is None and out[0]["nfev"] > 0 for _, out, err in done)
-    assert not pool.workers[0].is_alive()
