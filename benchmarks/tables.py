@@ -712,19 +712,15 @@ FIGURE_GROUPS_30D = {
 
 
 def _append_jsonl(path: str, record: Mapping[str, Any]) -> None:
-    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-    with open(path, "a") as fh:
-        fh.write(json.dumps(dict(record)) + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
+    from benchmarks.cache import append_jsonl
+
+    append_jsonl(path, record)
 
 
 def _read_jsonl(path: str) -> list[dict[str, Any]]:
-    try:
-        with open(path) as fh:
-            return [json.loads(line) for line in fh if line.strip()]
-    except OSError:
-        return []
+    from benchmarks.cache import read_jsonl  # a partial or malformed line is skipped with a warning
+
+    return read_jsonl(path)
 
 
 def reproduce(

@@ -292,10 +292,14 @@ def test_cache_rejects_a_file_of_another_cell(tmp_path):
     cache = CellCache(tmp_path)
     a = Cell("island_aoa", "AOA", "F1", 5, seed=1, maxiter=5, options=(("method", "aoa"),))
     b = Cell("island_aoa", "AOA", "F1", 5, seed=2, maxiter=5, options=(("method", "aoa"),))
-    cache.put(a, {"fun": 1.0})
+    record = {"fun": 1.0, "nfev": 5, "history": [1.0], "seconds": 0.1}
+    cache.put(a, record)
     cache.path(b).write_text(cache.path(a).read_text())
-    assert cache.get(a) == {"fun": 1.0} and cache.get(b) is None
-    assert cache.missing([a, b, a]) == [b]
+    assert cache.get(a) == record
+    with pytest.warns(UserWarning, match="holds another cell"):
+        assert cache.get(b) is None
+    with pytest.warns(UserWarning, match="holds another cell"):
+        assert cache.missing([a, b, a]) == [b]
 
 
 def test_run_cells_counts_computed_and_cached(tmp_path):
