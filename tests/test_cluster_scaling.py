@@ -88,6 +88,7 @@ def test_busy_objective_is_a_sphere():
     np.testing.assert_array_equal(BusyRows(1000)(X), [5.0, 9.0])
 
 
+@pytest.mark.slow
 def test_script_refits_saved_measurements(tmp_path):
     saved = tmp_path / "in.json"
     saved.write_text(

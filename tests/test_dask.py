@@ -19,6 +19,9 @@ from island_aoa import get_benchmark, minimize  # noqa: E402
 from island_aoa.backends.dask_backend import DaskBackend  # noqa: E402
 from island_aoa.island import IslandStack  # noqa: E402
 
+# every test here starts or uses a LocalCluster
+pytestmark = pytest.mark.slow
+
 BOUNDS = [(-5.0, 5.0)] * 4
 
 

@@ -37,6 +37,7 @@ def test_a_string_that_is_no_address_is_refused_as_before():
         minimize(sphere, BOUNDS, maxiter=2, workers="2")
 
 
+@pytest.mark.slow
 def test_the_package_never_imports_dask_unless_asked():
     code = (
         "import sys\n"

@@ -32,6 +32,7 @@ def test_run_one_is_minimize_of_the_task():
     assert not np.array_equal(res.x, other.x)
 
 
+@pytest.mark.slow
 def test_serial_equals_processes():
     tasks = make_tasks(["apaoa", "aoa"], ["F1", "F10"], seeds=[0, 1], dim=5, maxiter=25)
     # a lambda needs dill, which the process pool uses
@@ -50,6 +51,7 @@ def test_serial_equals_processes():
         same_result(a, b)
 
 
+@pytest.mark.slow
 def test_a_failing_run_in_a_process_raises_its_own_exception():
     def bad(x):
         raise Boom("in a run")

@@ -326,18 +326,21 @@ def test_run_mealpy_checks_jobs_and_env_first(tmp_path):
     assert run_mealpy([], tmp_path / "nowhere") == []
 
 
+@pytest.mark.slow
 def test_run_mealpy_surfaces_the_runner_stderr(tmp_path):
     env = fake_env(tmp_path, 'echo "Traceback: something broke in the runner" >&2\nexit 3')
     with pytest.raises(RuntimeError, match=r"exit code 3(.|\n)*something broke in the runner"):
         run_mealpy([JOB], env)
 
 
+@pytest.mark.slow
 def test_run_mealpy_stops_a_runner_that_hangs(tmp_path):
     env = fake_env(tmp_path, "exec sleep 30")
     with pytest.raises(RuntimeError, match=r"did not finish within 0\.5 s"):
         run_mealpy([JOB], env, timeout=0.5)
 
 
+@pytest.mark.slow
 def test_runner_subprocess_sees_this_package_only(tmp_path):
     """The child gets our island_aoa and nothing else from our path (here the
     child is this interpreter, which has no mealpy, so the job itself fails)."""
@@ -374,6 +377,7 @@ print(json.dumps(run_jobs(jobs, get_benchmark=lambda name, dim: Sphere(dim))))
 """
 
 
+@pytest.mark.slow
 @needs_real_env
 def test_real_registry_matches_mealpy_defaults():
     described = bridge.inspect_mealpy_algorithms(REAL_ENV)
@@ -384,6 +388,7 @@ def test_real_registry_matches_mealpy_defaults():
         assert {k: defaults[k] for k in algorithm.params} == dict(algorithm.params), key
 
 
+@pytest.mark.slow
 @needs_real_env
 def test_real_mealpy_on_a_stand_in_sphere(tmp_path):
     jobs = [
@@ -412,6 +417,7 @@ def test_real_mealpy_on_a_stand_in_sphere(tmp_path):
     assert a["best_position"] != c["best_position"]
 
 
+@pytest.mark.slow
 @needs_real_env
 def test_real_run_mealpy_on_the_package_benchmark():
     if importlib.util.find_spec("island_aoa.benchmarks") is None:

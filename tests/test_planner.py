@@ -97,6 +97,7 @@ def test_a_violation_however_slight_doubles_the_cost():
     assert feasible.any() and (~feasible).any()
 
 
+@pytest.mark.slow
 def test_path_study_in_processes_equals_serial():
     from benchmarks.paths import run_path_study
 

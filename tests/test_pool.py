@@ -163,6 +163,7 @@ map_in_processes(start_and_wait, [60, 60], processes=2)
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
 def test_workers_and_their_children_exit_when_the_parent_is_killed(sig):
     proc = start_in_session([sys.executable, "-c", PARENT])  # PYTHONPATH: see conftest.py
@@ -180,6 +181,7 @@ def test_workers_and_their_children_exit_when_the_parent_is_killed(sig):
     assert watched.seconds is not None and watched.seconds < 2.0
 
 
+@pytest.mark.slow
 def test_the_parent_death_test_helper_sees_what_is_left():
     # the helper must not pass vacuously: a child that ignores its parent's death is reported
     proc = start_in_session(

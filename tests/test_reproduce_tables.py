@@ -74,6 +74,7 @@ def quick(tmp_path_factory):
 # ------------------------------------------------------------------ end to end
 
 
+@pytest.mark.slow
 def test_second_run_computes_nothing_and_writes_the_same_numbers(quick):
     total, cached, computed, failed = runs_line(quick["first"][0])
     assert failed == 0 and cached == 0 and computed == total > 0
@@ -84,6 +85,7 @@ def test_second_run_computes_nothing_and_writes_the_same_numbers(quick):
     assert quick["second"][3] == quick["first"][3]
 
 
+@pytest.mark.slow
 def test_one_file_per_run_in_the_cache(quick):
     total = runs_line(quick["first"][0])[0]
     files = list((quick["cache"] / "cells").rglob("*.json"))
@@ -91,6 +93,7 @@ def test_one_file_per_run_in_the_cache(quick):
     assert not list((quick["cache"] / "cells").rglob("*.tmp"))
 
 
+@pytest.mark.slow
 def test_cached_results_equal_fresh_reruns(quick):
     cache = CellCache(quick["cache"])
     seen = {}
@@ -111,6 +114,7 @@ def _in_unit(p):
     return p is None or (isinstance(p, float) and math.isnan(p)) or 0.0 <= p <= 1.0
 
 
+@pytest.mark.slow
 def test_tables_4_6_rows_and_values(quick):
     res = quick["first"][1]["results"]
     rows = res["tables_4_6"]["rows"]
@@ -130,6 +134,7 @@ def test_tables_4_6_rows_and_values(quick):
         assert set(r["paper"]) == {"AOA", "APAOA"}
 
 
+@pytest.mark.slow
 def test_table_8_ranks_and_friedman(quick):
     t8 = quick["first"][1]["results"]["table_8"]
     fr = t8["friedman_all"]
@@ -153,6 +158,7 @@ def test_table_8_ranks_and_friedman(quick):
         assert min(m["nfev"]) >= QUICK.budget - QUICK.pop and max(m["nfev"]) <= QUICK.budget + QUICK.pop
 
 
+@pytest.mark.slow
 def test_ablation_sensitivity_and_centre_bias(quick):
     res = quick["first"][1]["results"]
     ab = res["ablation"]
@@ -175,6 +181,7 @@ def test_ablation_sensitivity_and_centre_bias(quick):
     assert (res["crosscheck"] is not None) == bool(MEALPY_ENV)
 
 
+@pytest.mark.slow
 def test_page_and_figures(quick):
     md = quick["first"][3]
     for heading in ("## Tables 4–6", "## Table 8", "## Ablation", "## Centre-bias check", "## Reading"):
@@ -187,6 +194,7 @@ def test_page_and_figures(quick):
         assert path.stat().st_size > 1000 and path.read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
 def test_the_short_reading_follows_the_numbers(quick):
     md = quick["first"][3]
     short = md.split("In short:")[1].split("In detail:")[0]
@@ -234,6 +242,7 @@ def test_scheduler_without_dask_is_a_clear_error(tmp_path, monkeypatch):
     assert not list(tmp_path.rglob("*.json"))
 
 
+@pytest.mark.slow
 def test_cells_on_a_dask_scheduler_equal_local_runs(tmp_path):
     distributed = pytest.importorskip("distributed")
     cells = [
@@ -363,6 +372,7 @@ def test_mealpy_cells_are_batched_by_algorithm_longest_first():
         plan_tasks(cells)
 
 
+@pytest.mark.slow
 def test_a_killed_worker_is_replaced_and_its_task_sent_again():
     import signal
     import threading

@@ -19,6 +19,7 @@ def run_script(name, *args, timeout=120):
     return proc.stdout
 
 
+@pytest.mark.slow
 def test_bench_step_quick_prints_iteration_and_run_costs():
     out = run_script("bench_step.py", "--quick")
     for method in ("apaoa", "aoa"):
@@ -26,6 +27,7 @@ def test_bench_step_quick_prints_iteration_and_run_costs():
         assert re.search(rf"full {method}\s+run\s+: best\s+[\d.]+ ms", out)
 
 
+@pytest.mark.slow
 def test_migration_interval_study_quick_prints_a_ranked_table():
     out = run_script("study_migration_interval.py", "--quick", "--intervals", "5", "50")
     assert "| F1 |" in out and "| F10 |" in out
@@ -78,6 +80,7 @@ def test_plan_path_script_rejects_a_bad_scene_file(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_reproduce_paths_quick_writes_tables_and_figures(tmp_path):
     out = run_script(
         "reproduce_paths.py",

@@ -36,6 +36,7 @@ def quick_result():
     return timing.run_timing(quick=True, pygmo=False)
 
 
+@pytest.mark.slow
 def test_quick_run_and_report(tmp_path, quick_result):
     result = quick_result
     assert result["quick"] and result["repeats"] == 1 and result["pygmo"] is None
@@ -70,6 +71,7 @@ def test_quick_run_and_report(tmp_path, quick_result):
     ]  # atomic writes leave nothing behind
 
 
+@pytest.mark.slow
 def test_pygmo_comparison_when_installed():
     pytest.importorskip("pygmo")
     out = timing.time_pygmo(
@@ -80,6 +82,7 @@ def test_pygmo_comparison_when_installed():
     assert out["overhead"]["pool"] == 2 and out["overhead"]["rounds"] == 20
 
 
+@pytest.mark.slow
 def test_script_is_a_thin_wrapper(tmp_path, monkeypatch, capsys, quick_result):
     spec = importlib.util.spec_from_file_location("timing_script", ROOT / "scripts" / "timing.py")
     script = importlib.util.module_from_spec(spec)
