@@ -56,7 +56,7 @@ def check_task(task: Any) -> dict:
     seed = task["seed"]
     if not (
         isinstance(seed, np.random.SeedSequence)
-        or (isinstance(seed, numbers.Integral) and not isinstance(seed, bool) and seed >= 0)
+        or (isinstance(seed, numbers.Integral) and not isinstance(seed, bool) and int(seed) >= 0)
     ):
         raise ValueError(
             f"a task's seed must be a non-negative integer or a SeedSequence (runs must be "

@@ -19,10 +19,12 @@ from island_aoa.optimize import minimize
 
 __all__ = ["format_study", "migration_interval_study"]
 
+F1_F13 = tuple(f"F{i}" for i in range(1, 14))
+
 
 def migration_interval_study(
     intervals: Sequence[int] = (5, 10, 20, 50, 100, 1000),
-    functions: Iterable[str] = tuple(f"F{i}" for i in range(1, 14)),
+    functions: Iterable[str] = F1_F13,
     dim: int = 30,
     seeds: Sequence[int] = tuple(range(10)),
     maxiter: int = 500,
@@ -50,7 +52,7 @@ def migration_interval_study(
             )
             for T in intervals
         }
-    ranks = {T: [] for T in intervals}
+    ranks: dict[int, list[float]] = {T: [] for T in intervals}
     for name in functions:
         # rank every run of every T together, per seed, so each seed is one "block"
         for s in range(len(seeds)):

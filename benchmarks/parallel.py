@@ -61,7 +61,7 @@ def estimated_seconds(cell: Cell) -> float:
     """A rough cost of ``cell`` in seconds (used to order tasks and size batches)."""
     scale = (cell.maxiter / 500) * max(cell.dim, 10) ** 0.5 / 10
     if cell.runner == "mealpy":
-        return _MEALPY_COST_100D.get(cell.option.get("algorithm"), 30.0) * scale
+        return _MEALPY_COST_100D.get(str(cell.option.get("algorithm")), 30.0) * scale
     base = _COST_100D.get(cell.runner, 1.0) * scale * (cell.pop_size / 40)
     if cell.option.get("method") == "aco":
         base *= 3

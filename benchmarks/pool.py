@@ -25,7 +25,7 @@ start method; what it does not do is added around it:
   again one at a time.  An item is given up on once its worker has died more
   than ``retries`` times, the last time running alone: it is sent at most
   ``retries + 1`` times (once more if its first death was beside other items),
-  and an item that merely shared a death is never reported dead.
+  and an item is never reported dead for a death it only shared.
 * **No child left behind.**  Workers ignore SIGINT (the parent decides when
   they stop) and lead a process group of their own, so that whatever a
   worker starts (the mealpy runner, say) ends with it.  On leaving, in any
