@@ -32,7 +32,9 @@ start method; what it does not do is added around it:
   way, the workers are stopped and joined with a timeout, and killed with
   their groups if they do not go.  If the parent dies without cleaning up
   (SIGKILL, or SIGTERM's default action), a small reaper process started with
-  the pool sees its input close and kills every worker with its group; a
+  the pool sees its input close and kills every worker with its group (it
+  finds them by a tag in their environment, so a worker spawned an instant
+  before the death, and whatever a worker started, are found too); a
   worker that has started also checks every :data:`PARENT_POLL_SECONDS` that
   its parent lives, and kills its own group if not.  The standard library's
   resource tracker then ends by itself, once no process holds its pipe.
@@ -44,6 +46,7 @@ start method; what it does not do is added around it:
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import numbers
 import os
@@ -53,6 +56,7 @@ import sys
 import threading
 import time
 import traceback
+import uuid
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -165,37 +169,63 @@ def _dumps(obj: Any, what: str) -> bytes:
         raise TypeError(f"{what} cannot be pickled to send it to a worker process: {exc}") from exc
 
 
+#: Set, in the environment a worker is spawned with, to the pool's tag: the reaper finds the
+#: pool's processes by it (those it was not told of yet included) once the parent is gone.
+POOL_VARIABLE = "ISLAND_AOA_POOL"
+
 #: The reaper: a small process that kills the workers if the parent dies without stopping them.
-#: It reads ``pid start-time`` lines; ``stop`` (the parent stopped its workers) ends it quietly,
-#: and the end of its input without ``stop`` (the parent died) makes it kill every worker told,
-#: with its process group.  A worker is only killed by pid if its start time still matches (a pid
-#: may have been reused); without /proc the start time is ``?`` and the pid is trusted.
+#: Its arguments are POOL_VARIABLE and the pool's tag; it reads ``pid start-time`` lines, and ``stop`` (the parent
+#: stopped its workers) ends it quietly.  The end of its input without ``stop`` (the parent died)
+#: makes it kill, with their process groups, every worker it was told of whose start time still
+#: matches (a pid may have been reused; without /proc the start time is ``?`` and the pid is
+#: trusted), and every process whose environment carries the tag: a worker spawned a moment
+#: before the parent died, before it could be told of, and whatever a worker started.
 _REAPER = """
-import os, signal, sys
+import os, signal, sys, time
 signal.signal(signal.SIGINT, signal.SIG_IGN)
-workers = []
+tag = (sys.argv[1] + "=" + sys.argv[2]).encode() + b"\\0"
+told = []
 for line in sys.stdin:
     if line.strip() == "stop":
         sys.exit(0)
     pid, start = line.split()
-    workers.append((int(pid), start))
-def start_time(pid):
+    told.append((int(pid), start))
+
+def stat(pid):
     try:
         with open(f"/proc/{pid}/stat") as fh:
             text = fh.read()
     except OSError:
         return None
-    return text[text.rindex(")") + 2 :].split()[19]
-for pid, start in workers:
-    try:
-        os.killpg(pid, signal.SIGKILL)
-    except OSError:
-        pass
-    if start == "?" or start_time(pid) == start:
+    return text[text.rindex(")") + 2 :].split()
+
+def kill(pid):
+    fields = stat(pid)
+    if fields is not None and fields[2] == str(pid):  # it leads its group: the group goes too
         try:
-            os.kill(pid, signal.SIGKILL)
+            os.killpg(pid, signal.SIGKILL)
         except OSError:
             pass
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except OSError:
+        pass
+
+for pid, start in told:
+    fields = stat(pid)
+    if start == "?" or (fields is not None and fields[19] == start):
+        kill(pid)
+for _ in range(3):  # again, for what a dying worker may have started meanwhile
+    for entry in os.listdir("/proc") if os.path.isdir("/proc") else ():
+        if entry.isdigit() and int(entry) != os.getpid():
+            try:
+                with open(f"/proc/{entry}/environ", "rb") as fh:
+                    tagged = tag in b"\\0" + fh.read()
+            except OSError:
+                continue
+            if tagged:
+                kill(int(entry))
+    time.sleep(0.05)
 """
 
 
@@ -208,7 +238,7 @@ def _start_time(pid: int) -> str:
 
 
 class _Reaper:
-    """Kills the workers it is told of if this process dies without calling :meth:`close`.
+    """Kills the pool's workers if this process dies without calling :meth:`close`.
 
     A worker watches its parent too, but only once it has started (a spawned
     worker first spends a second or more importing); the reaper covers the
@@ -216,11 +246,29 @@ class _Reaper:
     """
 
     def __init__(self) -> None:
+        self.tag = f"{os.getpid()}-{uuid.uuid4().hex}"
+        env = {k: v for k, v in os.environ.items() if k != POOL_VARIABLE}
         # -I -S: starts in milliseconds and imports nothing of this environment
         self.proc = subprocess.Popen(
-            [sys.executable, "-I", "-S", "-c", _REAPER], stdin=subprocess.PIPE, text=True
+            [sys.executable, "-I", "-S", "-c", _REAPER, POOL_VARIABLE, self.tag],
+            stdin=subprocess.PIPE,
+            text=True,
+            env=env,
         )
         self.told: set[int] = set()
+
+    @contextlib.contextmanager
+    def tagging(self) -> Iterator[None]:
+        """Processes spawned in this block carry the tag in their environment."""
+        before = os.environ.get(POOL_VARIABLE)
+        os.environ[POOL_VARIABLE] = self.tag
+        try:
+            yield
+        finally:
+            if before is None:
+                del os.environ[POOL_VARIABLE]
+            else:
+                os.environ[POOL_VARIABLE] = before
 
     def watch(self, pids: set[int]) -> None:
         new = pids - self.told
@@ -371,14 +419,15 @@ def _outcomes(
                     initargs=(func_bytes, os.getpid()),
                 )
                 pids = set()
-            if alone:
-                if not running:
-                    index = alone.popleft()
-                    running[executor.submit(_run_item, index, payloads[index])] = index
-            else:
-                while queue and len(running) < processes:
-                    index = queue.take()
-                    running[executor.submit(_run_item, index, payloads[index])] = index
+            with reaper.tagging():  # submit spawns the workers
+                if alone:
+                    if not running:
+                        index = alone.popleft()
+                        running[executor.submit(_run_item, index, payloads[index])] = index
+                else:
+                    while queue and len(running) < processes:
+                        index = queue.take()
+                        running[executor.submit(_run_item, index, payloads[index])] = index
             pids |= _worker_pids(executor)
             reaper.watch(pids)
             done, _ = wait(running, return_when=FIRST_COMPLETED)

@@ -150,6 +150,45 @@ def test_bad_retry_counts_are_refused(retries):
         imap_outcomes(square, [1, 2], 2, retries=retries)
 
 
+def test_the_reaper_kills_the_told_and_the_tagged_when_its_input_ends_without_stop():
+    import subprocess
+
+    from benchmarks.pool import _Reaper
+
+    reaper = _Reaper()
+    with reaper.tagging():
+        tagged = subprocess.Popen(["sleep", "30"])  # spawned, but not told of yet
+    told, stranger = subprocess.Popen(["sleep", "30"]), subprocess.Popen(["sleep", "30"])
+    try:
+        reaper.watch({told.pid})
+        reaper.proc.stdin.close()  # as when this process dies: no "stop"
+        reaper.proc.wait(timeout=10)
+        for proc in (tagged, told):
+            assert proc.wait(timeout=5) == -signal.SIGKILL
+        assert stranger.poll() is None  # neither told of nor tagged: left alone
+    finally:
+        for proc in (tagged, told, stranger):
+            proc.kill()
+            proc.wait()
+
+
+def test_a_reaper_told_to_stop_kills_nothing():
+    import subprocess
+
+    from benchmarks.pool import _Reaper
+
+    reaper = _Reaper()
+    with reaper.tagging():
+        tagged = subprocess.Popen(["sleep", "30"])
+    try:
+        reaper.watch({tagged.pid})
+        reaper.close()
+        assert reaper.proc.returncode == 0 and tagged.poll() is None
+    finally:
+        tagged.kill()
+        tagged.wait()
+
+
 # A parent killed without cleaning up: its workers (and what they started) must notice and go.
 PARENT = """
 from benchmarks.pool import map_in_processes
