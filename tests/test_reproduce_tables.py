@@ -25,7 +25,7 @@ from benchmarks.cache import Cell, CellCache
 from benchmarks.cells import DETERMINISTIC_FIELDS, mealpy_result, run_cell
 from benchmarks.parallel import Task, plan_tasks, run_cells, run_task
 from benchmarks.peers import BudgetRecorder, available, evaluation_grid, run_scipy_de
-from benchmarks.pool import WorkerPool
+from benchmarks.pool import imap_outcomes
 from benchmarks.tables import QUICK, friedman, rank_sum_p, seed_of
 from island_aoa.benchmarks import get_benchmark
 
@@ -74,6 +74,7 @@ def quick(tmp_path_factory):
 # ------------------------------------------------------------------ end to end
 
 
+@pytest.mark.slow
 def test_second_run_computes_nothing_and_writes_the_same_numbers(quick):
     total, cached, computed, failed = runs_line(quick["first"][0])
     assert failed == 0 and cached == 0 and computed == total > 0
@@ -84,6 +85,7 @@ def test_second_run_computes_nothing_and_writes_the_same_numbers(quick):
     assert quick["second"][3] == quick["first"][3]
 
 
+@pytest.mark.slow
 def test_one_file_per_run_in_the_cache(quick):
     total = runs_line(quick["first"][0])[0]
     files = list((quick["cache"] / "cells").rglob("*.json"))
@@ -91,6 +93,7 @@ def test_one_file_per_run_in_the_cache(quick):
     assert not list((quick["cache"] / "cells").rglob("*.tmp"))
 
 
+@pytest.mark.slow
 def test_cached_results_equal_fresh_reruns(quick):
     cache = CellCache(quick["cache"])
     seen = {}
@@ -111,6 +114,7 @@ def _in_unit(p):
     return p is None or (isinstance(p, float) and math.isnan(p)) or 0.0 <= p <= 1.0
 
 
+@pytest.mark.slow
 def test_tables_4_6_rows_and_values(quick):
     res = quick["first"][1]["results"]
     rows = res["tables_4_6"]["rows"]
@@ -130,6 +134,7 @@ def test_tables_4_6_rows_and_values(quick):
         assert set(r["paper"]) == {"AOA", "APAOA"}
 
 
+@pytest.mark.slow
 def test_table_8_ranks_and_friedman(quick):
     t8 = quick["first"][1]["results"]["table_8"]
     fr = t8["friedman_all"]
@@ -153,6 +158,7 @@ def test_table_8_ranks_and_friedman(quick):
         assert min(m["nfev"]) >= QUICK.budget - QUICK.pop and max(m["nfev"]) <= QUICK.budget + QUICK.pop
 
 
+@pytest.mark.slow
 def test_ablation_sensitivity_and_centre_bias(quick):
     res = quick["first"][1]["results"]
     ab = res["ablation"]
@@ -175,6 +181,7 @@ def test_ablation_sensitivity_and_centre_bias(quick):
     assert (res["crosscheck"] is not None) == bool(MEALPY_ENV)
 
 
+@pytest.mark.slow
 def test_page_and_figures(quick):
     md = quick["first"][3]
     for heading in ("## Tables 4–6", "## Table 8", "## Ablation", "## Centre-bias check", "## Reading"):
@@ -187,6 +194,7 @@ def test_page_and_figures(quick):
         assert path.stat().st_size > 1000 and path.read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
 def test_the_short_reading_follows_the_numbers(quick):
     md = quick["first"][3]
     short = md.split("In short:")[1].split("In detail:")[0]
@@ -234,6 +242,7 @@ def test_scheduler_without_dask_is_a_clear_error(tmp_path, monkeypatch):
     assert not list(tmp_path.rglob("*.json"))
 
 
+@pytest.mark.slow
 def test_cells_on_a_dask_scheduler_equal_local_runs(tmp_path):
     distributed = pytest.importorskip("distributed")
     cells = [
@@ -292,10 +301,14 @@ def test_cache_rejects_a_file_of_another_cell(tmp_path):
     cache = CellCache(tmp_path)
     a = Cell("island_aoa", "AOA", "F1", 5, seed=1, maxiter=5, options=(("method", "aoa"),))
     b = Cell("island_aoa", "AOA", "F1", 5, seed=2, maxiter=5, options=(("method", "aoa"),))
-    cache.put(a, {"fun": 1.0})
+    record = {"fun": 1.0, "nfev": 5, "history": [1.0], "seconds": 0.1}
+    cache.put(a, record)
     cache.path(b).write_text(cache.path(a).read_text())
-    assert cache.get(a) == {"fun": 1.0} and cache.get(b) is None
-    assert cache.missing([a, b, a]) == [b]
+    assert cache.get(a) == record
+    with pytest.warns(UserWarning, match="holds another cell"):
+        assert cache.get(b) is None
+    with pytest.warns(UserWarning, match="holds another cell"):
+        assert cache.missing([a, b, a]) == [b]
 
 
 def test_run_cells_counts_computed_and_cached(tmp_path):
@@ -359,26 +372,29 @@ def test_mealpy_cells_are_batched_by_algorithm_longest_first():
         plan_tasks(cells)
 
 
+@pytest.mark.slow
 def test_a_killed_worker_is_replaced_and_its_task_sent_again():
     import signal
     import threading
     import time
 
+    from proctree import alive, children, command_line
+
     # about 2 s on a free core, several times that on a loaded one: the kill lands inside it
     slow = Task((Cell("island_aoa", "AOA", "F9", 10, seed=1, maxiter=20000, options=(("method", "aoa"),)),))
     quick_task = Task((Cell("island_aoa", "AOA", "F1", 5, seed=2, maxiter=5, options=(("method", "aoa"),)),))
-    with WorkerPool(run_task, 1) as pool:
-        victim = pool.workers[0].pid
+    victims = []
 
-        def kill():
-            time.sleep(1.0)  # the worker has started and is inside the slow run
-            os.kill(victim, signal.SIGKILL)
+    def kill():
+        time.sleep(1.0)  # the worker has started and is inside the slow run
+        victims.extend(p for p in children(os.getpid()) if "spawn_main" in command_line(p))
+        for pid in victims:
+            os.kill(pid, signal.SIGKILL)
 
-        killer = threading.Thread(target=kill)
-        killer.start()
-        done = [outcome.result() for outcome in pool.map_unordered([slow, quick_task])]
-        killer.join()
-        assert pool.restarts >= 1 and pool.workers[0].pid != victim
+    killer = threading.Thread(target=kill)
+    killer.start()
+    done = [outcome.result() for outcome in imap_outcomes(run_task, [slow, quick_task], 1)]
+    killer.join()
+    assert len(victims) == 1 and not alive(victims[0])
     assert {t.cells[0].seed for t, _, _ in done} == {1, 2}
     assert all(err is None and out[0]["nfev"] > 0 for _, out, err in done)
-    assert not pool.workers[0].is_alive()
