@@ -1,7 +1,17 @@
 """Where islands run: in this process, in OS processes, or on a cluster."""
 
 from .base import Backend, RunSpec
-from .processes import IslandPool, WorkerDied, WorkerError
+from .pickling import ObjectiveNotPicklable
+from .processes import IslandPool, PoolStartError, WorkerDied, WorkerError
 from .serial import SerialBackend
 
-__all__ = ["Backend", "IslandPool", "RunSpec", "SerialBackend", "WorkerDied", "WorkerError"]
+__all__ = [
+    "Backend",
+    "IslandPool",
+    "ObjectiveNotPicklable",
+    "PoolStartError",
+    "RunSpec",
+    "SerialBackend",
+    "WorkerDied",
+    "WorkerError",
+]

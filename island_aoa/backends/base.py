@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..island import IslandReport, Migrants, Strategy
+from ..island import IslandReport, IslandStack, Migrants, Strategy
 from ..problem import Problem
 
 __all__ = ["Backend", "RunSpec"]
@@ -39,6 +39,9 @@ class RunSpec:
         Members to start from: a row of finite numbers replaces that member's
         random draw; a row of NaN keeps it.  Every island draws its random
         population either way, so its stream does not depend on ``initial``.
+    state : tuple of IslandStack, optional
+        One single-island state per island (as :meth:`Backend.snapshot`
+        returns them): the islands start from these instead of drawing.
     """
 
     problem: Problem
@@ -48,6 +51,7 @@ class RunSpec:
     maxiter: int
     report_size: int = 1
     initial: np.ndarray | None = None
+    state: tuple[IslandStack, ...] | None = None
 
     @property
     def islands(self) -> int:
@@ -72,6 +76,10 @@ class Backend(ABC):
     @abstractmethod
     def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
         """Apply ``immigrants``, run every island ``iterations`` iterations; reports in island order."""
+
+    def snapshot(self) -> list[IslandStack]:
+        """The islands' full states (one single-island stack each), in island order."""
+        raise NotImplementedError(f"{type(self).__name__} cannot take a snapshot")
 
     def close(self) -> None:  # noqa: B027 (optional hook: most backends hold nothing)
         """Release whatever the backend holds (processes, connections)."""
