@@ -8,14 +8,17 @@ loop runs islands in this process, in OS processes or on a cluster.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import OptimizeResult
 
 from .backends.base import Backend, RunSpec
 from .island import IslandReport, Strategy
 from .migration import MigrationPolicy
 from .problem import Problem
+
+if TYPE_CHECKING:  # scipy is imported at the first result, not with the package (worker start-up)
+    from scipy.optimize import OptimizeResult
 
 __all__ = ["epoch_lengths", "run_islands"]
 
@@ -31,6 +34,8 @@ def epoch_lengths(maxiter: int, interval: int) -> list[int]:
 
 
 def _result(reports: list[IslandReport], history: list[np.ndarray], nit: int) -> OptimizeResult:
+    from scipy.optimize import OptimizeResult
+
     home = int(np.argmin([r.best_f[0] for r in reports]))
     best = reports[home]
     hist = (

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numbers
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.optimize import OptimizeResult
 
 from .backends import Backend, IslandPool, SerialBackend
 from .backends.dask_backend import DaskBackend, is_dask_target
@@ -17,6 +16,9 @@ from .island import Strategy
 from .methods import METHODS
 from .migration import MigrationPolicy
 from .problem import as_problem
+
+if TYPE_CHECKING:  # scipy is imported at the first result, not with the package (worker start-up)
+    from scipy.optimize import OptimizeResult
 
 __all__ = ["DEFAULT_MIGRATION_INTERVAL", "minimize"]
 

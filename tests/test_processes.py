@@ -4,9 +4,9 @@ After every test no worker process of this test process may be left, alive
 or zombie (multiprocess's resource tracker and fork server excepted).
 """
 
+import copy
 import gc
 import os
-import pickle
 import signal
 import socket
 import subprocess
@@ -19,7 +19,10 @@ import pytest
 
 import island_aoa
 from island_aoa import IslandPool, WorkerDied, WorkerError, minimize
+from island_aoa.backends import ObjectiveNotPicklable, PoolStartError, RunSpec, SerialBackend
 from island_aoa.backends.processes import resolve_workers, split_islands
+from island_aoa.island import split_stack
+from island_aoa.methods import METHODS
 
 BOUNDS = [(-5.0, 5.0)] * 4
 RUN = dict(pop_size=16, islands=4, maxiter=40, migration_interval=5)
@@ -203,13 +206,16 @@ def test_unpicklable_objective_fails_at_once_naming_the_culprit():
         f = lambda x: float(np.sum(x**2)) + 0 * sock.fileno()  # noqa: E731
         start = time.perf_counter()
         with pytest.raises(
-            pickle.PicklingError, match=r"closure variable 'sock'\) is a socket.socket"
+            ObjectiveNotPicklable, match=r"closure variable 'sock'\) is a socket.socket"
         ) as info:
             minimize(f, BOUNDS, workers=2, **RUN)
         assert time.perf_counter() - start < 1.0
-        assert "workers=1" in str(info.value)
+        assert "workers=1" in str(info.value) and isinstance(info.value, TypeError)
+        assert (
+            info.value.part.endswith("(closure variable 'sock')") and info.value.part_type == "socket.socket"
+        )
         pool = IslandPool(2)
-        with pytest.raises(pickle.PicklingError, match="cannot send the run"):
+        with pytest.raises(ObjectiveNotPicklable, match="cannot send the run"):
             minimize(f, BOUNDS, workers=pool, **RUN)
         assert pool.pids == [] and not pool.closed  # nothing was started, and the pool is still usable
         pool.close()
@@ -496,3 +502,166 @@ def test_public_api():
     for name in ("IslandPool", "WorkerDied", "WorkerError"):
         assert hasattr(island_aoa, name) and hasattr(island_aoa.backends, name)
     assert issubclass(WorkerDied, RuntimeError) and issubclass(WorkerError, RuntimeError)
+    assert issubclass(PoolStartError, WorkerDied) and issubclass(ObjectiveNotPicklable, TypeError)
+
+
+# ---- snapshots, and starting from given states ------------------------------------------
+
+
+def _spec(**kw):
+    problem = island_aoa.problem.as_problem(sphere_rows, BOUNDS, vectorized=True)
+    seeds = tuple(np.random.SeedSequence(11).spawn(4))
+    return RunSpec(problem, METHODS["apaoa"].strategy, seeds, 4, 30, 1, **kw)
+
+
+def assert_same_stacks(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        assert x.ids == y.ids and x.iteration == y.iteration
+        np.testing.assert_array_equal(x.population, y.population)
+        np.testing.assert_array_equal(x.fitness, y.fitness)
+        np.testing.assert_array_equal(x.nfev, y.nfev)
+        assert [r.bit_generator.state for r in x.rngs] == [r.bit_generator.state for r in y.rngs]
+
+
+def test_snapshot_and_a_start_from_states_continue_as_if_uninterrupted():
+    spec = _spec()
+    immigrants = {2: [island_aoa.island.Migrants(np.zeros((1, 4)), np.zeros(1))]}
+    serial = SerialBackend()
+    serial.start(spec)
+    serial.advance(5, immigrants)
+    expected_states = copy.deepcopy(split_stack(serial.stack))  # split_stack shares the generators
+    expected_reports = serial.advance(7, {})
+    with IslandPool(2, timeout=EPOCH_TIMEOUT) as pool:
+        pool.start(spec)
+        pool.advance(5, immigrants)
+        states = pool.snapshot()
+        assert_same_stacks(states, expected_states)
+        # a new run from those states (here in the same pool) carries on exactly
+        pool.start(_spec(state=tuple(states)))
+        got = pool.advance(7, {})
+    for a, b in zip(got, expected_reports):
+        assert a.island == b.island and a.nfev == b.nfev
+        np.testing.assert_array_equal(a.best_x, b.best_x)
+        np.testing.assert_array_equal(a.history, b.history)
+
+
+# ---- the caller killed from outside, the fork server killed -------------------------------
+
+
+def _session(sid):
+    """Pids of the live processes in session ``sid``, from /proc.
+
+    Zombies are not counted: they have ended, and once their parent is gone
+    it is the system's init that reaps them, on its own schedule (here
+    about 1.5 s after the caller was killed, against 0.2 s for the ends).
+    """
+    pids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[3]) == sid and fields[0] != "Z":
+                pids.append(int(entry))
+    return pids
+
+
+def _run_in_session(tmp_path, code):
+    script = tmp_path / "script.py"
+    script.write_text(code)
+    return subprocess.Popen(
+        [sys.executable, str(script)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+
+
+LONG_RUN = (
+    "import numpy as np, time\n"
+    "import island_aoa\n"
+    "def slow(x):\n"
+    "    time.sleep(0.001)\n"
+    "    return float(np.sum(x ** 2))\n"
+    "def tell(res):\n"
+    "    print('running', flush=True)\n"
+    "if __name__ == '__main__':\n"
+    "    island_aoa.minimize(slow, [(-1, 1)] * 3, maxiter=100000, workers=2, callback=tell, seed=0)\n"
+)
+
+
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGTERM])
+def test_workers_exit_when_the_caller_is_killed(tmp_path, how):
+    proc = _run_in_session(tmp_path, LONG_RUN)
+    try:
+        assert proc.stdout.readline().strip() == "running", proc.stderr.read()
+        assert len(_session(proc.pid)) >= 4  # the caller, its 2 workers, the fork server (+ resource tracker)
+        proc.send_signal(how)
+        killed = time.monotonic()
+        proc.wait(10)
+        while _session(proc.pid) and time.monotonic() - killed < 5:
+            time.sleep(0.02)
+        gone_after = time.monotonic() - killed
+    finally:
+        proc.kill()
+        proc.wait()
+    assert _session(proc.pid) == [] and gone_after < 2.0
+
+
+FORKSERVER_KILLER = (
+    "import os, signal, sys, threading, time\n"
+    "import island_aoa\n"
+    "import multiprocess.forkserver as fs\n"
+    "if __name__ == '__mp_main__':\n"
+    "    time.sleep(float(os.environ['WORKER_IMPORT_DELAY']))  # a worker importing the main module\n"
+    "def kill_the_server(after):\n"
+    "    while fs._forkserver._forkserver_pid is None:\n"
+    "        time.sleep(0.001)\n"
+    "    time.sleep(after)\n"
+    "    os.kill(fs._forkserver._forkserver_pid, signal.SIGKILL)\n"
+    "if __name__ == '__main__':\n"
+    "    threading.Thread(target=kill_the_server, args=(float(sys.argv[1]),), daemon=True).start()\n"
+    "    pool = island_aoa.IslandPool(2)\n"
+    "    try:\n"
+    "        pool.__enter__()\n"
+    "    except island_aoa.backends.PoolStartError as exc:\n"
+    "        print(type(exc).__name__, exc, sep=': ', flush=True)\n"
+    "    assert pool.closed and pool.pids == []\n"
+    "    pool = island_aoa.IslandPool(2, timeout=30)  # a new pool gets a new fork server\n"
+    "    res = island_aoa.minimize(lambda x: float((x ** 2).sum()), [(-1, 1)] * 2, maxiter=5, workers=pool)\n"
+    "    pool.close()\n"
+    "    print('second pool', res.nfev, flush=True)\n"
+)
+
+
+@pytest.mark.parametrize("moment", ["while it imports", "after forking the workers"])
+def test_a_fork_server_killed_while_the_pool_starts(tmp_path, moment):
+    script = tmp_path / "script.py"
+    script.write_text(FORKSERVER_KILLER)
+    # "after forking": the workers sleep 1.5 s importing the main module, the server dies 0.8 s in
+    after, delay = (0.0, "0") if moment == "while it imports" else (0.8, "1.5")
+    proc = subprocess.Popen(
+        [sys.executable, str(script), str(after)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, "WORKER_IMPORT_DELAY": delay},
+    )
+    try:
+        out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    first, second = out.splitlines()
+    assert first.startswith("PoolStartError: the fork server that starts the worker processes (pid ")
+    assert "ended with signal SIGKILL (exit code -9) while the pool was starting" in first
+    assert second == "second pool 240"
+    deadline = time.monotonic() + 2
+    while _session(proc.pid) and time.monotonic() < deadline:  # orphaned workers included
+        time.sleep(0.02)
+    assert _session(proc.pid) == []

@@ -224,21 +224,22 @@ def _exit_text(exitcode: int | None) -> str:
     return f"exit code {exitcode}"
 
 
-def _forkserver_death() -> tuple[int, str] | None:
-    """(pid, how it ended) if multiprocess's fork server has died, reaping it; None if it runs."""
+def _forkserver_death(patience: float) -> tuple[int, str] | None:
+    """(pid, how it ended) if multiprocess's fork server has died (waiting up to ``patience`` s), else None."""
     server = sys.modules["multiprocess.forkserver"]._forkserver
-    pid = server._forkserver_pid
-    if pid is None or not hasattr(os, "waitid"):
-        return None
-    try:  # WNOWAIT: read its status, leave reaping to multiprocess
-        info = os.waitid(os.P_PID, pid, os.WEXITED | os.WNOHANG | os.WNOWAIT)
-    except ChildProcessError:
-        return None
-    if info is None:
-        return None
-    exitcode = info.si_status if info.si_code == os.CLD_EXITED else -info.si_status
-    server._stop()  # reaps it; the next pool starts a new server
-    return pid, _exit_text(exitcode)
+    pid, deadline = server._forkserver_pid, time.monotonic() + patience
+    while pid is not None and hasattr(os, "waitid"):
+        try:  # WNOWAIT: read its status without reaping it
+            info = os.waitid(os.P_PID, pid, os.WEXITED | os.WNOHANG | os.WNOWAIT)
+        except ChildProcessError:
+            return None
+        if info is not None:
+            server._stop()  # reaps it; the next pool starts a new server
+            return pid, _exit_text(info.si_status if info.si_code == os.CLD_EXITED else -info.si_status)
+        if time.monotonic() > deadline:
+            return None
+        time.sleep(0.01)  # its pipes close just before it becomes waitable
+    return None
 
 
 def _rebuild(info: dict, where: str, classes: list[type]) -> BaseException:
@@ -424,11 +425,9 @@ class IslandPool(Backend):
                 w.pid = reply[1]
         except BaseException as exc:
             self._closed_because = "its worker processes failed to start"
-            death = (
-                _forkserver_death()
-                if forkserver and isinstance(exc, (OSError, EOFError, WorkerDied))
-                else None
-            )
+            # the server's death shows as EOF here, or as workers "ended with exit code 255"
+            server_gone = isinstance(exc, (OSError, EOFError)) or getattr(exc, "exitcode", None) == 255
+            death = _forkserver_death(1.0 if server_gone else 0.0) if forkserver else None
             for w in workers if death else ():  # forked, then orphaned: not reaped by anyone we can ask
                 try:
                     os.kill(w.process.pid, signal.SIGKILL)
