@@ -1,8 +1,12 @@
 """The Dask backend on a LocalCluster: same results as in-process, faults, errors, run_many."""
 
+import http.server
 import os
 import signal
 import socket
+import subprocess
+import sys
+import threading
 import time
 from collections import Counter
 
@@ -15,9 +19,11 @@ from distributed import Client, LocalCluster  # noqa: E402
 from test_minimize import same_result  # noqa: E402
 
 from benchmarks.fanout import make_tasks, open_client, run_many  # noqa: E402
-from island_aoa import get_benchmark, minimize  # noqa: E402
+from island_aoa import WorkerDied, get_benchmark, minimize  # noqa: E402
+from island_aoa.backends import ObjectiveNotPicklable, RunSpec, SerialBackend  # noqa: E402
 from island_aoa.backends.dask_backend import DaskBackend  # noqa: E402
-from island_aoa.island import IslandStack  # noqa: E402
+from island_aoa.island import Migrants, split_stack  # noqa: E402
+from island_aoa.methods import METHODS  # noqa: E402
 
 BOUNDS = [(-5.0, 5.0)] * 4
 
@@ -59,9 +65,16 @@ def scheduler_tasks(dask_scheduler):
     return len(dask_scheduler.tasks)
 
 
-def times_computed(key, dask_scheduler):
-    # a story also lists other keys' transitions that mention this one
-    return sum(1 for t in dask_scheduler.story(key) if t[0] == key and t[1:3] == ("processing", "memory"))
+def rebuild_keys(dask_scheduler):
+    """Keys of the rebuild tasks the scheduler has seen: ``...-epoch-rebuild<base epoch>-<island>-<epoch>-<n>``."""
+    return sorted({t[0] for t in dask_scheduler.transition_log if "-rebuild" in str(t[0])})
+
+
+def held_islands():
+    """The (run, island) pairs whose state this worker process holds."""
+    from island_aoa.backends import dask_backend
+
+    return sorted(dask_backend._STATES)
 
 
 @pytest.fixture(scope="module")
@@ -118,20 +131,23 @@ def test_every_spelling_of_workers(cluster, client):
     with DaskBackend(client) as backend:  # one backend, several runs
         for _ in range(2):
             same_result(expected, minimize(sphere_rows, BOUNDS, workers=backend, **kw))
-        assert len(backend.states) == 4
+        assert [s.ids for s in backend.snapshot()] == [(0,), (1,), (2,), (3,)]
+        # between runs a worker holds the last run's islands only
+        assert sum(len(v) for v in client.run(held_islands).values()) == 4
     assert client.status == "running"  # a given client is left open
-    # nothing of those runs is left on the cluster
+    # nothing of those runs is left on the cluster: no task, no state
     wait_until(lambda: client.run_on_scheduler(scheduler_tasks) == 0)
+    assert all(v == [] for v in client.run(held_islands).values())
 
 
 # ---- faults -------------------------------------------------------------------------
 
 
-def kill_a_holder(client, backend):
-    """SIGKILL a worker that holds some islands' current states; return those islands."""
-    holders = client.who_has(list(backend.states))
-    victim = next(iter(holders.values()))[0]
-    islands = sorted(int(key.split("-")[-2]) for key, ws in holders.items() if victim in ws)
+def kill_a_holder(client):
+    """SIGKILL a worker that holds some islands' states; return those islands."""
+    held = {w: v for w, v in client.run(held_islands).items() if v}
+    victim = sorted(held)[0]
+    islands = sorted(island for _, island in held[victim])
     pid = client.run(os.getpid, workers=[victim])[victim]
     os.kill(pid, signal.SIGKILL)
     wait_until(lambda: victim not in client.scheduler_info()["workers"])  # the loss is registered
@@ -139,42 +155,75 @@ def kill_a_holder(client, backend):
 
 
 @pytest.mark.parametrize("checkpoint_at", [None, 10])
-def test_worker_killed_between_epochs_is_recomputed(two_workers, checkpoint_at):
+def test_worker_killed_between_epochs_is_rebuilt_and_replayed(two_workers, checkpoint_at):
     client = two_workers
     kw = dict(maxiter=60, migration_interval=10, seed=4, vectorized=True)
     expected = minimize(sphere_rows, BOUNDS, **kw)
     lost = []
+    before = set(client.run_on_scheduler(rebuild_keys))
     with DaskBackend(client, checkpoint_seconds=None) as backend:
 
         def callback(intermediate_result):
             if intermediate_result.nit == checkpoint_at:
                 backend.checkpoint()
             if intermediate_result.nit == 30:
-                lost.extend(kill_a_holder(client, backend))
+                lost.extend(kill_a_holder(client))
 
         got = minimize(sphere_rows, BOUNDS, workers=backend, callback=callback, **kw)
-        assert lost
-        # the lost islands were replayed from the start of the run, or from the checkpoint
-        replayed_from = 0 if checkpoint_at is None else checkpoint_at // 10 + 1
-        for epoch in range(4):
-            kind = "init" if epoch == 0 else "advance"
-            for i in lost:
-                computed = client.run_on_scheduler(times_computed, backend.keys(kind, epoch)[i])
-                assert computed >= 2 if epoch >= replayed_from else computed <= 1, (epoch, i, computed)
     same_result(expected, got)
+    assert lost
+    # the lost islands were rebuilt at epoch 4 from the start of the run (epoch 0) or from the checkpoint
+    base = 0 if checkpoint_at is None else checkpoint_at // 10
+    # keys: <run>-epoch-rebuild<base epoch>-<island>-<epoch>-<attempt>
+    rebuilt = [
+        k.split("-") for k in set(client.run_on_scheduler(rebuild_keys)) - before if "-epoch-rebuild" in k
+    ]
+    assert sorted(int(k[-3]) for k in rebuilt if k[-2] == "4") == lost
+    assert all(k[-4] == f"rebuild{base}" for k in rebuilt if k[-2] == "4")
 
 
-def test_checkpoints_bound_what_the_scheduler_keeps(client):
+def test_between_epochs_the_scheduler_holds_nothing(client):
     kw = dict(maxiter=40, migration_interval=10, seed=6, vectorized=True)
     expected = minimize(sphere_rows, BOUNDS, **kw)
+    seen = []
     with DaskBackend(client, checkpoint_seconds=0) as backend:  # a checkpoint after every epoch
-        same_result(expected, minimize(sphere_rows, BOUNDS, workers=backend, **kw))
-        assert all(isinstance(s, IslandStack) for s in backend.states)  # held here, not on the cluster
-        # only the problem and the strategy remain: every island chain was cut at its last epoch
-        wait_until(lambda: client.run_on_scheduler(scheduler_tasks) == 2)
-    with DaskBackend(client, checkpoint_seconds=None) as backend:
-        minimize(sphere_rows, BOUNDS, workers=backend, **kw)
-        assert client.run_on_scheduler(scheduler_tasks) > 4 * 4  # the whole lineage is kept
+
+        def callback(intermediate_result):
+            wait_until(lambda: client.run_on_scheduler(scheduler_tasks) == 0)
+            seen.append(intermediate_result.nit)
+
+        same_result(expected, minimize(sphere_rows, BOUNDS, workers=backend, callback=callback, **kw))
+    assert seen == [10, 20, 30, 40]
+
+
+def test_snapshot_and_a_start_from_states(client):
+    problem = island_aoa_problem()
+    seeds = tuple(np.random.SeedSequence(3).spawn(4))
+    spec = RunSpec(problem, METHODS["apaoa"].strategy, seeds, 5, 30, 1)
+    immigrants = {1: [Migrants(np.zeros((1, 4)), np.zeros(1))]}
+    serial = SerialBackend()
+    serial.start(spec)
+    serial.advance(4, immigrants)
+    expected_states = [s.population.copy() for s in split_stack(serial.stack)]
+    expected = serial.advance(6, {})
+    with DaskBackend(client) as backend:
+        backend.start(spec)
+        backend.advance(4, immigrants)
+        states = backend.snapshot()
+        for got, want in zip(states, expected_states):
+            np.testing.assert_array_equal(got.population, want)
+        backend.start(RunSpec(problem, METHODS["apaoa"].strategy, seeds, 5, 30, 1, state=tuple(states)))
+        reports = backend.advance(6, {})
+    for a, b in zip(reports, expected):
+        np.testing.assert_array_equal(a.best_x, b.best_x)
+        np.testing.assert_array_equal(a.history, b.history)
+        assert a.nfev == b.nfev
+
+
+def island_aoa_problem():
+    from island_aoa.problem import as_problem
+
+    return as_problem(sphere_rows, BOUNDS, vectorized=True)
 
 
 @pytest.mark.parametrize("checkpoint_seconds", [None, 0])
@@ -219,12 +268,47 @@ def test_an_objective_that_raises_is_run_once_per_retry(client, tmp_path, retrie
     assert log.read_text().count("x") == 4 * (1 + retries)
 
 
-def test_unpicklable_objective_fails_at_once(client):
-    import threading
+def test_unpicklable_objective_fails_at_once_with_the_error_of_the_process_backend(client):
+    sock = socket.socket()
+    try:
+        f = lambda x: sphere(x) + 0 * sock.fileno()  # noqa: E731
+        with pytest.raises(ObjectiveNotPicklable, match=r"Dask workers: fun .*closure variable 'sock'"):
+            minimize(f, BOUNDS, maxiter=5, seed=0, workers=client)
+        with pytest.raises(ObjectiveNotPicklable, match=r"worker processes: fun .*closure variable 'sock'"):
+            minimize(f, BOUNDS, maxiter=5, seed=0, workers=2)
+    finally:
+        sock.close()
 
-    lock = threading.Lock()
-    with pytest.raises(TypeError, match="cannot be pickled to send it to Dask workers"):
-        minimize(lambda x: (lock, sphere(x))[1], BOUNDS, maxiter=5, seed=0, workers=client)
+
+@pytest.mark.parametrize("exc_type", [KeyboardInterrupt, SystemExit])
+def test_a_base_exception_in_a_task_comes_back_as_itself_promptly(client, exc_type):
+    def bad(X):
+        if (X[:, 0] > 4.0).any():
+            raise exc_type("stop here")
+        return sphere_rows(X)
+
+    start = time.monotonic()
+    with pytest.raises(exc_type, match="stop here") as info:
+        minimize(bad, BOUNDS, maxiter=200, seed=0, vectorized=True, workers=client)
+    assert time.monotonic() - start < 5.0
+    assert info.value.island in range(4)
+    assert len(client.scheduler_info()["workers"]) == 2  # no worker was lost
+
+
+def test_os_exit_in_a_task_names_the_island():
+    import dask
+
+    def exits(X):
+        if (X[:, 0] > 4.0).any():
+            os._exit(3)
+        return sphere_rows(X)
+
+    # the scheduler gives up on a task after allowed-failures + 1 worker deaths
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with LocalCluster(n_workers=1, processes=True, threads_per_worker=1, dashboard_address=None) as c:
+            with Client(c, set_as_default=False) as cl:
+                with pytest.raises(WorkerDied, match=r"island \d's task ended every Dask worker that ran it"):
+                    minimize(exits, BOUNDS, maxiter=200, seed=0, vectorized=True, workers=cl)
 
 
 def free_port():
@@ -241,7 +325,97 @@ def test_unreachable_scheduler_fails_in_bounded_time():
     with pytest.raises(ConnectionError, match="could not reach"):
         with open_client(address, timeout=1):
             pass
-    assert time.monotonic() - start < 15
+    assert time.monotonic() - start < 5
+
+
+class SilentServer:
+    """A TCP server that accepts connections and never says a word."""
+
+    def __init__(self):
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen()
+        self.address = f"tcp://127.0.0.1:{self.sock.getsockname()[1]}"
+        self.accepted = []
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self):
+        while True:
+            try:
+                self.accepted.append(self.sock.accept()[0])
+            except OSError:
+                return
+
+    def close(self):
+        self.sock.close()
+        for conn in self.accepted:
+            conn.close()
+
+
+class Quiet(http.server.BaseHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+@pytest.mark.parametrize("endpoint", ["silent", "http"])
+def test_an_endpoint_that_is_no_scheduler_gives_a_connection_error_in_time(endpoint):
+    if endpoint == "silent":
+        server = SilentServer()
+        address, close = server.address, server.close
+    else:
+        httpd = http.server.HTTPServer(("127.0.0.1", 0), Quiet)
+        threading.Thread(target=httpd.serve_forever, daemon=True).start()
+        address, close = (
+            f"tcp://127.0.0.1:{httpd.server_port}",
+            lambda: (httpd.shutdown(), httpd.server_close()),
+        )
+    try:
+        start = time.monotonic()
+        with pytest.raises(
+            ConnectionError, match=rf"{address}.*within 1 s: it accepted the connection but sent"
+        ):
+            DaskBackend(address, timeout=1)
+        assert time.monotonic() - start < 2.5
+    finally:
+        close()
+
+
+@pytest.mark.parametrize(
+    "address", ["tls://127.0.0.1:8786", "ucx://127.0.0.1:8786", "inproc://127.0.0.1/1/2"]
+)
+def test_other_schemes_are_refused_at_once(address):
+    start = time.monotonic()
+    with pytest.raises(
+        ValueError, match=r"only tcp:// scheduler addresses .* create the distributed.Client yourself"
+    ):
+        minimize(sphere, BOUNDS, maxiter=5, workers=address)
+    assert time.monotonic() - start < 1
+
+
+def test_a_failed_connection_does_not_hold_up_the_exit():
+    server = SilentServer()
+    code = (
+        "import time, island_aoa\n"
+        "start = time.monotonic()\n"
+        f"for workers in ({server.address!r}, 'tls://127.0.0.1:1', 'tcp://127.0.0.1:{free_port()}'):\n"
+        "    try:\n"
+        "        island_aoa.minimize(lambda x: float((x ** 2).sum()), [(-1, 1)] * 2, maxiter=2,\n"
+        "                            workers=island_aoa.backends.dask_backend.DaskBackend(workers, timeout=1))\n"
+        "    except (ConnectionError, ValueError) as exc:\n"
+        "        print(type(exc).__name__)\n"
+        "print(round(time.monotonic() - start, 1))\n"
+    )
+    try:
+        start = time.monotonic()
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+        total = time.monotonic() - start
+    finally:
+        server.close()
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split()[:3] == ["ConnectionError", "ValueError", "ConnectionError"]
+    assert "Traceback" not in proc.stderr
+    # the interpreter's own start and exit come on top of the ~1 s of the silent server's timeout
+    assert total - float(proc.stdout.split()[3]) < 3.0
 
 
 # ---- many runs ----------------------------------------------------------------------

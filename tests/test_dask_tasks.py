@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from island_aoa import METHODS, get_benchmark, minimize
-from island_aoa.backends.dask_backend import advance_island, init_island, is_dask_target
+from island_aoa.backends import dask_backend
+from island_aoa.backends.dask_backend import Rebuild, StateMissing, is_dask_target, island_task
+from island_aoa.backends.pickling import dumps_run
 from island_aoa.island import Migrants, advance_stack, init_stack, split_stack
 
 BOUNDS = [(-5.0, 5.0)] * 3
@@ -50,26 +52,70 @@ def test_the_package_never_imports_dask_unless_asked():
     assert proc.stdout.split() == ["240"]
 
 
-def test_the_epoch_task_is_a_pure_function_of_its_inputs():
+def test_the_task_keeps_the_state_and_a_rebuild_replays_it_exactly():
     problem = get_benchmark("F7", dim=4)  # noisy: it draws from the island's generator too
     strategy = METHODS["apaoa"].strategy
     seeds = np.random.SeedSequence(0).spawn(3)
-    state, report = init_island(problem, strategy, 1, seeds[1], 10, 50, 2)
-    assert state.ids == (1,) and report.island == 1 and report.history.shape == (0,)
+    payload = dumps_run(problem, strategy)
     immigrants = {1: [Migrants(np.zeros((2, 4)), np.zeros(2))]}
-    before = pickle.dumps(state)
-    first = advance_island(state, problem, strategy, 7, immigrants, 2)
-    again = advance_island(state, problem, strategy, 7, immigrants, 2)
-    assert pickle.dumps(state) == before  # the input, generator included, is untouched
-    assert pickle.dumps(first) == pickle.dumps(again)  # a rerun gives the same state and report
+    steps = ((7, immigrants), (3, None))
+    start = Rebuild(payload, seeds[1], 10, 50, None, None, ())
+    try:
+        report, _ = island_task("run-a", 1, 0, None, 2, False, start)
+        assert report.island == 1 and report.history.shape == (0,)
+        for epoch, step in enumerate(steps, start=1):  # the state stays in this process's store
+            report, _ = island_task("run-a", 1, epoch, step, 2, False)
+        # a state not held here (a lost worker) is reported, never invented
+        with pytest.raises(StateMissing, match="island 1 of run-b at epoch 2"):
+            island_task("run-b", 1, 2, (3, None), 2, False)
+        # rebuilt from the seed and the steps, it is the same island
+        rebuilt, _ = island_task(
+            "run-b", 1, 2, steps[1], 2, False, Rebuild(payload, seeds[1], 10, 50, None, None, steps[:1])
+        )
+        np.testing.assert_array_equal(rebuilt.best_x, report.best_x)
+        np.testing.assert_array_equal(rebuilt.history, report.history)
+        state_a, _ = island_task("run-a", 1, 2, None, 2, False, want_state=True)
+        state_b, _ = island_task("run-b", 1, 2, None, 2, False, want_state=True)
+        assert pickle.dumps(state_a) == pickle.dumps(state_b)
+        assert state_a is not dask_backend._STATES["run-a", 1][1]  # a copy, not the stored state
+    finally:
+        dask_backend._forget("run-a")
+        dask_backend._forget("run-b")
+    assert dask_backend._STATES == {}
     # and the same as that island advanced inside a stack of all the islands
     stack = init_stack(problem, strategy, [0, 1, 2], seeds, 10, 50)
-    reports = advance_stack(stack, problem, strategy, 7, immigrants, 2)
-    new_state, new_report = first
-    np.testing.assert_array_equal(new_report.best_x, reports[1].best_x)
-    np.testing.assert_array_equal(new_report.history, reports[1].history)
+    advance_stack(stack, problem, strategy, 7, immigrants, 2)
+    reports = advance_stack(stack, problem, strategy, 3, None, 2)
+    np.testing.assert_array_equal(report.history, reports[1].history)
     alone = split_stack(stack)[1]
-    np.testing.assert_array_equal(new_state.population, alone.population)
-    np.testing.assert_array_equal(new_state.fitness, alone.fitness)
-    assert new_state.rngs[0].bit_generator.state == alone.rngs[0].bit_generator.state
-    assert new_state.iteration == 7 and int(new_state.nfev[0]) == 10 * 8
+    np.testing.assert_array_equal(state_a.population, alone.population)
+    assert state_a.rngs[0].bit_generator.state == alone.rngs[0].bit_generator.state
+    assert state_a.iteration == 10 and int(state_a.nfev[0]) == 10 * 11
+
+
+def test_a_raising_step_with_keep_copy_leaves_the_state_before_it():
+    calls = []
+
+    def flaky(X):
+        calls.append(1)
+        if len(calls) == 3:
+            raise RuntimeError("transient")
+        return (X**2).sum(axis=1)
+
+    from island_aoa.problem import as_problem
+
+    problem = as_problem(flaky, BOUNDS, vectorized=True)
+    payload = dumps_run(problem, METHODS["aoa"].strategy)
+    seed = np.random.SeedSequence(1)
+    try:
+        island_task("run-c", 0, 0, None, 1, True, Rebuild(payload, seed, 4, 10, None, None, ()))
+        with pytest.raises(RuntimeError, match="transient"):
+            island_task("run-c", 0, 1, (3, None), 1, True)
+        assert dask_backend._STATES["run-c", 0][0] == 0  # kept at epoch 0, as before the step
+        again, _ = island_task("run-c", 0, 1, (3, None), 1, True)
+    finally:
+        dask_backend._forget("run-c")
+    clean = as_problem(lambda X: (X**2).sum(axis=1), BOUNDS, vectorized=True)
+    stack = init_stack(clean, METHODS["aoa"].strategy, [0], [seed], 4, 10)
+    (expected,) = advance_stack(stack, clean, METHODS["aoa"].strategy, 3, None, 1)
+    np.testing.assert_array_equal(again.history, expected.history)

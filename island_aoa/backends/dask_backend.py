@@ -1,67 +1,65 @@
-"""Run islands on a Dask cluster: one task per island and epoch.
+"""Run islands on a Dask cluster: one task per island and epoch, the state kept on the worker.
 
-Each island is a chain of tasks on the cluster.  A task's inputs are the
-island's whole state (a one-island :class:`~island_aoa.island.IslandStack`,
-generator included), the problem, the strategy, the epoch length and the
-island's immigrants, and it returns the new state and the island's report::
+Each island's state (a one-island :class:`~island_aoa.island.IslandStack`,
+generator included) lives in a store of the worker process that advanced it
+last, keyed by run and island.  An epoch's task for an island is sent to
+that worker and carries only the epoch's length and the island's
+immigrants; it advances the stored state in place and returns the island's
+report.  Nothing is shipped or copied per epoch but the report.
 
-    init_island(problem, strategy, island, seed, ...)      -> (state_0, report_0)
-    advance_island(state_k, problem, strategy, ...)        -> (state_k+1, report_k+1)
-
-Only the reports come back to this process; the states stay on the workers
-as futures from one epoch to the next.  Every task is a pure function of its
-inputs and every input is either a literal held in the scheduler's task
-specification or the output of another such task (the problem and the
-strategy included: they are sent once per run, as the specification of a
-task that unpickles them, rather than scattered, because scattered data has
-no lineage and would be lost for good with the worker holding it).  So
-when a worker dies, the scheduler recomputes whatever it held, back along
-the island's chain as far as needed, and the run ends bit-identical to an
-uninterrupted one.  How far back is bounded by checkpoints: every
-``checkpoint_seconds`` the current states are fetched once and sent back as
-literals in the next epoch's tasks, which starts the chains afresh.
-
-Dask itself is imported only when a :class:`DaskBackend` is made; without it
-the error names the optional extra to install.
+A worker that is lost takes its islands' states with it.  The next task of
+such an island runs elsewhere, finds no state and says so
+(:class:`StateMissing`); the backend then sends a *rebuild*: the run's
+pickled problem and strategy, the island's base state (its seed, or the
+last checkpoint) and the steps (lengths and immigrants) taken since, which
+the worker replays before the epoch.  Every step is deterministic, so the
+run ends bit-identical to an uninterrupted one.  Every
+``checkpoint_seconds`` the states are fetched here once, which bounds the
+replay.  Dask itself is imported only when a :class:`DaskBackend` is made.
 """
 
 from __future__ import annotations
 
-import asyncio
-import concurrent.futures
 import copy
 import importlib
-import operator
 import re
+import socket
+import struct
 import sys
 import time
 import uuid
-from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
+import dill
 import numpy as np
 
-from ..island import IslandReport, IslandStack, Migrants, Strategy, advance_stack, init_stack, island_reports
-from ..problem import Problem
+from ..island import IslandReport, IslandStack, Migrants, advance_stack, init_stack, island_reports
 from .base import Backend, RunSpec
+from .pickling import dumps_run, loads_run
+from .processes import WorkerDied
 
 __all__ = [
     "DEFAULT_CHECKPOINT_SECONDS",
     "DEFAULT_TIMEOUT",
     "INSTALL_HINT",
     "DaskBackend",
-    "advance_island",
+    "Rebuild",
+    "StateMissing",
     "connect",
+    "gather_in_order",
     "import_distributed",
-    "init_island",
     "is_dask_target",
+    "island_task",
 ]
 
 #: How long to try to reach a scheduler before giving up, in seconds
 DEFAULT_TIMEOUT = 10.0
-#: Run time after which the states are fetched once, so a lost worker costs about this much island work at most
+#: Run time after which the states are fetched once, bounding what a lost worker costs to replay
 DEFAULT_CHECKPOINT_SECONDS = 60.0
 INSTALL_HINT = 'pip install "island_aoa[dask]"'
+#: a Dask message announces its length first; anything longer than this is not a scheduler's greeting
+_MAX_GREETING = 1 << 20
 
 
 def import_distributed():
@@ -81,8 +79,10 @@ def is_dask_target(workers: Any) -> bool:
     """Whether ``workers`` names a Dask cluster: a scheduler address, a Client or a Cluster.
 
     An address is ``scheme://...`` (``tcp://10.0.0.5:8786``) or ``host:port``;
-    other strings (``"2"``) are not.  Never imports Dask: a Client or a
-    Cluster exists only if it is imported already.
+    other strings (``"2"``) are not.  Never imports Dask.
+
+    >>> is_dask_target("tcp://10.0.0.5:8786"), is_dask_target("2")
+    (True, False)
     """
     if isinstance(workers, str):
         return _ADDRESS.fullmatch(workers.strip()) is not None
@@ -93,129 +93,197 @@ def is_dask_target(workers: Any) -> bool:
 
 
 def connect(target: Any, timeout: float = DEFAULT_TIMEOUT):
-    """A new ``distributed.Client`` of ``target`` (a scheduler address or a cluster object).
+    """A new ``distributed.Client`` of ``target``: a ``tcp://`` scheduler address, ``host:port``, or a cluster.
 
-    Raises ConnectionError if the scheduler cannot be reached within ``timeout`` seconds.
+    An address is first checked with a plain socket, every step bounded by
+    ``timeout``: nothing listening, an endpoint that stays silent and one
+    that is not a Dask scheduler (an HTTP port) all raise ConnectionError
+    naming the address, and no Client is left behind to block the exit.
     """
     distributed = import_distributed()
+    if isinstance(target, str):
+        address = target.strip()
+        scheme, _, rest = address.rpartition("://")
+        if scheme not in ("", "tcp"):
+            raise ValueError(
+                f"{address!r}: only tcp:// scheduler addresses (or host:port) can be given as a string; for "
+                f"{scheme}://, create the distributed.Client yourself (tls:// needs its security settings) "
+                f"and pass it as workers="
+            )
+        host, _, port = rest.rpartition(":")
+        if not host or not port.isdigit():
+            raise ValueError(f"{address!r} is not a Dask scheduler address such as 'tcp://10.0.0.5:8786'")
+        _probe(address, host.strip("[]"), int(port), timeout)
+        target = f"tcp://{rest}"
     try:
-        if isinstance(target, str) and (target.startswith("tcp://") or "://" not in target):
-            # A Client that fails to connect still tries to close itself when
-            # collected, for another 2 x timeout; a bare connection first avoids
-            # that (tls:// and other schemes need the Client's security settings).
-            _probe(distributed, target, timeout)
         return distributed.Client(target, timeout=timeout, set_as_default=False)
     except OSError as exc:  # TimeoutError and connection errors
         raise ConnectionError(
             f"could not reach the Dask scheduler at {target!r} within {timeout:g} s: {exc}"
         ) from exc
-    except ValueError as exc:
-        raise ValueError(
-            f"{target!r} is not a Dask scheduler address such as 'tcp://10.0.0.5:8786': {exc}"
-        ) from exc
 
 
-def _probe(distributed: Any, address: str, timeout: float) -> None:
-    """Open and drop one connection to ``address`` (raising OSError within ``timeout``)."""
+def _probe(address: str, host: str, port: int, timeout: float) -> None:
+    """Check that a Dask scheduler answers at ``host:port``: it greets first, with its message's length."""
+    deadline = time.monotonic() + timeout
+    failed = f"could not reach the Dask scheduler at {address!r} within {timeout:g} s"
+    try:
+        sock = socket.create_connection((host, port), timeout=timeout)
+    except OSError as exc:
+        raise ConnectionError(f"{failed}: {exc}") from exc
+    greeting = b""
+    with sock:
+        try:
+            while len(greeting) < 8:
+                sock.settimeout(max(0.001, deadline - time.monotonic()))
+                chunk = sock.recv(8 - len(greeting))
+                if not chunk:
+                    raise ConnectionError(f"{failed}: it closed the connection without a word")
+                greeting += chunk
+        except TimeoutError as exc:
+            raise ConnectionError(
+                f"{failed}: it accepted the connection but sent nothing (a scheduler greets at once; an HTTP "
+                f"port, such as the dashboard's, stays silent like this)"
+            ) from exc
+        except OSError as exc:
+            raise ConnectionError(f"{failed}: {exc}") from exc
+    (length,) = struct.unpack("<Q", greeting)
+    if greeting.startswith(b"HTTP") or not 0 < length <= _MAX_GREETING:
+        raise ConnectionError(
+            f"{address!r} answered, but not as a Dask scheduler does (it sent {greeting!r})"
+        )
 
-    async def connect_once() -> None:
-        comm = await distributed.comm.connect(address, timeout=timeout)
-        comm.abort()
 
-    # in a thread of its own, so that it works under a running event loop (Jupyter) too
-    with concurrent.futures.ThreadPoolExecutor(1) as pool:
-        pool.submit(asyncio.run, connect_once()).result()
+# ---- on the workers: the store and the task -----------------------------------------
 
-
-# ---- the tasks: module-level pure functions of their inputs -----------------------
+#: this worker process's islands: (run, island) -> (epoch, state); and (run) -> (problem, strategy)
+_STATES: dict[tuple[str, int], tuple[int, IslandStack]] = {}
+_RUNS: dict[str, tuple[Any, Any]] = {}
 
 
-def _loads(payload: bytes) -> Any:
-    """Unpickle what the coordinator pickled (on a worker)."""
-    import cloudpickle
+class StateMissing(Exception):
+    """The island's state is not on this worker (lost with its worker): the task needs a :class:`Rebuild`."""
+
+
+class _Raised(Exception):
+    """A BaseException (KeyboardInterrupt, SystemExit) from a task, carried back as a value.
+
+    Raised as itself it would take the worker down and come back, much later,
+    as the scheduler's KilledWorker.
+    """
+
+
+@dataclass(frozen=True)
+class Rebuild:
+    """What a worker needs to recreate an island at ``epoch``: the run, a base state and the steps since."""
+
+    payload: bytes  # the pickled (problem, strategy)
+    seed: np.random.SeedSequence
+    island_size: int
+    maxiter: int
+    initial: np.ndarray | None  # the island's initial rows (None: all drawn)
+    base: IslandStack | None  # a checkpoint, or the state the run started from; None: drawn from the seed
+    steps: tuple[tuple[int, dict | None], ...]  # (iterations, immigrants) of every epoch after the base
+
+
+def island_task(
+    run: str,
+    island: int,
+    epoch: int,
+    step: tuple[int, dict[int, list[Migrants]] | None] | None,
+    report_size: int,
+    keep_copy: bool,
+    rebuild: Rebuild | None = None,
+    want_state: bool = False,
+) -> tuple[IslandReport | IslandStack, str]:
+    """Take island ``island`` of ``run`` to ``epoch`` on this worker; return (its report, the worker's address).
+
+    ``step`` is the epoch's ``(iterations, immigrants)``, or None when the
+    island is already at ``epoch`` (the start, or a snapshot).  With
+    ``want_state`` a copy of the state is returned instead of the report.
+    ``keep_copy`` keeps the state from before the step, so that a retry of
+    a step that raised starts from it.
+    """
+    from distributed import get_worker
 
     try:
-        return cloudpickle.loads(payload)
-    except Exception as exc:
-        if hasattr(exc, "add_note"):
-            exc.add_note(
-                "while loading the problem or strategy on a Dask worker: the objective's "
-                "module and island_aoa must be importable on every worker"
-            )
+        here = get_worker().address
+    except ValueError:  # called outside a worker
+        here = ""
+    try:
+        if rebuild is not None:
+            _RUNS[run] = loads_run(rebuild.payload)
+            problem, strategy = _RUNS[run]
+            if rebuild.base is not None:
+                state = copy.deepcopy(rebuild.base)
+            else:
+                state = init_stack(
+                    problem,
+                    strategy,
+                    [island],
+                    [rebuild.seed],
+                    rebuild.island_size,
+                    rebuild.maxiter,
+                    rebuild.initial,
+                )
+            for iterations, immigrants in rebuild.steps:
+                advance_stack(state, problem, strategy, iterations, immigrants, report_size)
+            _STATES[run, island] = (epoch - 1 if step else epoch, state)
+        held = _STATES.get((run, island))
+        if run not in _RUNS or held is None or held[0] != (epoch - 1 if step else epoch):
+            raise StateMissing(f"island {island} of {run} at epoch {epoch} is not on {here}")
+        state = held[1]
+        if step is None:
+            if want_state:
+                return copy.deepcopy(state), here  # a copy: an in-process worker would share it otherwise
+            return island_reports(state, np.empty((1, 0)), report_size)[0], here
+        problem, strategy = _RUNS[run]
+        before = copy.deepcopy(state) if keep_copy else None
+        try:
+            (report,) = advance_stack(state, problem, strategy, step[0], step[1], report_size)
+        except BaseException:
+            if before is None:
+                _STATES.pop((run, island), None)  # half advanced: of no use
+            else:
+                _STATES[run, island] = (epoch - 1, before)
+            raise
+        _STATES[run, island] = (epoch, state)
+        return report, here
+    except Exception:
         raise
+    except BaseException as exc:
+        raise _Raised(dill.dumps(exc)) from None
 
 
-def init_island(
-    problem: Problem,
-    strategy: Strategy,
-    island: int,
-    seed: np.random.SeedSequence,
-    island_size: int,
-    maxiter: int,
-    migrants: int,
-    initial: np.ndarray | None = None,
-) -> tuple[IslandStack, IslandReport]:
-    """Create island ``island`` from its seed and evaluate its initial population."""
-    state = init_stack(problem, strategy, [island], [seed], island_size, maxiter, initial)
-    return state, island_reports(state, np.empty((1, 0)), migrants)[0]
-
-
-def advance_island(
-    island_state: IslandStack,
-    problem: Problem,
-    strategy: Strategy,
-    iterations: int,
-    immigrants: dict[int, Sequence[Migrants]] | None,
-    migrants: int,
-) -> tuple[IslandStack, IslandReport]:
-    """One epoch of one island: a new state and the island's report.
-
-    The input state is copied, never changed: the scheduler may hold on to
-    it and run this task again (after a worker loss), and the rerun must
-    start from the same state and generator position.
-    """
-    state = copy.deepcopy(island_state)
-    (report,) = advance_stack(state, problem, strategy, iterations, immigrants, migrants)
-    return state, report
+def _forget(run: str) -> None:
+    """Drop ``run``'s islands from this worker's store."""
+    _RUNS.pop(run, None)
+    for key in [k for k in _STATES if k[0] == run]:
+        _STATES.pop(key, None)
 
 
 # ---- the backend ---------------------------------------------------------------------
 
 
 class DaskBackend(Backend):
-    """Islands as chains of tasks on a Dask cluster.
+    """Islands on a Dask cluster, each kept on a worker between epochs.
 
     Parameters
     ----------
     client_or_address : distributed.Client, Cluster or str
-        A Client is used as given and left open.  A scheduler address
-        (``"tcp://host:8786"``) or a cluster object (``LocalCluster``,
-        ``dask_jobqueue.SLURMCluster``, ...) gets a Client of its own, which
-        :meth:`close` closes; the cluster itself is never closed here.
+        A Client is used as given and left open.  A ``tcp://`` scheduler
+        address (or ``host:port``) or a cluster object gets a Client of its
+        own, which :meth:`close` closes; the cluster itself is never closed.
     timeout : float
-        Seconds to try to reach the scheduler before raising ConnectionError.
+        Seconds to reach the scheduler before raising ConnectionError.
     retries : int
-        Times the scheduler re-runs a task whose objective *raised*.  A
-        deterministic objective raises again, so the default is 0; lost
-        workers never need it (the scheduler reschedules and recomputes on
-        its own, up to ``distributed.scheduler.allowed-failures`` deaths per
-        task).  Raise it only for objectives that fail transiently.
+        Times the scheduler re-runs a task whose objective *raised* (a
+        transient failure); the state before the epoch is then kept as a copy.
+        Lost workers never need it.
     checkpoint_seconds : float or None
-        At the first epoch end after this many seconds since the start or the
-        last checkpoint, :meth:`checkpoint`: fetch the states here and send
-        them back with the next epoch's tasks.  A lost worker then costs at
-        most the islands' work since the last checkpoint, and the scheduler
-        forgets the tasks before it.  None: never (a loss replays the lost
-        islands from the start of the run).
-
-    Notes
-    -----
-    Between checkpoints the coordinator receives only the islands'
-    reports; the states stay on the workers.  One backend may run many
-    ``minimize`` calls one after another; each run's tasks have keys unique
-    to the run, so nothing is shared or deduplicated between runs.  Use it
-    as a context manager so the last run's states are released from the
-    cluster.
+        At the first epoch end this long after the start or the last
+        checkpoint, fetch the states here: a lost island is then replayed
+        from there, not from the start.  None: never.
 
     Examples
     --------
@@ -241,93 +309,61 @@ class DaskBackend(Backend):
             raise ValueError(f"retries must be an integer >= 0; got {retries!r}")
         if checkpoint_seconds is not None and not checkpoint_seconds >= 0:
             raise ValueError(f"checkpoint_seconds must be >= 0 or None; got {checkpoint_seconds!r}")
-        self.retries = retries
-        self.timeout = float(timeout)
-        self.checkpoint_seconds = checkpoint_seconds
-        self._last_checkpoint = 0.0
+        if not (isinstance(timeout, (int, float)) and timeout > 0):
+            raise ValueError(f"timeout must be a positive number of seconds; got {timeout!r}")
+        self.retries, self.timeout, self.checkpoint_seconds = retries, float(timeout), checkpoint_seconds
         if isinstance(client_or_address, distributed.Client):
             self.client, self._owns_client = client_or_address, False
         else:
             self.client, self._owns_client = connect(client_or_address, self.timeout), True
-        self._prefix = ""
+        self._run = ""
         self._epoch = 0
-        self._setup: list = []  # the problem and strategy futures of the current run
-        # One state per island, in island order: a future, or after a checkpoint the state itself
-        self._states: list = []
-
-    @property
-    def states(self) -> tuple:
-        """The islands' current states, in island order: futures, or the states right after a checkpoint."""
-        return tuple(self._states)
-
-    def checkpoint(self) -> None:
-        """Fetch the islands' current states into this process, to send with the next epoch's tasks.
-
-        Their values then sit in the scheduler's task specifications, which
-        survive any worker: a later loss is recomputed from here, not from
-        the start, and the tasks before are forgotten.
-        """
-        distributed = import_distributed()
-        futures = [s for s in self._states if isinstance(s, distributed.Future)]
-        if futures:
-            values = gather_in_order(self.client, futures)
-            for f in futures:
-                f.release()
-            self._states = values
-        self._last_checkpoint = time.monotonic()
-
-    def keys(self, what: str, epoch: int) -> list[str]:
-        """The keys of this run's tasks of kind ``what`` at ``epoch`` (0: the start).
-
-        Kinds: "init" (epoch 0) and "advance" (the step tasks), "state",
-        "report".
-        """
-        return [f"{self._prefix}-{what}-{i}-{epoch}" for i in range(len(self._states))]
+        self._where: list[str | None] = []
 
     # -- Backend interface -------------------------------------------------------------
 
     def start(self, spec: RunSpec) -> list[IslandReport]:
-        problem, strategy, seeds, migrants = spec.problem, spec.strategy, spec.seeds, spec.report_size
+        payload = dumps_run(spec.problem, spec.strategy, "the Dask workers")  # before any task
         self._release()
-        self._prefix = f"island-aoa-{uuid.uuid4().hex}"
-        self._epoch = 0
-        self._last_checkpoint = time.monotonic()
-        self.migrants = migrants
-        submit = self.client.submit
-        self._setup = [
-            submit(_loads, _dumps(obj, what), key=f"{self._prefix}-{what}")
-            for obj, what in ((problem, "problem"), (strategy, "strategy"))
+        self._run, self._epoch, self._spec, self._payload = f"island-aoa-{uuid.uuid4().hex}", 0, spec, payload
+        n = spec.islands
+        self._base: list[IslandStack | None] = [
+            None if spec.state is None else spec.state[i] for i in range(n)
         ]
-        n = len(seeds)
-        steps = self.client.map(
-            init_island,
-            *_each(n, *self._setup),
-            range(n),
-            seeds,
-            *_each(n, spec.island_size, spec.maxiter, migrants),
-            [spec.initial_of([i]) for i in range(n)],
-            key=self._keys("init", n),
-            retries=self.retries,
-        )
-        return self._split(steps)
+        self._steps: list[list[tuple[int, dict | None]]] = [[] for _ in range(n)]
+        self._where = [None] * n
+        self._base_epoch, self._last_checkpoint = 0, time.monotonic()
+        return self._round([None] * n, rebuild=True)
 
     def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
-        if not self._states:
+        if not self._run:
             raise RuntimeError("advance() called before start()")
         self._epoch += 1
-        n = len(self._states)
-        mine = [{i: list(immigrants[i])} if i in immigrants else None for i in range(n)]
-        steps = self.client.map(
-            advance_island,
-            self._states,
-            *_each(n, *self._setup),
-            [iterations] * n,
-            mine,
-            [self.migrants] * n,
-            key=self._keys("advance", n),
-            retries=self.retries,
-        )
-        return self._split(steps)
+        steps = [
+            (iterations, {i: list(immigrants[i])} if i in immigrants else None)
+            for i in range(len(self._where))
+        ]
+        reports = self._round(steps)
+        for mine, step in zip(self._steps, steps):
+            mine.append(step)
+        if (
+            self.checkpoint_seconds is not None
+            and time.monotonic() - self._last_checkpoint >= self.checkpoint_seconds
+        ):
+            self.checkpoint()
+        return reports
+
+    def snapshot(self) -> list[IslandStack]:
+        """The islands' current states, fetched from the workers, in island order."""
+        if not self._run:
+            raise RuntimeError("snapshot() called before start()")
+        return self._round([None] * len(self._where), what="state")
+
+    def checkpoint(self) -> None:
+        """Fetch the states here: a lost island is rebuilt from them rather than from the start."""
+        self._base, self._base_epoch = self.snapshot(), self._epoch
+        self._steps = [[] for _ in self._base]
+        self._last_checkpoint = time.monotonic()
 
     def close(self) -> None:
         self._release()
@@ -336,57 +372,112 @@ class DaskBackend(Backend):
 
     # -- internals -----------------------------------------------------------------------
 
-    def _keys(self, what: str, n: int) -> list[str]:
-        # unique to the run (a random prefix), the kind of task, the island and the epoch
-        return [f"{self._prefix}-{what}-{i}-{self._epoch}" for i in range(n)]
+    def _rebuild(self, island: int) -> Rebuild:
+        spec = self._spec
+        initial = spec.initial_of([island])
+        return Rebuild(
+            self._payload,
+            spec.seeds[island],
+            spec.island_size,
+            spec.maxiter,
+            initial,
+            self._base[island],
+            tuple(self._steps[island]),
+        )
 
-    def _split(self, steps: list) -> list[IslandReport]:
-        """Keep each step's state on the cluster; fetch the reports (raising the first failure)."""
-        n = len(steps)
-        states = self.client.map(operator.getitem, steps, [0] * n, key=self._keys("state", n))
-        reports = self.client.map(operator.getitem, steps, [1] * n, key=self._keys("report", n))
-        # The previous states are dropped only now: their tasks stay in the
-        # scheduler's graph as the lineage of the new ones.
-        self._states = states
-        results = gather_in_order(self.client, reports)
-        if (
-            self.checkpoint_seconds is not None
-            and time.monotonic() - self._last_checkpoint >= self.checkpoint_seconds
-        ):
-            self.checkpoint()
-        return results
+    def _round(self, steps: list, rebuild: bool = False, what: str = "epoch") -> list:
+        """One task per island (a rebuild where a state was lost); results in island order."""
+        todo = {i: rebuild for i in range(len(steps))}
+        results: list = [None] * len(steps)
+        for attempt in range(3):
+            futures = {
+                i: self.client.submit(
+                    island_task,
+                    self._run,
+                    i,
+                    self._epoch,
+                    steps[i],
+                    self._spec.report_size,
+                    self.retries > 0,
+                    self._rebuild(i) if again else None,
+                    what == "state",
+                    key=self._key(what, i, again, attempt),
+                    **self._placement(i, again),
+                    retries=self.retries,
+                    pure=False,
+                )
+                for i, again in todo.items()
+            }
+            done = dict(zip(futures, gather_in_order(self.client, list(futures.values()), skip=StateMissing)))
+            for f in futures.values():
+                f.release()
+            todo = {i: True for i, out in done.items() if out is None}
+            for i, out in done.items():
+                if out is not None:
+                    results[i], self._where[i] = out
+            if not todo:
+                return results
+        raise RuntimeError(f"islands {sorted(todo)} could not be rebuilt on the cluster after 3 attempts")
+
+    def _key(self, what: str, island: int, rebuild: bool, attempt: int) -> str:
+        """``<run>-<what>[-rebuild<base epoch>]-<island>-<epoch>-<attempt>``, as the dashboard shows it."""
+        kind = f"{what}-rebuild{self._base_epoch}" if rebuild else what
+        return f"{self._run}-{kind}-{island}-{self._epoch}-{attempt}"
+
+    def _placement(self, island: int, rebuild: bool) -> dict:
+        """Where island's task runs: on the worker holding its state, or anywhere if that is gone."""
+        where = self._where[island]
+        return {} if rebuild or where is None else {"workers": [where], "allow_other_workers": True}
 
     def _release(self) -> None:
-        for f in self._states + self._setup:
-            if hasattr(f, "release"):  # a state held here after a checkpoint is not a future
-                f.release()
-        self._states, self._setup = [], []
+        if self._run and self.client.status == "running":
+            try:
+                self.client.run(_forget, self._run)
+            except Exception:  # workers gone: their stores went with them
+                pass
+        self._run = ""
 
 
-def gather_in_order(client: Any, futures: list) -> list:
-    """The futures' results; if any failed, the exception of the first one in list order.
+def gather_in_order(client: Any, futures: list, skip: type | None = None) -> list:
+    """The futures' results; the first failure in list order re-raised as the caller's error.
 
-    Waits for all of them first, so which one is raised does not depend on
-    which failed first in time.
+    Waits for all of them first, so which is raised does not depend on
+    timing.  A task that failed with ``skip`` gives None instead.  A
+    BaseException from a task comes back as its own type; a task that kept
+    killing its workers raises :class:`~island_aoa.backends.WorkerDied`.
     """
-    results = client.gather(futures, errors="skip")
-    if len(results) < len(futures):
-        for f in futures:
-            if f.status != "finished":
-                f.result()  # re-raises the task's own exception, with its traceback
+    distributed = import_distributed()
+    gathered = client.gather(futures, errors="skip")  # waits for all, finished or failed
+    if len(gathered) == len(futures):
+        return gathered
+    values = iter(gathered)
+    results = []
+    for f in futures:
+        if f.status == "finished":
+            results.append(next(values))
+            continue
+        exc = f.exception()
+        if skip is not None and isinstance(exc, skip):
+            results.append(None)
+            continue
+        island = _island_of(f.key)
+        if isinstance(exc, _Raised):
+            original = dill.loads(exc.args[0])
+            original.island = island
+            if hasattr(original, "add_note"):
+                original.add_note(f"raised by island {island} in a Dask task")
+            raise original from None
+        if isinstance(exc, distributed.KilledWorker):
+            raise WorkerDied(
+                f"island {island}'s task ended every Dask worker that ran it (os._exit, a crash, a signal or "
+                f"running out of memory) until the scheduler gave up (distributed.scheduler.allowed-failures): {exc}",
+                islands=() if island is None else (island,),
+            ) from exc
+        f.result()  # the task's own exception, with its traceback
     return results
 
 
-def _each(n: int, *values: Any) -> list[list]:
-    """Each value repeated ``n`` times, one list per value (the columns of ``client.map``)."""
-    return [[v] * n for v in values]
-
-
-def _dumps(obj: Any, what: str) -> bytes:
-    """Pickle ``obj`` here, so that an unpicklable objective fails at once and clearly."""
-    import cloudpickle
-
-    try:
-        return cloudpickle.dumps(obj)
-    except Exception as exc:
-        raise TypeError(f"the {what} cannot be pickled to send it to Dask workers: {exc}") from exc
+def _island_of(key: Any) -> int | None:
+    """The island a task key names (``...-<island>-<epoch>-<attempt>``), or None for another key."""
+    parts = str(key).split("-")
+    return int(parts[-3]) if str(key).startswith("island-aoa-") and parts[-3].isdigit() else None
