@@ -39,13 +39,22 @@ from typing import Any
 import numpy as np
 
 from island_aoa.atomic import write_bytes
+from island_aoa.backends import RunSpec
+from island_aoa.backends.dask_backend import DaskBackend
+from island_aoa.methods import METHODS
+from island_aoa.migration import MigrationPolicy
 from island_aoa.optimize import minimize
 from island_aoa.problem import Problem
 
 __all__ = [
+    "EPOCH_TARGET",
     "BusyRows",
     "break_even",
+    "break_even_ranges",
     "calibrate",
+    "cluster_page_section",
+    "epoch_against_bare_round",
+    "epoch_line",
     "fit_models",
     "format_report",
     "measure",
@@ -58,6 +67,8 @@ __all__ = [
 ISLAND_SIZE = 10
 INTERVAL = 10
 DIM = 10
+#: the backend's epoch may cost at most this many bare Dask rounds of as many trivial tasks
+EPOCH_TARGET = 1.5
 
 
 def _spin(units: int) -> float:
@@ -116,6 +127,52 @@ def cluster_cpu_seconds(client: Any) -> float:
     if scheduler_pid != os.getpid():  # a LocalCluster's scheduler runs in this process
         total += scheduler_cpu
     return total
+
+
+def _noop(i: int) -> int:
+    return i
+
+
+def epoch_against_bare_round(client: Any, islands: int = 4, epochs: int = 50, repeats: int = 5) -> dict:
+    """Seconds per epoch of the Dask backend against a bare round of ``islands`` trivial tasks.
+
+    Both on ``client``, interleaved ``repeats`` times: ``epochs`` epochs of one
+    iteration of a near-free objective, with the migrations the policy plans
+    (every epoch), against as many rounds of ``client.map`` of a no-op over
+    ``islands`` items, gathered.
+    """
+    problem = Problem(BusyRows(0), (np.full(DIM, -5.0), np.full(DIM, 5.0)), name="sphere")
+    policy = MigrationPolicy(1, 1)
+    root = np.random.SeedSequence(0)
+    rng = np.random.default_rng(root.spawn(1)[0])
+    seeds = tuple(root.spawn(islands))
+    spec = RunSpec(problem, METHODS["apaoa"].strategy, seeds, ISLAND_SIZE, epochs * repeats + 1, 1)
+    epoch_times, bare_times = [], []
+    with DaskBackend(client, checkpoint_seconds=None) as backend:
+        backend.start(spec)
+        nit, immigrants = 0, {}
+        for _ in range(repeats):
+            start = time.perf_counter()
+            for _ in range(epochs):
+                reports = backend.advance(1, immigrants)
+                nit += 1
+                immigrants = policy.plan(nit, reports, rng)
+            epoch_times.append((time.perf_counter() - start) / epochs)
+            start = time.perf_counter()
+            for _ in range(epochs):
+                client.gather(client.map(_noop, range(islands), pure=False))
+            bare_times.append((time.perf_counter() - start) / epochs)
+    epoch, bare = float(np.median(epoch_times)), float(np.median(bare_times))
+    return {
+        "islands": islands,
+        "epochs": epochs,
+        "repeats": repeats,
+        "epoch": epoch_times,
+        "bare_round": bare_times,
+        "ratio_of_medians": epoch / bare,
+        "ratio_of_best": min(epoch_times) / min(bare_times),
+        "target": EPOCH_TARGET,
+    }
 
 
 @dataclass(frozen=True)
@@ -203,7 +260,27 @@ def fit_models(rows: Sequence[dict]) -> dict:
     }
     model["serial_pred"] = (a * E * t + R * s0).tolist()
     model["cluster_pred"] = (R * (c0 + c1 * islands) + E * t * inv_w).tolist()
+    model["serial_residuals"] = (np.array(model["serial_pred"]) / serial - 1).tolist()
+    model["cluster_residuals"] = (np.array(model["cluster_pred"]) / cluster - 1).tolist()
     return model
+
+
+def break_even_ranges(rows: Sequence[dict], islands: Sequence[int]) -> dict[str, list[float]]:
+    """For each island count, [lowest, highest] break-even cost over the fits that leave one row out.
+
+    How much the figure moves when one configuration is dropped: a poorly
+    determined fit shows as a wide range (up to "never", inf).
+    """
+    fits = (
+        [fit_models([r for j, r in enumerate(rows) if j != k]) for k in range(len(rows))]
+        if len(rows) > 5
+        else []
+    )
+    out = {}
+    for I in islands:
+        values = [break_even(m, I) for m in fits] or [break_even(fit_models(rows), I)]
+        out[str(I)] = [min(values), max(values)]
+    return out
 
 
 def break_even(model: dict, islands: int, island_size: int = ISLAND_SIZE, interval: int = INTERVAL) -> float:
@@ -290,10 +367,100 @@ def format_report(study: dict) -> str:
         f"T_serial  = E * t + R * {m['s0'] * 1e3:.2f} ms",
         f"T_cluster = R * ({m['c0'] * 1e3:.1f} ms + {m['c1'] * 1e3:.2f} ms * islands) + E * t / {m['p']:.2f}",
         "",
-        "break-even in-process cost per evaluation: "
-        + ", ".join(f"{I} islands: {break_even(m, I) * 1e3:.3g} ms" for I in study["break_even_islands"]),
+        f"relative residuals (model / measured - 1): in-process {_spread(m['serial_residuals'])}, "
+        f"cluster {_spread(m['cluster_residuals'])}",
+        "",
+        "break-even in-process cost per evaluation (leave-one-out range): "
+        + ", ".join(
+            f"{I} islands: {_ms(break_even(m, I))} ({_range(study, I)})" for I in study["break_even_islands"]
+        ),
     ]
+    ep = study.get("epoch_against_bare_round")
+    if ep:
+        out += ["", epoch_line(ep)]
     return "\n".join(out)
+
+
+def _ms(seconds: float) -> str:
+    return "never" if seconds == float("inf") else f"{seconds * 1e3:.3g} ms"
+
+
+def _range(study: dict, islands: int) -> str:
+    lo, hi = study.get("break_even_range_s", {}).get(str(islands), [float("nan")] * 2)
+    return f"{_ms(lo)} to {_ms(hi)}"
+
+
+def _spread(residuals: Sequence[float]) -> str:
+    r = np.abs(residuals)
+    return f"median |r| {np.median(r):.0%}, worst {max(residuals, key=abs):+.0%}"
+
+
+def epoch_line(ep: dict) -> str:
+    """The backend's epoch against a bare Dask round, with the target, as one line."""
+    met = "met" if ep["ratio_of_medians"] <= ep["target"] else "NOT met"
+    return (
+        f"per epoch, {ep['islands']} islands (median of {ep['repeats']} x {ep['epochs']} epochs): backend "
+        f"{np.median(ep['epoch']) * 1e3:.1f} ms, bare round of {ep['islands']} trivial tasks "
+        f"{np.median(ep['bare_round']) * 1e3:.1f} ms; ratio {ep['ratio_of_medians']:.2f} (best against best "
+        f"{ep['ratio_of_best']:.2f}); target <= {ep['target']:g}: {met}"
+    )
+
+
+def cluster_page_section(study: dict) -> str:
+    """The "What the cluster costs" figures of docs/cluster.md, from the study alone."""
+    m, rows = study["model"], study["rows"]
+    la = study.get("load_average")
+    load = "" if la is None else f" (load average {la['before'][0]:.1f} before, {la['after'][0]:.1f} after)"
+    lines = [
+        f"Measured on {study.get('cpus', '?')} CPUs{load}, a Dask cluster of {study['workers']} "
+        f"single-threaded workers, best of {study['repeats']}; the raw data is `docs/cluster-scaling.json`, "
+        "every row in `docs/cluster-scaling.md`.",
+        "",
+    ]
+    ep = study.get("epoch_against_bare_round")
+    if ep:
+        lines += [
+            "| per epoch, 4 islands | backend | bare Dask round of as many tasks | ratio | target |",
+            "| --- | --- | --- | --- | --- |",
+            f"| median of {ep['repeats']} x {ep['epochs']} epochs | {np.median(ep['epoch']) * 1e3:.1f} ms | "
+            f"{np.median(ep['bare_round']) * 1e3:.1f} ms | {ep['ratio_of_medians']:.2f} | <= {ep['target']:g} "
+            f"({'met' if ep['ratio_of_medians'] <= ep['target'] else 'not met'}) |",
+            "",
+        ]
+    spreads = [max(r[k]) / min(r[k]) - 1 for r in rows for k in ("serial", "cluster")]
+    lines += [
+        "The fitted model, with `E` a run's evaluations, `R` its rounds and `t` the in-process cost of one "
+        "evaluation:",
+        "",
+        "```",
+        f"T_serial  = E · t + R · {m['s0'] * 1e3:.2f} ms",
+        f"T_cluster = R · ({m['c0'] * 1e3:.1f} ms + {m['c1'] * 1e3:.2f} ms · islands) + E · t / {m['p']:.2f}",
+        "```",
+        "",
+        f"How well it holds: relative residuals in-process {_spread(m['serial_residuals'])}, cluster "
+        f"{_spread(m['cluster_residuals'])}; the repeats of one configuration spread by up to "
+        f"{max(spreads):.0%} (worst / best − 1). So the break-even cost is given as the range over the fits "
+        "that leave one configuration out, not as one figure:",
+        "",
+        "| islands | break-even t*, full fit | leave-one-out range |",
+        "| --- | --- | --- |",
+    ]
+    lines += [f"| {I} | {_ms(break_even(m, I))} | {_range(study, I)} |" for I in study["break_even_islands"]]
+    return "\n".join(lines)
+
+
+def update_marked(path: Path, name: str, text: str) -> bool:
+    """Replace what lies between ``<!-- name:begin -->`` and ``<!-- name:end -->`` in ``path``; False if absent."""
+    begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+    if not path.exists():
+        return False
+    page = path.read_text()
+    if begin not in page or end not in page:
+        return False
+    head, rest = page.split(begin, 1)
+    tail = rest.split(end, 1)[1]
+    write_bytes(path, f"{head}{begin}\n{text}\n{end}{tail}".encode())
+    return True
 
 
 def plot_scaling(study: dict) -> bytes:
@@ -372,6 +539,7 @@ def run_study(
     eval_budget_s: float = 2.0,
     max_iterations: int = 500,
     min_iterations: int = 20,
+    epochs_per_repeat: int = 50,
     log=None,
 ) -> dict:
     """Calibrate, measure every (cost, islands) configuration and fit the models.
@@ -393,7 +561,9 @@ def run_study(
     # warm up: the workers import the package and the objective's module on first use
     measure(client, [Config(min(islands), 0, 0.0, min_iterations)], repeats=1)
     rows = measure(client, configs, repeats, log=log)
+    epoch = epoch_against_bare_round(client, repeats=max(repeats, 3), epochs=epochs_per_repeat)
     study = {
+        "epoch_against_bare_round": epoch,
         "workers": workers,
         "repeats": repeats,
         "rows": rows,
@@ -411,6 +581,7 @@ def refit(study: dict) -> dict:
     study["model"] = fit_models(study["rows"])
     study["overhead"] = per_epoch_overhead(study["rows"])
     study["break_even_s"] = {str(I): break_even(study["model"], I) for I in study["break_even_islands"]}
+    study["break_even_range_s"] = break_even_ranges(study["rows"], study["break_even_islands"])
     return study
 
 
@@ -421,4 +592,7 @@ def save_study(study: dict, out_dir: Path, name: str = "cluster-scaling") -> lis
     write_bytes(paths[0], json.dumps(study, indent=1).encode())
     write_bytes(paths[1], (format_report(study) + "\n").encode())
     write_bytes(paths[2], plot_scaling(study))
+    for page in ("cluster.md", "performance.md"):  # the pages beside the data, where they have the markers
+        if update_marked(out_dir / page, "cluster-scaling", cluster_page_section(study)):
+            paths.append(out_dir / page)
     return paths

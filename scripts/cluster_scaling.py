@@ -1,4 +1,6 @@
-"""Per-epoch cost of the Dask backend and the objective cost above which it pays off.
+"""Per-epoch cost of the Dask backend (against a bare Dask round) and the objective cost above which it pays off.
+
+Writes docs/cluster-scaling.{json,md,png} and the generated figures of docs/cluster.md.
 
     python scripts/cluster_scaling.py                      # a LocalCluster of 2 workers, writes docs/cluster-scaling.*
     python scripts/cluster_scaling.py --quick --out-dir /tmp/scaling
@@ -74,6 +76,7 @@ def main(argv: list[str] | None = None) -> None:
                 eval_budget_s=0.1,
                 max_iterations=20,
                 min_iterations=10,
+                epochs_per_repeat=10,
                 log=print,
             )
         else:

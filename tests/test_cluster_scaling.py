@@ -14,9 +14,11 @@ from benchmarks.cluster_scaling import (
     ISLAND_SIZE,
     BusyRows,
     break_even,
+    cluster_page_section,
     fit_models,
     format_report,
     refit,
+    save_study,
 )
 
 TRUE = dict(a=1.2, s0=2e-3, c0=15e-3, c1=9e-3, w=1.6)
@@ -114,9 +116,39 @@ def test_script_refits_saved_measurements(tmp_path):
         env=env,
     )
     assert proc.returncode == 0, proc.stderr
-    assert "break-even in-process cost per evaluation: 4 islands:" in proc.stdout
+    assert "break-even in-process cost per evaluation (leave-one-out range): 4 islands:" in proc.stdout
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
         "cluster-scaling.json",
         "cluster-scaling.md",
         "cluster-scaling.png",
     ]
+
+
+def test_exact_data_has_no_residuals_and_a_leave_one_out_range_of_one_point():
+    study = refit({"workers": 2, "repeats": 2, "rows": synthetic_rows(), "break_even_islands": [2, 4, 8]})
+    assert max(map(abs, study["model"]["cluster_residuals"])) < 1e-9
+    for I in (2, 4, 8):
+        lo, hi = study["break_even_range_s"][str(I)]
+        assert lo == pytest.approx(hi) == pytest.approx(study["break_even_s"][str(I)])
+
+
+def test_a_noisy_configuration_widens_the_break_even_range():
+    rows = synthetic_rows()
+    rows[5]["cluster"] = [c * 3 for c in rows[5]["cluster"]]  # one badly disturbed measurement
+    study = refit({"workers": 2, "repeats": 2, "rows": rows, "break_even_islands": [4]})
+    lo, hi = study["break_even_range_s"]["4"]
+    assert lo < study["break_even_s"]["4"] < hi or hi == float("inf")
+
+
+def test_the_cluster_page_is_generated_between_its_markers(tmp_path):
+    study = refit({"workers": 2, "repeats": 2, "rows": synthetic_rows(), "break_even_islands": [2, 4]})
+    page = tmp_path / "cluster.md"
+    page.write_text(
+        "intro\n<!-- cluster-scaling:begin -->\nold figures\n<!-- cluster-scaling:end -->\noutro\n"
+    )
+    written = save_study(study, tmp_path)
+    assert page in written
+    text = page.read_text()
+    assert "old figures" not in text and text.startswith("intro\n") and text.endswith("outro\n")
+    assert cluster_page_section(study) in text
+    assert "leave-one-out range" in text and "T_cluster = R · (15.0 ms + 9.00 ms · islands)" in text

@@ -475,6 +475,7 @@ def test_cluster_scaling_quick(cluster, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "T_cluster = R * (" in proc.stdout and "break-even in-process cost per evaluation" in proc.stdout
     assert "per-epoch overhead, 4 islands" in proc.stdout
+    assert "bare round of 4 trivial tasks" in proc.stdout and "target <= 1.5" in proc.stdout
     for suffix in ("json", "md", "png"):
         assert (tmp_path / f"cluster-scaling.{suffix}").stat().st_size > 0
     assert (tmp_path / "cluster-scaling.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

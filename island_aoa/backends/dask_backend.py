@@ -390,24 +390,30 @@ class DaskBackend(Backend):
         todo = {i: rebuild for i in range(len(steps))}
         results: list = [None] * len(steps)
         for attempt in range(3):
-            futures = {
-                i: self.client.submit(
+            # one client.map per destination worker: one message to the scheduler for each, not per island
+            groups: dict[tuple, list[int]] = {}
+            for i, again in todo.items():
+                groups.setdefault((again, None if again else self._where[i]), []).append(i)
+            futures = {}
+            for (again, where), ids in groups.items():
+                placed = {} if where is None else {"workers": [where], "allow_other_workers": True}
+                mapped = self.client.map(
                     island_task,
-                    self._run,
-                    i,
-                    self._epoch,
-                    steps[i],
-                    self._spec.report_size,
-                    self.retries > 0,
-                    self._rebuild(i) if again else None,
-                    what == "state",
-                    key=self._key(what, i, again, attempt),
-                    **self._placement(i, again),
+                    [self._run] * len(ids),
+                    ids,
+                    [self._epoch] * len(ids),
+                    [steps[i] for i in ids],
+                    [self._spec.report_size] * len(ids),
+                    [self.retries > 0] * len(ids),
+                    [self._rebuild(i) if again else None for i in ids],
+                    [what == "state"] * len(ids),
+                    key=[self._key(what, i, again, attempt) for i in ids],
                     retries=self.retries,
                     pure=False,
+                    **placed,
                 )
-                for i, again in todo.items()
-            }
+                futures.update(zip(ids, mapped))
+            futures = dict(sorted(futures.items()))
             done = dict(zip(futures, gather_in_order(self.client, list(futures.values()), skip=StateMissing)))
             for f in futures.values():
                 f.release()
@@ -423,11 +429,6 @@ class DaskBackend(Backend):
         """``<run>-<what>[-rebuild<base epoch>]-<island>-<epoch>-<attempt>``, as the dashboard shows it."""
         kind = f"{what}-rebuild{self._base_epoch}" if rebuild else what
         return f"{self._run}-{kind}-{island}-{self._epoch}-{attempt}"
-
-    def _placement(self, island: int, rebuild: bool) -> dict:
-        """Where island's task runs: on the worker holding its state, or anywhere if that is gone."""
-        where = self._where[island]
-        return {} if rebuild or where is None else {"workers": [where], "allow_other_workers": True}
 
     def _release(self) -> None:
         if self._run and self.client.status == "running":
