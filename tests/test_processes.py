@@ -665,3 +665,28 @@ def test_a_fork_server_killed_while_the_pool_starts(tmp_path, moment):
     while _session(proc.pid) and time.monotonic() < deadline:  # orphaned workers included
         time.sleep(0.02)
     assert _session(proc.pid) == []
+
+
+def test_the_process_costs_script_quick(tmp_path):
+    (tmp_path / "processes.md").write_text(
+        "a\n<!-- process-costs:begin -->\nold\n<!-- process-costs:end -->\nb\n"
+    )
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    proc = subprocess.run(
+        [
+            sys.executable,
+            os.path.join(root, "scripts", "process_costs.py"),
+            "--quick",
+            "--out-dir",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "dropped: it saves" in proc.stdout and "target ≤ +0.5 s" in proc.stdout
+    assert "`except` catches it: yes (without the mapping: no)" in proc.stdout
+    page = (tmp_path / "processes.md").read_text()
+    assert "old" not in page and "first `minimize(workers=2)`" in page
+    assert (tmp_path / "process-costs.json").stat().st_size > 0

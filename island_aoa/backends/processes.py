@@ -1,27 +1,17 @@
 """Host the islands in persistent OS worker processes (``multiprocess`` + pipes).
 
 Each worker holds a contiguous block of islands as ONE
-:class:`~island_aoa.island.IslandStack` from the run's start to its end, so
-an epoch sends only "advance T iterations, taking these immigrants" and gets
-back only the islands' reports; results are bit-identical to
-:class:`~island_aoa.backends.SerialBackend` for any number of workers.
-
-* "forkserver" where the platform has it ("spawn" elsewhere): workers fork
-  from a server that has imported this module once, and inherit none of the
-  caller's threads or locks.
-* The run is pickled here, once, before any process is told anything
-  (:func:`~island_aoa.backends.pickling.dumps_run`).
-* Faults are values: a worker sends back what its islands raised and the
-  caller re-raises it as its own class.  The caller waits on the pipes *and*
-  the processes' sentinels, so a dead worker is seen at once
-  (:class:`WorkerDied`).  Workers ignore SIGINT and exit when the caller is
-  gone; every join is bounded, then terminate, then kill.
-
-The design and the measured costs are in ``docs/processes.md``.
+:class:`~island_aoa.island.IslandStack` for the whole run; an epoch sends
+"advance T iterations, taking these immigrants" and gets back the islands'
+reports, bit-identical to :class:`~island_aoa.backends.SerialBackend`.
+Faults are values; the caller waits on the pipes and the processes'
+sentinels; workers ignore SIGINT and exit when the caller is gone; every
+join is bounded.  Design and measured costs: ``docs/processes.md``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import numbers
 import os
 import pickle
@@ -39,21 +29,12 @@ import multiprocess
 import numpy as np
 from multiprocess.connection import wait
 
-from ..island import (
-    IslandReport,
-    IslandStack,
-    Migrants,
-    advance_stack,
-    init_stack,
-    island_reports,
-    split_stack,
-    stack_islands,
-)
+from .. import island as isl
+from ..island import IslandReport, IslandStack, Migrants
 from .base import Backend, RunSpec
 from .pickling import dumps_run, exception_classes, loads_run
 
-__all__ = ["DEFAULT_START_METHOD", "IslandPool", "PoolStartError", "WorkerDied", "WorkerError"]
-__all__ += ["resolve_workers", "split_islands"]
+__all__ = ["IslandPool", "PoolStartError", "WorkerDied", "WorkerError", "resolve_workers", "split_islands"]
 
 DEFAULT_START_METHOD = "forkserver" if "forkserver" in multiprocess.get_all_start_methods() else "spawn"
 #: longest single wait on the pipes and sentinels: bounds how late a timeout is noticed
@@ -112,21 +93,22 @@ def _exit_with_parent() -> None:
 
 def _describe(exc: BaseException, iteration: int) -> dict:
     """What the caller needs to re-raise ``exc``; the exception itself only if it pickles."""
-    info = {
-        "type": (type(exc).__module__, type(exc).__qualname__),
-        "message": str(exc),
-        "traceback": "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)),
-        "island": getattr(exc, "island", None),
-        "iteration": iteration,
-        "pid": os.getpid(),
-        "exception": None,
-        "pickle_error": None,
-    }
+    pickled, error = None, None
     try:  # dill: a class that came by value (from __main__, or a function) goes back by value
-        info["exception"] = dill.dumps(exc, recurse=True)
+        pickled = dill.dumps(exc, recurse=True)
     except Exception as err:
-        info["pickle_error"] = f"{type(err).__name__}: {err}"
-    return info
+        error = f"{type(err).__name__}: {err}"
+    trace = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+    return dict(
+        type=(type(exc).__module__, type(exc).__qualname__),
+        message=str(exc),
+        traceback=trace,
+        island=getattr(exc, "island", None),
+        iteration=iteration,
+        pid=os.getpid(),
+        exception=pickled,
+        pickle_error=error,
+    )
 
 
 def _worker_main(conn: Any) -> None:
@@ -151,16 +133,16 @@ def _worker_main(conn: Any) -> None:
                 payload, ids, seeds, island_size, maxiter, k, initial, state = args
                 problem, strategy = loads_run(payload)
                 if state is not None:
-                    stack = stack_islands(state)
+                    stack = isl.stack_islands(state)
                 else:
-                    stack = init_stack(problem, strategy, ids, seeds, island_size, maxiter, initial)
-                reply: Any = island_reports(stack, np.empty((len(ids), 0)), k)
+                    stack = isl.init_stack(problem, strategy, ids, seeds, island_size, maxiter, initial)
+                reply: Any = isl.island_reports(stack, np.empty((len(ids), 0)), k)
             elif stack is None:
                 raise RuntimeError(f"{kind} requested before a successful start")
             elif kind == "advance":
-                reply = advance_stack(stack, problem, strategy, args[0], args[1], k)
+                reply = isl.advance_stack(stack, problem, strategy, args[0], args[1], k)
             else:  # "snapshot"
-                reply = split_stack(stack)
+                reply = isl.split_stack(stack)
             message = ("ok", reply)
         except BaseException as exc:
             if stack is not None:
@@ -215,6 +197,10 @@ def resolve_workers(workers: Any, islands: int | None = None) -> int:
     return workers
 
 
+def _ids(ids) -> str:
+    return ", ".join(map(str, ids))
+
+
 def _exit_text(exitcode: int | None) -> str:
     if exitcode is None:
         return "an unknown exit status"
@@ -262,12 +248,8 @@ def _rebuild(info: dict, where: str, classes: list[type]) -> BaseException:
         except Exception:
             pass
     if exc is None:
-        exc = WorkerError(
-            f"{name} raised in {where}: {info['message']} (it could not be re-raised here: {reason})",
-            exc_type=name,
-            island=info["island"],
-            remote_traceback=info["traceback"],
-        )
+        message = f"{name} raised in {where}: {info['message']} (it could not be re-raised here: {reason})"
+        exc = WorkerError(message, name, info["island"], info["traceback"])
     for attr, key in (("island", "island"), ("remote_traceback", "traceback"), ("worker_pid", "pid")):
         try:
             setattr(exc, attr, info[key])
@@ -305,10 +287,8 @@ def _shutdown(workers: list[_Worker], graceful: bool) -> None:
     """
     if graceful:
         for w in workers:
-            try:
+            with contextlib.suppress(OSError, ValueError):  # dead already, or the pipe is closed
                 _send(w.conn, ("stop",))
-            except (OSError, ValueError):  # dead already, or the pipe is closed
-                pass
         deadline = time.monotonic() + JOIN_TIMEOUT
         for w in workers:
             if _alive(w.process):
@@ -323,24 +303,19 @@ def _shutdown(workers: list[_Worker], graceful: bool) -> None:
     while workers:
         w = workers[-1]
         w.conn.close()
-        try:
+        with contextlib.suppress(ValueError):
             w.process.join(0)  # reaps it
             w.process.close()  # releases its sentinel
-        except ValueError:
-            pass
         workers.pop()
 
 
 class IslandPool(Backend):
     """Persistent worker processes that host islands: a backend for :func:`~island_aoa.minimize`.
 
-    Pass it as ``workers=``; it stays open between runs, so many runs pay the
-    start-up once.  A run's islands are spread over the workers in contiguous
-    blocks, as evenly as possible.  After an exception raised by the
-    objective the pool stays usable; after a worker's death, a timeout or an
-    interrupt it is **closed** (every worker shut down; using it again raises
-    RuntimeError).  ``minimize`` never closes a pool it was given; a pool
-    never closed is shut down when collected or at interpreter exit.
+    Pass it as ``workers=``; it stays open between runs.  After an exception
+    raised by the objective it stays usable; after a worker's death, a
+    timeout or an interrupt it is closed.  ``minimize`` never closes a pool
+    it was given; a forgotten pool is shut down when collected or at exit.
 
     Parameters
     ----------
@@ -429,10 +404,8 @@ class IslandPool(Backend):
             server_gone = isinstance(exc, (OSError, EOFError)) or getattr(exc, "exitcode", None) == 255
             death = _forkserver_death(1.0 if server_gone else 0.0) if forkserver else None
             for w in workers if death else ():  # forked, then orphaned: not reaped by anyone we can ask
-                try:
+                with contextlib.suppress(OSError):
                     os.kill(w.process.pid, signal.SIGKILL)
-                except OSError:
-                    pass
             self._finalizer()
             if death is not None:
                 raise PoolStartError(
@@ -514,12 +487,8 @@ class IslandPool(Backend):
             info, w = min(
                 errors, key=lambda e: (e[0]["iteration"], -1 if e[0]["island"] is None else e[0]["island"])
             )
-            ids = ", ".join(map(str, w.ids))
-            where = (
-                f"island {info['island']}"
-                if info["island"] is not None
-                else f"worker {w.index} (islands {ids})"
-            )
+            island = info["island"]
+            where = f"worker {w.index} (islands {_ids(w.ids)})" if island is None else f"island {island}"
             raise _rebuild(info, where, self._classes)
         return [item for _, items in replies for item in items]
 
@@ -549,8 +518,8 @@ class IslandPool(Backend):
             if deadline is not None and pending and time.monotonic() > deadline:
                 late = list(pending.values())
                 raise TimeoutError(
-                    f"worker process(es) {', '.join(str(w.index) for w in late)} (islands "
-                    f"{', '.join(str(i) for w in late for i in w.ids)}) did not "
+                    f"worker process(es) {_ids(w.index for w in late)} (islands "
+                    f"{_ids(i for w in late for i in w.ids)}) did not "
                     f"{'start' if starting else 'finish the epoch'} within {timeout:g} s; the pool was shut down"
                 )
         return [replies[w.index] for w in workers]
@@ -558,10 +527,10 @@ class IslandPool(Backend):
     def _died(self, dead: list[_Worker], starting: bool) -> WorkerDied:
         for w in dead:
             w.process.join(KILL_TIMEOUT)  # it has exited or is exiting: learn its exit code
+        hosting = lambda w: f", hosting islands {_ids(w.ids)}," if w.ids else ""  # noqa: E731
         parts = [
-            f"worker process {w.index} (pid {w.pid or w.process.pid})"
-            + (f", hosting islands {', '.join(map(str, w.ids))}," if w.ids else "")
-            + f" ended with {_exit_text(w.process.exitcode)}"
+            f"worker process {w.index} (pid {w.pid or w.process.pid}){hosting(w)} ended with "
+            f"{_exit_text(w.process.exitcode)}"
             for w in dead
         ]
         what = "a worker process died"
@@ -571,8 +540,7 @@ class IslandPool(Backend):
                 'workers must keep its top-level code under `if __name__ == "__main__":`, since every worker '
                 "imports the main module)"
             )
-        cls = PoolStartError if starting else WorkerDied
-        return cls(
+        return (PoolStartError if starting else WorkerDied)(
             f"{'; '.join(parts)}: {what}; the other workers were shut down and the pool is closed",
             islands=[i for w in dead for i in w.ids],
             exitcode=dead[0].process.exitcode,
