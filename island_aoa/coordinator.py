@@ -33,7 +33,7 @@ def epoch_lengths(maxiter: int, interval: int) -> list[int]:
     return [interval] * full + ([rest] if rest else [])
 
 
-def _result(reports: list[IslandReport], history: list[np.ndarray], nit: int) -> OptimizeResult:
+def _result(reports: list[IslandReport], history: list[list[np.ndarray]], nit: int) -> OptimizeResult:
     from scipy.optimize import OptimizeResult
 
     home = int(np.argmin([r.best_f[0] for r in reports]))

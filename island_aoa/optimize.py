@@ -41,7 +41,7 @@ def seed_sequence(seed: Any) -> np.random.SeedSequence:
             raise ValueError(
                 f"seed must be a non-negative integer, a SeedSequence, a Generator or None; got {seed!r}"
             )
-        return np.random.SeedSequence(seed)
+        return np.random.SeedSequence(None if seed is None else int(seed))
     if isinstance(seed, np.random.SeedSequence):
         return seed
     if isinstance(seed, np.random.Generator):

@@ -28,6 +28,7 @@ import struct
 import sys
 import time
 import uuid
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -190,7 +191,7 @@ def island_task(
     run: str,
     island: int,
     epoch: int,
-    step: tuple[int, dict[int, list[Migrants]] | None] | None,
+    step: tuple[int, dict | None] | None,
     report_size: int,
     keep_copy: bool,
     rebuild: Rebuild | None = None,
@@ -327,7 +328,7 @@ class DaskBackend(Backend):
         self._release()
         self._run, self._epoch, self._spec, self._payload = f"island-aoa-{uuid.uuid4().hex}", 0, spec, payload
         n = spec.islands
-        self._base: list[IslandStack | None] = [
+        self._base: Sequence[IslandStack | None] = [
             None if spec.state is None else spec.state[i] for i in range(n)
         ]
         self._steps: list[list[tuple[int, dict | None]]] = [[] for _ in range(n)]
@@ -394,7 +395,7 @@ class DaskBackend(Backend):
             groups: dict[tuple, list[int]] = {}
             for i, again in todo.items():
                 groups.setdefault((again, None if again else self._where[i]), []).append(i)
-            futures = {}
+            futures: dict[int, Any] = {}
             for (again, where), ids in groups.items():
                 placed = {} if where is None else {"workers": [where], "allow_other_workers": True}
                 mapped = self.client.map(

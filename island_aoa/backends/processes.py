@@ -117,7 +117,8 @@ def _worker_main(conn: Any) -> None:
     _exit_with_parent()
     _send(conn, ("ready", os.getpid()))
     stack: IslandStack | None = None
-    problem = strategy = None
+    problem: Any = None
+    strategy: Any = None
     k = 1
     while True:
         try:
