@@ -9,7 +9,7 @@ import pytest
 
 from island_aoa import METHODS, get_benchmark, minimize
 from island_aoa.backends import dask_backend
-from island_aoa.backends.dask_backend import Rebuild, StateMissing, is_dask_target, island_task
+from island_aoa.backends.dask_backend import Rebuild, is_dask_target, island_task
 from island_aoa.backends.pickling import dumps_run
 from island_aoa.island import Migrants, advance_stack, init_stack, split_stack
 
@@ -66,8 +66,7 @@ def test_the_task_keeps_the_state_and_a_rebuild_replays_it_exactly():
         for epoch, step in enumerate(steps, start=1):  # the state stays in this process's store
             report, _ = island_task("run-a", 1, epoch, step, 2, False)
         # a state not held here (a lost worker) is reported, never invented
-        with pytest.raises(StateMissing, match="island 1 of run-b at epoch 2"):
-            island_task("run-b", 1, 2, (3, None), 2, False)
+        assert island_task("run-b", 1, 2, (3, None), 2, False) == (None, "")
         # rebuilt from the seed and the steps, it is the same island
         rebuilt, _ = island_task(
             "run-b", 1, 2, steps[1], 2, False, Rebuild(payload, seeds[1], 10, 50, None, None, steps[:1])

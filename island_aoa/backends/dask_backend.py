@@ -9,7 +9,7 @@ report.  Nothing is shipped or copied per epoch but the report.
 
 A worker that is lost takes its islands' states with it.  The next task of
 such an island runs elsewhere, finds no state and says so
-(:class:`StateMissing`); the backend then sends a *rebuild*: the run's
+(the task returns no report); the backend then sends a *rebuild*: the run's
 pickled problem and strategy, the island's base state (its seed, or the
 last checkpoint) and the steps (lengths and immigrants) taken since, which
 the worker replays before the epoch.  Every step is deterministic, so the
@@ -46,7 +46,6 @@ __all__ = [
     "INSTALL_HINT",
     "DaskBackend",
     "Rebuild",
-    "StateMissing",
     "connect",
     "gather_in_order",
     "import_distributed",
@@ -162,10 +161,6 @@ _STATES: dict[tuple[str, int], tuple[int, IslandStack]] = {}
 _RUNS: dict[str, tuple[Any, Any]] = {}
 
 
-class StateMissing(Exception):
-    """The island's state is not on this worker (lost with its worker): the task needs a :class:`Rebuild`."""
-
-
 class _Raised(Exception):
     """A BaseException (KeyboardInterrupt, SystemExit) from a task, carried back as a value.
 
@@ -196,8 +191,11 @@ def island_task(
     keep_copy: bool,
     rebuild: Rebuild | None = None,
     want_state: bool = False,
-) -> tuple[IslandReport | IslandStack, str]:
+) -> tuple[IslandReport | IslandStack | None, str]:
     """Take island ``island`` of ``run`` to ``epoch`` on this worker; return (its report, the worker's address).
+
+    The report is None when the island's state is not on this worker and no
+    ``rebuild`` came with the task.
 
     ``step`` is the epoch's ``(iterations, immigrants)``, or None when the
     island is already at ``epoch`` (the start, or a snapshot).  With
@@ -232,7 +230,7 @@ def island_task(
             _STATES[run, island] = (epoch - 1 if step else epoch, state)
         held = _STATES.get((run, island))
         if run not in _RUNS or held is None or held[0] != (epoch - 1 if step else epoch):
-            raise StateMissing(f"island {island} of {run} at epoch {epoch} is not on {here}")
+            return None, here  # not here: lost with its worker, or the task was moved (work stealing)
         state = held[1]
         if step is None:
             if want_state:
@@ -390,7 +388,7 @@ class DaskBackend(Backend):
         """One task per island (a rebuild where a state was lost); results in island order."""
         todo = {i: rebuild for i in range(len(steps))}
         results: list = [None] * len(steps)
-        for attempt in range(3):
+        for attempt in range(4):
             # one client.map per destination worker: one message to the scheduler for each, not per island
             groups: dict[tuple, list[int]] = {}
             for i, again in todo.items():
@@ -415,16 +413,19 @@ class DaskBackend(Backend):
                 )
                 futures.update(zip(ids, mapped))
             futures = dict(sorted(futures.items()))
-            done = dict(zip(futures, gather_in_order(self.client, list(futures.values()), skip=StateMissing)))
+            done = dict(zip(futures, gather_in_order(self.client, list(futures.values()))))
             for f in futures.values():
                 f.release()
-            todo = {i: True for i, out in done.items() if out is None}
-            for i, out in done.items():
+            missing = [i for i, (out, _) in done.items() if out is None]
+            for i, (out, here) in done.items():
                 if out is not None:
-                    results[i], self._where[i] = out
-            if not todo:
+                    results[i], self._where[i] = out, here
+            if not missing:
                 return results
-        raise RuntimeError(f"islands {sorted(todo)} could not be rebuilt on the cluster after 3 attempts")
+            # a task moved off a live worker (work stealing) goes back there once; else, a rebuild
+            alive = set(self.client.scheduler_info()["workers"]) if attempt == 0 else set()
+            todo = {i: todo[i] or self._where[i] not in alive for i in missing}
+        raise RuntimeError(f"islands {sorted(todo)} could not be rebuilt on the cluster after 4 attempts")
 
     def _key(self, what: str, island: int, rebuild: bool, attempt: int) -> str:
         """``<run>-<what>[-rebuild<base epoch>]-<island>-<epoch>-<attempt>``, as the dashboard shows it."""
@@ -440,11 +441,11 @@ class DaskBackend(Backend):
         self._run = ""
 
 
-def gather_in_order(client: Any, futures: list, skip: type | None = None) -> list:
+def gather_in_order(client: Any, futures: list) -> list:
     """The futures' results; the first failure in list order re-raised as the caller's error.
 
     Waits for all of them first, so which is raised does not depend on
-    timing.  A task that failed with ``skip`` gives None instead.  A
+    timing.  A
     BaseException from a task comes back as its own type; a task that kept
     killing its workers raises :class:`~island_aoa.backends.WorkerDied`.
     """
@@ -459,9 +460,6 @@ def gather_in_order(client: Any, futures: list, skip: type | None = None) -> lis
             results.append(next(values))
             continue
         exc = f.exception()
-        if skip is not None and isinstance(exc, skip):
-            results.append(None)
-            continue
         island = _island_of(f.key)
         if isinstance(exc, _Raised):
             original = dill.loads(exc.args[0])
