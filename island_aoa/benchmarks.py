@@ -752,6 +752,8 @@ def _check_shift(info: BenchmarkInfo, dim: int, shift: Any) -> np.ndarray:
     outside = np.flatnonzero((shift < low) | (shift > high))
     if outside.size:
         j = int(outside[0])
+        # only F8's box limits shifts beyond keeping the minimiser inside, which was checked above
+        assert info.f_min_holds_on is not None
         start, stop = info.f_min_holds_on
         raise ValueError(
             f"shift[{j}] = {shift[j]:.10g} is too large for {info.name} ({info.title}): the shifted "

@@ -31,6 +31,7 @@ __all__ = [
     "evaluate_islands",
     "init_stack",
     "island_reports",
+    "split_stack",
     "stack_islands",
     "start_stack",
     "tell_stack",
@@ -321,6 +322,27 @@ def advance_stack(
         tell_stack(stack, strategy, candidates, evaluate_islands(problem, candidates, stack))
         history[:, k] = stack.best_ever_f
     return island_reports(stack, history, migrants)
+
+
+def split_stack(stack: IslandStack) -> list[IslandStack]:
+    """One single-island stack per island (copies)."""
+    return [
+        IslandStack(
+            ids=(island,),
+            population=stack.population[i : i + 1].copy(),
+            fitness=stack.fitness[i : i + 1].copy(),
+            best_ever_x=stack.best_ever_x[i : i + 1].copy(),
+            best_ever_f=stack.best_ever_f[i : i + 1].copy(),
+            nfev=stack.nfev[i : i + 1].copy(),
+            rngs=[stack.rngs[i]],
+            iteration=stack.iteration,
+            maxiter=stack.maxiter,
+            lower=stack.lower,
+            upper=stack.upper,
+            extra={k: v[i : i + 1].copy() for k, v in stack.extra.items()},
+        )
+        for i, island in enumerate(stack.ids)
+    ]
 
 
 def stack_islands(stacks: Sequence[IslandStack]) -> IslandStack:

@@ -28,7 +28,7 @@ from .checkpoint import (
     write_checkpoint,
 )
 from .coordinator import Coordinator, StoppingRules
-from .island import IslandStack, Migrants, Strategy, apply_migrants
+from .island import IslandStack, Migrants, Strategy, apply_migrants, split_stack, stack_islands
 from .methods import METHODS
 from .migration import MigrationPolicy
 from .problem import Problem, as_problem, check_lower_upper, real_values
@@ -559,7 +559,7 @@ class IslandOptimizer:
             raise RuntimeError("save() called before the initial population was evaluated")
         else:
             stacks = self._backend.snapshot()
-        stack = stacks[0] if len(stacks) == 1 else _join(stacks)
+        stack = stacks[0] if len(stacks) == 1 else stack_islands(stacks)
         if self._pending:  # what the next step would apply first
             incoming: dict[int, Sequence[Migrants]] = dict(self._pending)
             apply_migrants(stack, self.strategy, incoming)
@@ -632,7 +632,7 @@ class IslandOptimizer:
         coordinator.nit = nit
         coordinator.history = [history.astype(float)] if nit else []
         coordinator.status = status
-        self._state = (stack,)
+        self._state = tuple(split_stack(stack))
         if status is not None:  # a finished run: its result needs only the reports
             backend = SerialBackend()
             backend.prepare(self._spec())
@@ -756,12 +756,6 @@ def _saved_seed(saved: Any) -> np.random.SeedSequence:
         pool_size=saved["pool_size"],
         n_children_spawned=saved["n_children_spawned"],
     )
-
-
-def _join(stacks: list[IslandStack]) -> IslandStack:
-    from .island import stack_islands
-
-    return stack_islands(stacks)
 
 
 def _initial_population(

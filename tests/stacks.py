@@ -3,7 +3,7 @@
 import numpy as np
 
 from island_aoa import Problem
-from island_aoa.island import IslandStack, init_stack, stack_islands  # noqa: F401 (re-exported for the tests)
+from island_aoa.island import IslandStack, init_stack, split_stack, stack_islands  # noqa: F401 (re-exported for the tests)
 
 
 def sphere(X):
@@ -22,27 +22,6 @@ def make(problem, strategy, islands=4, size=10, maxiter=60, seed=3):
     """A stack of ``islands`` islands of ``size``, seeded from ``seed``."""
     seeds = np.random.SeedSequence(seed).spawn(islands)
     return init_stack(problem, strategy, range(islands), seeds, size, maxiter)
-
-
-def split_stack(stack: IslandStack) -> list[IslandStack]:
-    """One single-island stack per island (copies)."""
-    return [
-        IslandStack(
-            ids=(island,),
-            population=stack.population[i : i + 1].copy(),
-            fitness=stack.fitness[i : i + 1].copy(),
-            best_ever_x=stack.best_ever_x[i : i + 1].copy(),
-            best_ever_f=stack.best_ever_f[i : i + 1].copy(),
-            nfev=stack.nfev[i : i + 1].copy(),
-            rngs=[stack.rngs[i]],
-            iteration=stack.iteration,
-            maxiter=stack.maxiter,
-            lower=stack.lower,
-            upper=stack.upper,
-            extra={k: v[i : i + 1].copy() for k, v in stack.extra.items()},
-        )
-        for i, island in enumerate(stack.ids)
-    ]
 
 
 def assert_same_stack(a, b):

@@ -41,9 +41,9 @@ class RunSpec:
         population either way, so its stream does not depend on ``initial``.
     state : tuple of IslandStack, optional
         Islands to resume instead of creating them (``seeds`` and ``initial``
-        are then ignored): stacks in island order, as :meth:`Backend.snapshot`
-        returns them, whose ``ids`` together are ``0 .. islands - 1``.  A
-        backend that cannot resume raises :class:`NotImplementedError` from
+        are then ignored): one single-island stack per island, in island
+        order, as :meth:`Backend.snapshot` returns them.  A backend that
+        cannot resume raises :class:`NotImplementedError` from
         :meth:`Backend.start`.
     """
 
@@ -81,7 +81,7 @@ class Backend(ABC):
         """Apply ``immigrants``, run every island ``iterations`` iterations; reports in island order."""
 
     def snapshot(self) -> list[IslandStack]:
-        """Copies of every island's state, in island order (what ``RunSpec.state`` resumes).
+        """Copies of every island's state, one single-island stack each, in island order (what ``RunSpec.state`` resumes).
 
         Called between epochs only.  Backends that cannot return their islands
         raise NotImplementedError, and checkpointing is refused before a run.

@@ -26,6 +26,7 @@ from ..island import (
     evaluate_islands,
     init_stack,
     island_reports,
+    split_stack,
     stack_islands,
     start_stack,
     tell_stack,
@@ -164,7 +165,7 @@ class SerialBackend(Backend):
     def snapshot(self) -> list[IslandStack]:
         if self.stack is None or self._initial:
             raise RuntimeError("snapshot() called before the initial population was evaluated")
-        return [copy.deepcopy(self.stack)]
+        return split_stack(copy.deepcopy(self.stack))
 
     # -- ask/tell primitives ---------------------------------------------------
 
