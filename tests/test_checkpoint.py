@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from island_aoa import METHODS, CheckpointError, IslandOptimizer, minimize
+from island_aoa.backends import Backend, SerialBackend
 from island_aoa.checkpoint import read_checkpoint
 
 BOUNDS = [(-5.0, 5.0)] * 4
@@ -225,6 +226,12 @@ def test_a_tampered_checkpoint_is_refused(tmp_path, edit_header, edit_arrays, ma
     assert str(path) in str(info.value)
 
 
+class NoSnapshots(SerialBackend):
+    """An in-process backend that, like a third-party one, cannot hand out its islands."""
+
+    snapshot = Backend.snapshot
+
+
 def test_checkpoint_with_a_backend_that_cannot_snapshot_is_refused_before_the_run(tmp_path):
     calls = []
 
@@ -232,9 +239,18 @@ def test_checkpoint_with_a_backend_that_cannot_snapshot_is_refused_before_the_ru
         calls.append(1)
         return sphere(x)
 
-    with pytest.raises(NotImplementedError, match="IslandPool cannot yet"):
-        minimize(counted, BOUNDS, maxiter=5, workers=2, checkpoint=tmp_path / "p.ckpt")
+    with pytest.raises(NotImplementedError, match="NoSnapshots cannot yet"):
+        minimize(counted, BOUNDS, maxiter=5, workers=NoSnapshots(), checkpoint=tmp_path / "p.ckpt")
     assert calls == [] and not (tmp_path / "p.ckpt").exists()
+
+
+def test_a_checkpoint_of_islands_in_worker_processes_resumes_in_this_process(tmp_path):
+    path = tmp_path / "w.ckpt"
+    expected = minimize(sphere, BOUNDS, maxiter=30, seed=8)
+    with IslandOptimizer(sphere, BOUNDS, maxiter=30, seed=8, workers=2, checkpoint=path) as opt:
+        for _ in range(3):
+            next(opt)
+    same_result(expected, minimize(sphere, BOUNDS, maxiter=30, seed=8, checkpoint=path))
 
 
 def test_load_refuses_another_objective(tmp_path):
