@@ -9,13 +9,14 @@
 """
 
 from .cost import (
-    DEFAULT_CLEARANCE,
+    MARGIN_FRACTION,
     PathCost,
     PathEvaluation,
     decode_waypoints,
     encode_waypoints,
     encoding_box,
     evaluate_path,
+    path_clearance,
     path_problem,
     spline_basis,
 )
@@ -35,7 +36,7 @@ from .planner import plan, resolve_scene
 from .scene import SCENES, Scene, SceneError
 
 __all__ = [
-    "DEFAULT_CLEARANCE",
+    "MARGIN_FRACTION",
     "SCENES",
     "PathCost",
     "PathEvaluation",
@@ -48,6 +49,7 @@ __all__ = [
     "evaluate_path",
     "overlapping_obstacles",
     "path_problem",
+    "path_clearance",
     "paths_collision_free",
     "plan",
     "polyline_collides",

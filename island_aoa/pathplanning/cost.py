@@ -2,7 +2,7 @@
 
 Decision vector
     ``z`` in ``[0, 1]^(2k)``, laid out ``[x_1 .. x_k, y_1 .. y_k]``; waypoint
-    ``j`` is ``lower + z * (upper - lower)`` over the workspace.  The
+    ``j`` is ``lower + z * (upper - lower)`` over the encoding box.  The
     normalised encoding makes AOA's step scale ``(UB - LB) * mu + LB`` the
     same for every scene (on a workspace symmetric about 0 it would vanish).
 
@@ -12,30 +12,40 @@ Path
     ``t_i = i / (k + 1)``, sampled at ``samples`` equally spaced ``t``.  With
     a fixed parameterisation the sampled points are a linear function of the
     knots, ``points = B @ knots`` with ``B`` of shape ``(samples, k + 2)``, so
-    a whole population is one matrix product.
+    a whole population is one matrix product.  So are the spline's first and
+    second derivatives, which give its analytic curvature.
 
 Cost (eq. 11)
-    ``L * (1 + omega * (obstacle_penalty + workspace_penalty))`` with ``L`` the
-    length of the sampled polyline (eq. 8) and
+    ``L * (1 + omega * (obstacle_penalty + workspace_penalty + curvature_penalty))``
+    with ``L`` the length of the sampled polyline (eq. 8) and
 
-    * ``obstacle_penalty`` -- for every obstacle, the mean over the polyline's
-      segments of ``max(1 - d^2 / r^2, 0)``, ``d`` the exact distance from the
-      centre to the *segment*; summed over obstacles.  It grows with depth
-      (0 on the boundary, 1 through the centre) and is 0 exactly when the
-      polyline is collision-free (same kernel as
-      :func:`~island_aoa.pathplanning.geometry.polyline_collides`).  The
-      paper's eq. 10 adds ``mean(min(d / r - 1, 0))``, which is negative
-      inside an obstacle and so rewards entering it.
+    * ``obstacle_penalty`` -- the obstacles are grown by ``robot_radius +
+      margin`` (absolute distances).  For every disc, the mean over the
+      polyline's segments of ``max(1 - d^2 / R^2, 0)``, ``d`` the exact
+      distance from the centre to the *segment* and ``R`` the grown radius;
+      for every convex polygon, the mean of ``2 max(R_g - s, 0) / (rho + R_g)``
+      with ``s`` the signed distance from the segment to the polygon
+      (negative inside: minus the depth of the chord's midpoint), ``R_g =
+      robot_radius + margin`` and ``rho`` the polygon's circumradius (the
+      same slope at the boundary as the disc term).  Summed over obstacles,
+      so overlapping obstacles simply add.  The paper's eq. 10 adds
+      ``mean(min(d / r - 1, 0))``, which is negative inside an obstacle and
+      so rewards entering it.
     * ``workspace_penalty`` -- the mean over the samples of how far each lies
       outside the workspace, per axis as a fraction of the workspace size.
       The workspace is convex, so a polyline whose points are inside it lies
       inside it: checking the samples is exact.
+    * ``curvature_penalty`` -- only with ``max_curvature``: the mean over the
+      curvature samples of ``max(kappa / kappa_pen - 1, 0)``, ``kappa_pen``
+      the limit less ``CURVATURE_MARGIN``.
 
-    The penalty sees the discs grown by ``clearance`` of their radius; a path
-    that enters a true disc or leaves the workspace (the exact tests) has its
-    cost multiplied by ``INFEASIBLE_FACTOR`` (2), so a violation, however
-    slight, never pays: a feasible path wins over any infeasible one less
-    than half as long.
+    A path that comes closer than ``robot_radius`` to a true obstacle, leaves
+    the workspace or (with a limit) exceeds ``max_curvature`` on the
+    curvature samples -- the exact tests -- has its cost multiplied by
+    ``INFEASIBLE_FACTOR`` (2), so a violation, however slight, never pays.
+    The margin is what keeps a converged path, which hugs the boundary of
+    the penalised (grown) obstacles to finite precision, outside the
+    obstacles grown by ``robot_radius`` that the exact test checks.
 """
 
 from __future__ import annotations
@@ -46,17 +56,22 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ..problem import Problem
-from .geometry import polyline_collides, segment_sq_distances
+from .geometry import segment_sq_distances
 from .scene import Scene
 
 __all__ = [
+    "CURVATURE_MARGIN",
+    "INFEASIBLE_FACTOR",
+    "MARGIN_FRACTION",
     "PathCost",
     "PathEvaluation",
     "decode_waypoints",
     "encode_waypoints",
     "evaluate_path",
+    "path_clearance",
     "path_problem",
     "spline_basis",
+    "spline_curvature_bases",
 ]
 
 
@@ -144,26 +159,152 @@ def encode_waypoints(waypoints, bounds) -> np.ndarray:
     return np.concatenate([(w[..., 0] - lower[0]) / span[0], (w[..., 1] - lower[1]) / span[1]], axis=-1)
 
 
-#: Fraction of each radius by which the penalty grows the discs (see PathCost).
-DEFAULT_CLEARANCE = 0.01
-#: The cost of a path that enters a true disc or leaves the workspace is multiplied by this.
+#: The penalty grows every obstacle by ``robot_radius`` plus this fraction of
+#: the encoding box's larger side (an absolute distance once the scene is
+#: given: 0.0066 on the 6 x 6 scenes); see PathCost's ``margin``.
+MARGIN_FRACTION = 1e-3
+#: The cost of an infeasible path (see the module notes) is multiplied by this.
 INFEASIBLE_FACTOR = 2.0
+#: The curvature penalty starts this fraction below ``max_curvature``.
+CURVATURE_MARGIN = 0.01
 #: Margin added around the hull box, as a fraction of its size on each axis.
 HULL_MARGIN = 0.05
 ENCODINGS = ("hull", "workspace")
 
 
-def encoding_box(scene: Scene, encoding: str = "hull") -> np.ndarray:
+def spline_curvature_bases(waypoints: int, samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """Matrices ``(B1, B2)`` mapping the ``k + 2`` knots to the spline's first and second derivatives.
+
+    The derivatives are with respect to the spline parameter ``t in [0, 1]``
+    at ``samples`` equally spaced parameters; the curvature of the path at
+    each is ``|x' y'' - y' x''| / (x'^2 + y'^2)^(3/2)`` with ``(x', y') = B1 @
+    knots`` and ``(x'', y'') = B2 @ knots``.
+
+    Examples
+    --------
+    >>> B1, B2 = spline_curvature_bases(1, 5)
+    >>> B1.shape, bool(abs(B1.sum(axis=1)).max() < 1e-12)   # constants have zero derivative
+    ((5, 3), True)
+    """
+    if not isinstance(waypoints, (int, np.integer)) or waypoints < 1:
+        raise ValueError(f"waypoints must be an integer >= 1; got {waypoints!r}")
+    if not isinstance(samples, (int, np.integer)) or samples < 2:
+        raise ValueError(f"samples must be an integer >= 2; got {samples!r}")
+    knots = np.linspace(0.0, 1.0, waypoints + 2)
+    spline = CubicSpline(knots, np.eye(waypoints + 2), axis=0)
+    t = np.linspace(0.0, 1.0, samples)
+    return spline(t, 1), spline(t, 2)
+
+
+def _curvature(d1x, d1y, d2x, d2y) -> np.ndarray:
+    speed2 = d1x * d1x + d1y * d1y
+    cross = np.abs(d1x * d2y - d1y * d2x)
+    # A stationary point of the parameterisation (a cusp) has unbounded curvature.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = cross / (speed2 * np.sqrt(speed2))
+    return np.where(speed2 > 0, kappa, np.inf)
+
+
+def _scene_polygons(scene) -> list[np.ndarray]:
+    """The scene's convex polygons as (v, 2) counter-clockwise arrays (none for a disc-only scene)."""
+    return [np.asarray(p, dtype=float) for p in getattr(scene, "polygons", ())]
+
+
+class _Polygon:
+    """A convex counter-clockwise polygon with what the distance kernels need, precomputed."""
+
+    def __init__(self, vertices: np.ndarray):
+        self.vertices = vertices
+        self.edges = np.roll(vertices, -1, axis=0) - vertices
+        lengths = np.hypot(self.edges[:, 0], self.edges[:, 1])
+        # Outward unit normals of a counter-clockwise polygon: the edge turned clockwise.
+        self.normals = np.stack([self.edges[:, 1], -self.edges[:, 0]], axis=1) / lengths[:, None]
+        self.offsets = np.einsum("ij,ij->i", self.normals, vertices)
+        self.centre = vertices.mean(axis=0)
+        self.radius = float(np.hypot(*(vertices - self.centre).T).max())
+
+
+def _segment_polygon_signed(px, py, dx, dy, poly: _Polygon) -> np.ndarray:
+    """Signed distance from segments ``p + t d`` (flat arrays) to a convex polygon.
+
+    Outside: the exact Euclidean distance.  A segment that crosses the
+    interior: minus the depth of its chord's midpoint (its distance to the
+    boundary), so the value falls continuously below 0 as the segment goes
+    deeper.  A segment that only touches the boundary gets 0.
+    """
+    V, E = poly.vertices, poly.edges
+    px, py, dx, dy = (np.asarray(a, dtype=float)[:, None] for a in (px, py, dx, dy))
+    d2 = np.minimum(
+        segment_sq_distances(V[:, 0], V[:, 1], E[:, 0], E[:, 1], px, py),
+        segment_sq_distances(V[:, 0], V[:, 1], E[:, 0], E[:, 1], px + dx, py + dy),
+    ).min(axis=1)
+    d2 = np.minimum(d2, segment_sq_distances(px, py, dx, dy, V[:, 0], V[:, 1]).min(axis=1))
+    # Cyrus-Beck clipping against the half-planes n.x <= c.
+    nx, ny = poly.normals[:, 0], poly.normals[:, 1]
+    num = poly.offsets - (nx * px + ny * py)  # (N, v): >= 0 where p is inside the half-plane
+    den = nx * dx + ny * dy
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = num / den
+    t0 = np.where(den < 0, ratio, -np.inf).max(axis=1, initial=0.0)
+    t1 = np.where(den > 0, ratio, np.inf).min(axis=1, initial=1.0)
+    parallel_out = ((den == 0) & (num < 0)).any(axis=1)
+    crosses = (t0 <= t1) & ~parallel_out
+    tm = 0.5 * (t0 + t1)
+    mx, my = px[:, 0] + tm * dx[:, 0], py[:, 0] + tm * dy[:, 0]
+    depth = np.maximum(-(nx * mx[:, None] + ny * my[:, None] - poly.offsets).max(axis=1), 0.0)
+    return np.where(crosses, -depth, np.sqrt(d2))
+
+
+def path_clearance(points, scene: Scene) -> float:
+    """Smallest distance from a polyline ``(m, 2)`` to the scene's true obstacles (negative inside).
+
+    For a disc it is ``d - r`` with ``d`` the exact segment-centre distance;
+    for a convex polygon the signed segment-polygon distance (minus the
+    depth of the deepest chord midpoint when a segment crosses it).  A scene
+    without obstacles gives ``inf``.
+
+    Examples
+    --------
+    >>> from island_aoa.pathplanning import Scene
+    >>> scene = Scene(start=(0, 0), goal=(4, 0), obstacles=[(2, 1.5, 1)], bounds=((-1, 5), (-1, 3)))
+    >>> round(path_clearance([[0, 0], [4, 0]], scene), 12)
+    0.5
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(points) == 1:
+        points = np.vstack([points, points])
+    P, D = points[:-1], np.diff(points, axis=0)
+    best = np.inf
+    obstacles = np.asarray(scene.obstacles, dtype=float)
+    if obstacles.size:
+        d2 = segment_sq_distances(
+            P[:, 0:1], P[:, 1:2], D[:, 0:1], D[:, 1:2], obstacles[:, 0], obstacles[:, 1]
+        )
+        best = min(best, float((np.sqrt(d2) - obstacles[:, 2]).min()))
+    for vertices in _scene_polygons(scene):
+        signed = _segment_polygon_signed(P[:, 0], P[:, 1], D[:, 0], D[:, 1], _Polygon(vertices))
+        best = min(best, float(signed.min()))
+    return best
+
+
+def default_margin(box) -> float:
+    """The default safety margin of a scene: ``MARGIN_FRACTION`` of the encoding box's larger side."""
+    box = np.asarray(box, dtype=float)
+    return MARGIN_FRACTION * float((box[:, 1] - box[:, 0]).max())
+
+
+def encoding_box(scene: Scene, encoding: str = "hull", robot_radius: float = 0.0) -> np.ndarray:
     """The box ``((xmin, xmax), (ymin, ymax))`` that ``z`` in ``[0, 1]^(2k)`` is mapped onto.
 
     ``"workspace"``: the scene's workspace.  ``"hull"`` (default): the bounding
-    box of start, goal and the discs, grown by ``HULL_MARGIN`` of its size on
-    each side and cut to the workspace.  The shortest collision-free path lies
-    in the convex hull of start, goal and the discs (projecting a path onto
-    that convex set shortens it and keeps it out of the open discs), so this
-    box holds the exact optimum while ignoring empty workspace: on the Yarpiz
-    scene it is about 5.6 x 6.6 instead of 20 x 20, and AOA's step, a
-    fraction of the box, is three times finer.
+    box of start, goal and the obstacles grown by ``robot_radius``, grown by
+    ``HULL_MARGIN`` of its size on each side and cut to the workspace.  The
+    shortest collision-free path lies in the convex hull of start, goal and
+    the (grown) obstacles (projecting a path onto that convex set shortens
+    it and keeps it out of them), so this box holds the exact optimum while
+    ignoring empty workspace: on the Yarpiz scene it is about 5.6 x 6.6
+    instead of 20 x 20, and AOA's step, a fraction of the box, is three
+    times finer.
 
     Examples
     --------
@@ -179,10 +320,13 @@ def encoding_box(scene: Scene, encoding: str = "hull") -> np.ndarray:
     points = np.vstack([scene.start, scene.goal])
     lo, hi = points.min(axis=0), points.max(axis=0)
     if scene.obstacles.size:
-        c, r = scene.obstacles[:, :2], scene.obstacles[:, 2:3]
+        c, r = scene.obstacles[:, :2], scene.obstacles[:, 2:3] + robot_radius
         lo, hi = np.minimum(lo, (c - r).min(axis=0)), np.maximum(hi, (c + r).max(axis=0))
+    for vertices in _scene_polygons(scene):
+        lo = np.minimum(lo, vertices.min(axis=0) - robot_radius)
+        hi = np.maximum(hi, vertices.max(axis=0) + robot_radius)
     size = float((hi - lo).max())
-    if size <= 0:  # start == goal and no disc: nothing to bound
+    if size <= 0:  # start == goal and no obstacle: nothing to bound
         return np.asarray(scene.bounds, dtype=float)
     pad = HULL_MARGIN * size  # the same on both axes, so neither can be flat
     lo = np.maximum(lo - pad, scene.lower)
@@ -203,11 +347,19 @@ class PathEvaluation:
         Length of the sampled polyline.
     cost : float
         The penalised cost that the optimiser minimises.
-    obstacle_penalty, workspace_penalty : float
+    obstacle_penalty, workspace_penalty, curvature_penalty : float
     collides : bool
-        Exact test: some polyline segment enters an obstacle.
+        Exact test: some polyline segment comes closer than ``robot_radius``
+        to a true obstacle (enters it, for ``robot_radius = 0``).
     inside_workspace : bool
         Every sampled point lies in the workspace.
+    min_clearance : float
+        Exact smallest distance from the polyline to the true obstacles.
+    max_curvature : float
+        Largest analytic curvature of the spline, sampled finely.
+    curvature_ok : bool
+        True without a curvature limit; with one, the cost's curvature
+        samples keep to it.
     """
 
     points: np.ndarray
@@ -216,13 +368,21 @@ class PathEvaluation:
     cost: float
     obstacle_penalty: float
     workspace_penalty: float
+    curvature_penalty: float
     collides: bool
     inside_workspace: bool
+    min_clearance: float
+    max_curvature: float
+    curvature_ok: bool
 
     @property
     def feasible(self) -> bool:
-        """Collision-free and inside the workspace."""
-        return (not self.collides) and self.inside_workspace
+        """Clear of the grown obstacles, inside the workspace and within the curvature limit."""
+        return (not self.collides) and self.inside_workspace and self.curvature_ok
+
+
+#: Parameters at which the reported curvature is sampled.
+CURVATURE_REPORT_SAMPLES = 2001
 
 
 class PathCost:
@@ -231,6 +391,8 @@ class PathCost:
     Parameters
     ----------
     scene : Scene
+        Discs and, where the scene has them, convex polygons; obstacles may
+        overlap.
     waypoints : int
         Number ``k`` of intermediate waypoints (default 3); the decision
         vector has ``2k`` entries in ``[0, 1]``.
@@ -238,18 +400,29 @@ class PathCost:
         Points sampled along the spline, start and goal included (default 100).
     omega : float
         Penalty factor of eq. 11 (default 10, as in the paper).
-    clearance : float
-        The penalty grows every disc by this fraction of its radius (default
-        0.01).  The penalised cost is continuous across a disc's boundary, so
-        a minimiser found to finite precision lands a hair inside or outside
-        the boundary at random; measured on the built-in scenes, a third of
-        the best paths then cut a disc by about 0.1 % of its radius.  Growing
-        the discs by 1 % for the penalty only puts that imprecision outside
-        the true disc, which the exact collision test checks, at a cost of
-        at most about 1 % of the arc lengths.
+    robot_radius : float
+        Absolute distance the path must keep from every obstacle (default 0):
+        the exact test sees discs grown by it and polygons grown into
+        rounded polygons.
+    margin : float, optional
+        Absolute safety distance added to ``robot_radius`` for the penalty
+        only (default ``MARGIN_FRACTION`` (0.1 %) of the encoding box's larger
+        side, 0.0066 on the 6 x 6 scenes).  The penalised cost is continuous
+        across an obstacle's boundary, so a minimiser found to finite
+        precision lands a hair inside or outside the boundary at random; the
+        margin puts that imprecision outside the obstacles that the exact
+        test checks, at a cost of about ``margin`` times the angle the path
+        turns round obstacles.
     encoding : str
         The box that ``z`` is mapped onto: ``"hull"`` or ``"workspace"``
         (see :func:`encoding_box`).
+    max_curvature : float, optional
+        A limit on the spline's curvature, enforced through the cost (see
+        the module notes); None (default) for none.
+    infeasible_factor : float
+        Multiplier of an infeasible path's cost (default 2).  A local
+        gradient-based polish uses 1: a step has no gradient, it only
+        breaks line searches.
 
     Examples
     --------
@@ -267,60 +440,66 @@ class PathCost:
         waypoints: int = 3,
         samples: int = 100,
         omega: float = 10.0,
-        clearance: float = DEFAULT_CLEARANCE,
+        robot_radius: float = 0.0,
+        margin: float | None = None,
         encoding: str = "hull",
+        max_curvature: float | None = None,
+        infeasible_factor: float = INFEASIBLE_FACTOR,
     ):
         if not isinstance(scene, Scene):
             raise TypeError(f"scene must be a Scene; got {type(scene).__name__}")
-        omega = float(omega)
-        if not (np.isfinite(omega) and omega >= 0):
-            raise ValueError(f"omega must be a finite number >= 0; got {omega!r}")
-        clearance = float(clearance)
-        if not (np.isfinite(clearance) and 0 <= clearance < 1):
-            raise ValueError(f"clearance must be a fraction of the radius in [0, 1); got {clearance!r}")
+        omega = _finite_number("omega", omega, minimum=0.0)
+        robot_radius = _finite_number("robot_radius", robot_radius, minimum=0.0)
+        if max_curvature is not None:
+            max_curvature = _finite_number("max_curvature", max_curvature, minimum=0.0)
+            if max_curvature <= 0:
+                raise ValueError(f"max_curvature must be > 0 (or None for no limit); got {max_curvature!r}")
+        infeasible_factor = _finite_number("infeasible_factor", infeasible_factor, minimum=1.0)
         self.scene = scene
         self.n_waypoints = int(waypoints)
         self.samples = int(samples)
         self.omega = omega
-        self.clearance = clearance
+        self.robot_radius = robot_radius
         self.encoding = encoding
-        self.box = encoding_box(scene, encoding)
+        self.box = encoding_box(scene, encoding, robot_radius)
+        self.margin = default_margin(self.box) if margin is None else _finite_number("margin", margin, 0.0)
+        self.max_curvature = max_curvature
+        self.infeasible_factor = infeasible_factor
         basis = spline_basis(waypoints, samples)
         self.basis = basis
         m, k = self.samples, self.n_waypoints
         lower, span = _bounds_arrays(self.box)
+        self._box_lower, self._box_span = lower, span
         inner = basis[:, 1:-1]  # (m, k)
-        # All sample coordinates in one product: [X | Y] = Z @ matrix + offset,
-        # an (n, 2m) array whose first m columns are x and last m are y.
-        matrix = np.zeros((2 * k, 2 * m))
-        matrix[:k, :m] = span[0] * inner.T
-        matrix[k:, m:] = span[1] * inner.T
-        offset = np.concatenate(
-            [
-                scene.start[a] * basis[:, 0] + scene.goal[a] * basis[:, -1] + lower[a] * inner.sum(axis=1)
-                for a in (0, 1)
-            ]
-        )
-        offset[[0, m]] = scene.start  # the ends are start and goal exactly
-        offset[[m - 1, 2 * m - 1]] = scene.goal
-        self._matrix, self._offset = matrix, offset
+        self._matrix, self._offset = self._linear_map(basis, pin_ends=True)
+        matrix, offset = self._matrix, self._offset
+        if max_curvature is not None:
+            # Curvature samples: twice as fine as the path, start and goal included.
+            B1, B2 = spline_curvature_bases(k, 2 * m - 1)
+            self._d1 = self._linear_map(B1, pin_ends=False)
+            self._d2 = self._linear_map(B2, pin_ends=False)
         obstacles = scene.obstacles
         self._cx = obstacles[:, 0].copy()
         self._cy = obstacles[:, 1].copy()
-        # The penalty sees every disc grown by `clearance` of its radius, so a
-        # near-optimal path, which hugs the (grown) boundary, keeps clear of the
-        # true disc that the exact collision test checks.
-        self._r = obstacles[:, 2] * (1.0 + clearance)
+        grow = robot_radius + self.margin
+        # The penalty sees every disc grown by robot_radius + margin; the exact
+        # test sees it grown by robot_radius alone.
+        self._r = obstacles[:, 2] + grow
         self._r2 = self._r * self._r
-        self._r2_true = obstacles[:, 2] * obstacles[:, 2]
+        self._r2_true = (obstacles[:, 2] + robot_radius) ** 2
+        self._polygons = [_Polygon(v) for v in _scene_polygons(scene)]
         # Segment midpoints M are linear in z, and so is 2 M.c for every centre
         # c.  The culling test of _terms needs, for every path, obstacle and
         # segment, 2 M.c + r^2 - |c|^2 + 2 r h with h a per-path number: all of
         # it is one product [Z | 1 | h] @ cull_matrix of shape (n, b * (m - 1)).
+        # Polygons enter it as their circumscribed disc, grown by robot_radius + margin.
         s = m - 1
         mid_matrix = 0.5 * (matrix[:, :-1] + matrix[:, 1:])  # (2k, 2m - 1)
         mid_offset = 0.5 * (offset[:-1] + offset[1:])
-        centre_sq = self._cx**2 + self._cy**2
+        cull_x = np.concatenate([self._cx, [p.centre[0] for p in self._polygons]])
+        cull_y = np.concatenate([self._cy, [p.centre[1] for p in self._polygons]])
+        cull_r = np.concatenate([self._r, [p.radius + grow for p in self._polygons]])
+        centre_sq = cull_x**2 + cull_y**2
         blocks = [
             np.vstack(
                 [
@@ -329,11 +508,13 @@ class PathCost:
                     np.full(s, 2 * r),
                 ]
             )
-            for cx, cy, r, c2 in zip(self._cx, self._cy, self._r, centre_sq)
+            for cx, cy, r, c2 in zip(cull_x, cull_y, cull_r, centre_sq)
         ]
+        self._n_cull = len(blocks)
         self._cull_matrix = np.hstack(blocks) if blocks else np.zeros((2 * k + 2, 0))
-        self._scale_sq = float((centre_sq + self._r2).max()) if obstacles.size else 0.0
-        self._r_min = float(self._r.min()) if obstacles.size else 1.0
+        self._scale_sq = float((centre_sq + cull_r**2).max()) if blocks else 0.0
+        self._r_min = float(cull_r.min()) if blocks else 1.0
+        del inner
         ws_lower, ws_span = scene.lower, scene.upper - scene.lower
         self._lower = ws_lower.copy()
         self._upper = scene.upper.copy()
@@ -341,6 +522,27 @@ class PathCost:
         self._lower_xy = np.repeat(ws_lower, m)
         self._upper_xy = np.repeat(scene.upper, m)
         self._outside_weights = np.repeat(1.0 / (ws_span * m), m)  # mean over samples, per unit span
+
+    def _linear_map(self, basis: np.ndarray, pin_ends: bool) -> tuple[np.ndarray, np.ndarray]:
+        """``(matrix, offset)`` with ``[X | Y] = Z @ matrix + offset`` for the rows of ``basis``."""
+        m, k = basis.shape[0], self.n_waypoints
+        lower, span = self._box_lower, self._box_span
+        inner = basis[:, 1:-1]
+        matrix = np.zeros((2 * k, 2 * m))
+        matrix[:k, :m] = span[0] * inner.T
+        matrix[k:, m:] = span[1] * inner.T
+        offset = np.concatenate(
+            [
+                self.scene.start[a] * basis[:, 0]
+                + self.scene.goal[a] * basis[:, -1]
+                + lower[a] * inner.sum(axis=1)
+                for a in (0, 1)
+            ]
+        )
+        if pin_ends:  # the ends are start and goal exactly
+            offset[[0, m]] = self.scene.start
+            offset[[m - 1, 2 * m - 1]] = self.scene.goal
+        return matrix, offset
 
     @property
     def dim(self) -> int:
@@ -350,8 +552,8 @@ class PathCost:
     def __repr__(self) -> str:
         return (
             f"PathCost(scene={self.scene.name!r}, waypoints={self.n_waypoints}, "
-            f"samples={self.samples}, omega={self.omega:g}, clearance={self.clearance:g}, "
-            f"encoding={self.encoding!r})"
+            f"samples={self.samples}, omega={self.omega:g}, robot_radius={self.robot_radius:g}, "
+            f"margin={self.margin:g}, encoding={self.encoding!r}, max_curvature={self.max_curvature!r})"
         )
 
     # ---- encoding -----------------------------------------------------------
@@ -385,6 +587,24 @@ class PathCost:
         m = self.samples
         return np.stack([XY[:, :m], XY[:, m:]], axis=-1)
 
+    def curvatures(self, Z, samples: int | None = None) -> np.ndarray:
+        """Analytic curvature ``(n, samples)`` of the splines of ``Z`` ``(n, 2k)`` at equally spaced parameters.
+
+        ``samples`` defaults to the cost's curvature samples (``2 * samples -
+        1``); the returned path's ``max_curvature`` uses
+        ``CURVATURE_REPORT_SAMPLES``.
+        """
+        Z = self._check(Z)
+        if samples is None and self.max_curvature is not None:
+            d1, d2 = self._d1, self._d2
+        else:
+            B1, B2 = spline_curvature_bases(self.n_waypoints, samples or 2 * self.samples - 1)
+            d1, d2 = self._linear_map(B1, pin_ends=False), self._linear_map(B2, pin_ends=False)
+        D1 = Z @ d1[0] + d1[1]
+        D2 = Z @ d2[0] + d2[1]
+        q = D1.shape[1] // 2
+        return _curvature(D1[:, :q], D1[:, q:], D2[:, :q], D2[:, q:])
+
     def terms(self, Z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(length, obstacle_penalty, workspace_penalty)``, each ``(n,)``."""
         Z = self._check(Z)
@@ -404,7 +624,7 @@ class PathCost:
 
         obstacle_penalty = np.zeros(n)
         collides = np.zeros(n, dtype=bool)
-        if b:
+        if self._n_cull:
             # Cull the (segment, obstacle) pairs that cannot touch.  A segment
             # lies within l/2 <= h of its midpoint M (h: half the path's longest
             # segment), so |M - c| >= r + h means no contact; a pair is kept when
@@ -425,47 +645,67 @@ class PathCost:
             augmented[:, :-2] = Z
             augmented[:, -2] = 1.0
             augmented[:, -1] = half
-            lhs = (augmented @ self._cull_matrix).reshape(n, b, s)
+            lhs = (augmented @ self._cull_matrix).reshape(n, self._n_cull, s)
             candidates = np.flatnonzero(lhs > rhs[:, None, :])
             if candidates.size:
-                row, rest = np.divmod(candidates, b * s)
+                row, rest = np.divmod(candidates, self._n_cull * s)
                 obstacle, col = np.divmod(rest, s)
                 at = row * (2 * m) + col  # x of P in XY
                 at_step = row * (2 * m - 1) + col  # x of Q - P in step
-                d2 = segment_sq_distances(
-                    XY.take(at),
-                    XY.take(at + m),
-                    step.take(at_step),
-                    step.take(at_step + m),
-                    self._cx.take(obstacle),
-                    self._cy.take(obstacle),
-                )
-                r2 = self._r2.take(obstacle)
-                # (r^2 - d^2) > 0 exactly when d^2 < r^2: zero penalty <=> no collision.
-                depth = np.maximum(r2 - d2, 0.0)
-                depth /= r2
-                obstacle_penalty = np.bincount(row, weights=depth, minlength=n) / s
-                # The exact test against the true discs (the culled pairs are a
-                # superset of the pairs that can touch them).
-                hit = d2 < self._r2_true.take(obstacle)
-                collides = np.bincount(row[hit], minlength=n) > 0
+                px, py = XY.take(at), XY.take(at + m)
+                dx, dy = step.take(at_step), step.take(at_step + m)
+                is_disc = obstacle < b
+                if is_disc.any():
+                    o = obstacle[is_disc]
+                    r_ = row[is_disc]
+                    d2 = segment_sq_distances(
+                        px[is_disc], py[is_disc], dx[is_disc], dy[is_disc], self._cx.take(o), self._cy.take(o)
+                    )
+                    r2 = self._r2.take(o)
+                    # (r^2 - d^2) > 0 exactly when d^2 < r^2: zero penalty <=> clear of the grown disc.
+                    depth = np.maximum(r2 - d2, 0.0)
+                    depth /= r2
+                    obstacle_penalty += np.bincount(r_, weights=depth, minlength=n) / s
+                    # The exact test against the discs grown by robot_radius (the
+                    # culled pairs are a superset of the pairs that can touch them).
+                    hit = d2 < self._r2_true.take(o)
+                    collides |= np.bincount(r_[hit], minlength=n) > 0
+                grow = self.robot_radius + self.margin
+                for j, poly in enumerate(self._polygons):
+                    sel = obstacle == b + j
+                    if not sel.any():
+                        continue
+                    r_ = row[sel]
+                    signed = _segment_polygon_signed(px[sel], py[sel], dx[sel], dy[sel], poly)
+                    depth = np.maximum(grow - signed, 0.0) * (2.0 / (poly.radius + grow))
+                    obstacle_penalty += np.bincount(r_, weights=depth, minlength=n) / s
+                    hit = signed < self.robot_radius
+                    collides |= np.bincount(r_[hit], minlength=n) > 0
 
         # At most one of (lower - p, p - upper) is positive; the weighted mean
         # over samples and axes is one matrix-vector product.
         outside = np.maximum(self._lower_xy - XY, XY - self._upper_xy)
         np.maximum(outside, 0.0, out=outside)
         workspace_penalty = outside @ self._outside_weights
-        return length, obstacle_penalty, workspace_penalty, collides | (workspace_penalty > 0)
+        curvature_penalty = np.zeros(n)
+        infeasible = collides | (workspace_penalty > 0)
+        if self.max_curvature is not None:
+            kappa = self.curvatures(Z)
+            limit = self.max_curvature
+            soft = limit * (1.0 - CURVATURE_MARGIN)
+            over = np.minimum(np.maximum(kappa / soft - 1.0, 0.0), 1e6)  # a cusp counts, but finitely
+            curvature_penalty = over.mean(axis=1)
+            infeasible |= ~(kappa <= limit).all(axis=1)
+        return length, obstacle_penalty, workspace_penalty, curvature_penalty, infeasible
 
     def __call__(self, Z) -> np.ndarray:
         """Costs ``(n,)`` of decision vectors ``(n, 2k)`` (eq. 11, corrected penalty)."""
         Z = self._check(Z)
-        length, obstacle_penalty, workspace_penalty, infeasible = self._terms(Z, self._coordinates(Z))
-        return self._cost(length, obstacle_penalty, workspace_penalty, infeasible)
+        return self._cost(*self._terms(Z, self._coordinates(Z)))
 
-    def _cost(self, length, obstacle_penalty, workspace_penalty, infeasible):
-        cost = length * (1.0 + self.omega * (obstacle_penalty + workspace_penalty))
-        return np.where(infeasible, INFEASIBLE_FACTOR * cost, cost)
+    def _cost(self, length, obstacle_penalty, workspace_penalty, curvature_penalty, infeasible):
+        cost = length * (1.0 + self.omega * (obstacle_penalty + workspace_penalty + curvature_penalty))
+        return np.where(infeasible, self.infeasible_factor * cost, cost)
 
     def path(self, z) -> PathEvaluation:
         """Decode and evaluate one decision vector ``(2k,)``.
@@ -485,9 +725,14 @@ class PathCost:
         XY = self._coordinates(Z)
         terms = self._terms(Z, XY)
         cost = float(self._cost(*terms)[0])
-        length, obstacle_penalty, workspace_penalty = (float(v[0]) for v in terms[:3])
+        length, obstacle_penalty, workspace_penalty, curvature_penalty = (float(v[0]) for v in terms[:4])
         points = np.stack([XY[0, : self.samples], XY[0, self.samples :]], axis=-1)
         inside = bool(np.all((points >= self._lower) & (points <= self._upper)))
+        clearance = path_clearance(points, self.scene)
+        kappa = self.curvatures(Z, CURVATURE_REPORT_SAMPLES)[0]
+        curvature_ok = True
+        if self.max_curvature is not None:
+            curvature_ok = bool(np.all(self.curvatures(Z)[0] <= self.max_curvature))
         return PathEvaluation(
             points=points,
             waypoints=decode_waypoints(z, self.box),
@@ -495,9 +740,23 @@ class PathCost:
             cost=cost,
             obstacle_penalty=obstacle_penalty,
             workspace_penalty=workspace_penalty,
-            collides=bool(polyline_collides(points, self.scene.obstacles)),
+            curvature_penalty=curvature_penalty,
+            collides=bool(clearance < self.robot_radius),
             inside_workspace=inside,
+            min_clearance=clearance,
+            max_curvature=float(kappa.max()),
+            curvature_ok=curvature_ok,
         )
+
+
+def _finite_number(name: str, value, minimum: float) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be a number; got {value!r}") from exc
+    if not (np.isfinite(number) and number >= minimum):
+        raise ValueError(f"{name} must be a finite number >= {minimum:g}; got {value!r}")
+    return number
 
 
 def path_problem(
@@ -505,8 +764,10 @@ def path_problem(
     waypoints: int = 3,
     samples: int = 100,
     omega: float = 10.0,
-    clearance: float = DEFAULT_CLEARANCE,
+    robot_radius: float = 0.0,
+    margin: float | None = None,
     encoding: str = "hull",
+    max_curvature: float | None = None,
 ) -> Problem:
     """The path-planning problem of ``scene`` as a :class:`~island_aoa.problem.Problem`.
 
@@ -520,7 +781,7 @@ def path_problem(
     Parameters
     ----------
     scene : Scene
-    waypoints, samples, omega
+    waypoints, samples, omega, robot_radius, margin, encoding, max_curvature
         See :class:`PathCost`.
 
     Examples
@@ -534,7 +795,14 @@ def path_problem(
     (2,)
     """
     cost = PathCost(
-        scene, waypoints=waypoints, samples=samples, omega=omega, clearance=clearance, encoding=encoding
+        scene,
+        waypoints=waypoints,
+        samples=samples,
+        omega=omega,
+        robot_radius=robot_radius,
+        margin=margin,
+        encoding=encoding,
+        max_curvature=max_curvature,
     )
     return Problem(cost, bounds=(np.zeros(cost.dim), np.ones(cost.dim)), name=f"path-{scene.name}")
 
@@ -543,7 +811,7 @@ def evaluate_path(problem: Problem | PathCost, z) -> PathEvaluation:
     """Decode and evaluate one decision vector of a :func:`path_problem` (or a :class:`PathCost`).
 
     Returns the sampled path ``(samples, 2)``, the waypoints, the length, the
-    cost and the exact collision flag.
+    cost, the exact collision flag, the clearance and the curvature.
 
     Examples
     --------

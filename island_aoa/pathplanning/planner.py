@@ -1,24 +1,64 @@
 """``plan``: the robot path-planning application (section 5 of the paper).
 
-A scene becomes a :func:`~island_aoa.pathplanning.cost.path_problem`, any
-method of :data:`~island_aoa.METHODS` minimises it through
-:func:`~island_aoa.minimize`, and the result carries the sampled path, its
-exact collision status and its length as a ratio to the exact shortest path.
+Two ways to plan, chosen by ``seeding``:
+
+``"homotopy"`` (the default)
+    The exact shortest paths of a few distinct homotopy classes (which side
+    of each obstacle the path passes) are computed on the tangent graph;
+    for each waypoint count ``k`` (5, 7 and 9 by default) the spline's
+    waypoints are fitted to each of them by least squares on arc-length
+    samples, each fit is made feasible (pushed away from the obstacles by a
+    growing distance until the exact test passes), the chosen method
+    refines them on the island model -- one island per class, seeded with
+    its fit and small perturbations, migration letting the best class win
+    -- and a bounded quasi-Newton polish on the same cost finishes.  The best
+    path over ``k`` is returned.  A random population rarely samples the
+    basin of the optimum's class; this is what makes the planner work on
+    scenes it has never seen.
+``"random"``
+    The paper's experiment: the method alone, from a random population.
+
+The result carries the sampled path, its exact clearance from the true
+obstacles, the spline's largest curvature and its length as a ratio to the
+exact shortest path.
 """
 
 from __future__ import annotations
 
+import inspect
+import numbers
 import time
+from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 from scipy.optimize import OptimizeResult
 
-from ..optimize import minimize
-from .cost import DEFAULT_CLEARANCE, evaluate_path, path_problem
-from .geometry import shortest_path
+from ..methods import METHODS
+from ..optimize import minimize, seed_sequence
+from . import geometry
+from .cost import PathCost, path_clearance
 from .scene import SCENES, Scene
 
-__all__ = ["plan", "resolve_scene"]
+__all__ = ["DEFAULT_WAYPOINTS", "SEEDINGS", "NoPathError", "plan", "resolve_scene"]
+
+#: Waypoint counts tried by homotopy seeding; the best path over them is returned.
+DEFAULT_WAYPOINTS = (5, 7, 9)
+#: Waypoints of the random (paper) seeding.
+PAPER_WAYPOINTS = 3
+SEEDINGS = ("homotopy", "random")
+#: Homotopy classes seeded by default (at most).
+DEFAULT_CLASSES = 4
+#: Members per island of the homotopy refinement, and its iterations.
+REFINE_ISLAND_SIZE = 10
+REFINE_MAXITER = 60
+#: Standard deviation of the perturbations around a seed, in the decision space [0, 1]^(2k).
+SEED_SPREAD = 0.005
+#: Iterations of the quasi-Newton polish.
+POLISH_MAXITER = 200
+
+NoPathError: type[ValueError] = getattr(geometry, "NoPathError", ValueError)
+_MINIMIZE_TAKES_INIT = "init" in inspect.signature(minimize).parameters
 
 
 def resolve_scene(scene: Scene | str) -> Scene:
@@ -30,16 +70,330 @@ def resolve_scene(scene: Scene | str) -> Scene:
     raise ValueError(f"scene must be a Scene or one of {', '.join(sorted(SCENES))}; got {scene!r}")
 
 
+# ---- geometry: the exact optimum, the homotopy classes, the clearance --------------
+
+
+def _grown_disc_scene(scene: Scene, robot_radius: float) -> Scene:
+    if robot_radius == 0:
+        return scene
+    grown = np.asarray(scene.obstacles, dtype=float).copy()
+    grown[:, 2] += robot_radius
+    return Scene(start=scene.start, goal=scene.goal, obstacles=grown, bounds=scene.bounds, name=scene.name)
+
+
+def exact_optimum(scene: Scene, robot_radius: float = 0.0):
+    """The exact shortest path among the obstacles grown by ``robot_radius`` (a ShortestPath)."""
+    if _has_generalised_solver():
+        return geometry.shortest_path(scene, robot_radius=robot_radius)
+    return geometry.shortest_path(_grown_disc_scene(scene, robot_radius))
+
+
+def _has_generalised_solver() -> bool:
+    return "robot_radius" in inspect.signature(geometry.shortest_path).parameters
+
+
+def homotopy_candidates(scene: Scene, robot_radius: float = 0.0, max_classes: int = DEFAULT_CLASSES) -> list:
+    """Exact shortest paths of up to ``max_classes`` distinct homotopy classes, shortest first.
+
+    Uses :func:`~island_aoa.pathplanning.geometry.homotopy_paths` where the
+    geometry provides it; otherwise the class optimum of the shortest path
+    and, for each of the obstacles nearest to it, the shortest path that
+    passes that obstacle on the other side (a barrier ray from its centre
+    through the optimum to the wall).
+    """
+    homotopy_paths = getattr(geometry, "homotopy_paths", None)
+    if homotopy_paths is not None:
+        return list(homotopy_paths(scene, robot_radius=robot_radius, max_classes=max_classes))
+    grown = _grown_disc_scene(scene, robot_radius)
+    best = geometry.shortest_path(grown)
+    paths = [best]
+    if max_classes < 2 or not len(grown.obstacles):
+        return paths
+    pts = np.asarray(best.points)
+    centres = grown.obstacles[:, :2]
+    # Distance from every centre to the optimum's polyline, and the nearest point.
+    P, D = pts[:-1], np.diff(pts, axis=0)
+    d2 = geometry.segment_sq_distances(P[:, 0:1], P[:, 1:2], D[:, 0:1], D[:, 1:2], centres[:, 0], centres[:, 1])
+    gap = np.sqrt(d2.min(axis=0)) - grown.obstacles[:, 2]
+    reach = 4.0 * float(np.abs(np.asarray(grown.bounds)).max() + 1.0)
+    for i in np.argsort(gap, kind="stable")[: 2 * max_classes]:
+        seg = int(np.argmin(d2[:, i]))
+        len2 = float(D[seg] @ D[seg])
+        t = 0.0 if len2 == 0 else float(np.clip((centres[i] - P[seg]) @ D[seg] / len2, 0.0, 1.0))
+        direction = P[seg] + t * D[seg] - centres[i]
+        norm = float(np.hypot(*direction))
+        if norm == 0:
+            continue
+        ray = np.array([[centres[i], centres[i] + direction / norm * reach]])
+        try:
+            other = geometry.shortest_path(grown, barriers=ray)
+        except ValueError:
+            continue
+        if all(abs(other.length - p.length) > 1e-9 * best.length for p in paths):
+            paths.append(other)
+    paths.sort(key=lambda p: p.length)
+    return paths[:max_classes]
+
+
+def _clearance(points: np.ndarray, scene: Scene) -> float:
+    scene_clearance = getattr(geometry, "scene_clearance", None)
+    if scene_clearance is not None:
+        return float(scene_clearance(points, scene))
+    return path_clearance(points, scene)
+
+
+# ---- seeds: fit the spline to a polyline, then make it feasible ---------------------
+
+
+def _arc_length_samples(points: np.ndarray, samples: int) -> np.ndarray:
+    """``samples`` points equally spaced in arc length along a polyline (its ends included)."""
+    points = np.asarray(points, dtype=float)
+    steps = np.hypot(*np.diff(points, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(steps)])
+    if s[-1] == 0:
+        return np.repeat(points[:1], samples, axis=0)
+    u = np.linspace(0.0, s[-1], samples)
+    return np.stack([np.interp(u, s, points[:, 0]), np.interp(u, s, points[:, 1])], axis=1)
+
+
+def _push_out(targets: np.ndarray, cost: PathCost, distance: float) -> np.ndarray:
+    """Move target points ``(..., m, 2)`` to at least ``distance`` beyond every grown obstacle's boundary."""
+    out = np.array(targets, dtype=float)
+    scene = cost.scene
+    grow = cost.robot_radius + distance
+    for _ in range(3):  # overlapping obstacles can push a point into each other
+        for cx, cy, r in scene.obstacles:
+            v = out - (cx, cy)
+            d = np.hypot(v[..., 0], v[..., 1])
+            inside = d < r + grow
+            if inside.any():
+                safe = np.where(d > 0, d, 1.0)
+                scale = np.where(d > 0, (r + grow) / safe, 1.0)
+                moved = (cx, cy) + v * scale[..., None]
+                out = np.where(inside[..., None], moved, out)
+        for poly in cost._polygons:
+            out = _push_out_of_polygon(out, poly, grow)
+    return out
+
+
+def _push_out_of_polygon(points: np.ndarray, poly, grow: float) -> np.ndarray:
+    V, E = poly.vertices, poly.edges
+    flat = points.reshape(-1, 2)
+    px, py = flat[:, 0:1], flat[:, 1:2]
+    len2 = (E * E).sum(axis=1)
+    t = np.clip(((px - V[:, 0]) * E[:, 0] + (py - V[:, 1]) * E[:, 1]) / len2, 0.0, 1.0)
+    qx, qy = V[:, 0] + t * E[:, 0], V[:, 1] + t * E[:, 1]
+    dist = np.hypot(px - qx, py - qy)
+    nearest = np.argmin(dist, axis=1)
+    rows = np.arange(flat.shape[0])
+    q = np.stack([qx[rows, nearest], qy[rows, nearest]], axis=1)
+    inside = (poly.normals @ flat.T - poly.offsets[:, None]).max(axis=0) < 0
+    # Outward direction: away from the boundary point, or the nearest edge's normal from inside.
+    away = flat - q
+    norm = np.hypot(away[:, 0], away[:, 1])
+    direction = np.where(
+        (inside | (norm == 0))[:, None], poly.normals[nearest], away / np.where(norm > 0, norm, 1.0)[:, None]
+    )
+    signed = np.where(inside, -dist[rows, nearest], dist[rows, nearest])
+    moved = q + direction * grow
+    return np.where((signed < grow)[:, None], moved, flat).reshape(points.shape)
+
+
+def fit_waypoints(cost: PathCost, targets: np.ndarray) -> np.ndarray:
+    """Decision vectors ``(..., 2k)`` whose splines fit ``targets`` ``(..., samples, 2)`` in least squares.
+
+    The sampled spline is ``B @ knots`` (:func:`~island_aoa.pathplanning.cost.spline_basis`)
+    with start and goal fixed, so the waypoints solve one linear least-squares
+    problem; the result is clipped to the decision box ``[0, 1]^(2k)``.
+    """
+    B = cost.basis
+    start, goal = cost.scene.start, cost.scene.goal
+    rhs = np.asarray(targets, dtype=float) - B[:, :1] * start - B[:, -1:] * goal
+    inner = B[1:-1, 1:-1]  # the pinned end rows carry no information
+    W = np.linalg.pinv(inner) @ rhs[..., 1:-1, :]  # (..., k, 2)
+    return np.clip(cost.encode(W), 0.0, 1.0)
+
+
+def feasible_seed(cost: PathCost, polyline: np.ndarray) -> tuple[np.ndarray, int]:
+    """The fitted seed of one candidate polyline, pushed out until it is feasible.
+
+    The candidate's arc-length samples are moved to a growing distance
+    beyond the grown obstacles (0, then 1, 2, 4, ... 256 margins, in one
+    vectorised batch), each is fitted, and the cheapest fit by the full cost
+    (feasible ones win: an infeasible fit costs double) is returned, with
+    the number of cost evaluations spent.
+    """
+    targets = _arc_length_samples(polyline, cost.samples)
+    distances = cost.margin * np.concatenate([[0.0], 2.0 ** np.arange(9)])
+    stack = np.stack([_push_out(targets, cost, d) for d in distances])
+    Z = fit_waypoints(cost, stack)
+    values = cost(Z)
+    return Z[int(np.argmin(values))], len(Z)
+
+
+# ---- refinement: the island model seeded by class, then a local polish -------------
+
+
+def _refine(cost, seeds, method, rng_seed, workers, options):
+    """The method on one island per class, each started around its seed; returns minimize's result."""
+    n_classes = len(seeds)
+    island_size = int(options.pop("island_size", REFINE_ISLAND_SIZE))
+    options.setdefault("islands", n_classes)
+    options.setdefault("pop_size", island_size * options["islands"])
+    options.setdefault("maxiter", REFINE_MAXITER)
+    islands = options["islands"]
+    n = options["pop_size"] // islands
+    init_seq, run_seq = rng_seed.spawn(2)
+    rng = np.random.default_rng(init_seq)
+    rows = []
+    for i in range(islands):
+        centre = seeds[i % n_classes]
+        around = centre + SEED_SPREAD * rng.standard_normal((n - 1, centre.size))
+        rows.append(np.vstack([centre, np.clip(around, 0.0, 1.0)]))
+    init = np.vstack(rows)
+    bounds = [(0.0, 1.0)] * cost.dim
+    if isinstance(workers, numbers.Integral) and workers > islands:
+        workers = islands
+    if _MINIMIZE_TAKES_INIT:
+        return minimize(
+            cost, bounds, method=method, vectorized=True, seed=run_seq, workers=workers, init=init, **options
+        )
+    # Without an initial population: search a small box around the best seed.
+    best = seeds[0]
+    lo, hi = np.clip(best - 20 * SEED_SPREAD, 0, 1), np.clip(best + 20 * SEED_SPREAD, 0, 1)
+    hi = np.maximum(hi, lo + 1e-9)
+    return minimize(
+        cost, list(zip(lo, hi)), method=method, vectorized=True, seed=run_seq, workers=workers, **options
+    )
+
+
+def _box_lbfgs(values, x0: np.ndarray, maxiter: int, memory: int = 10, ftol: float = 1e-12):
+    """Projected L-BFGS on the box ``[0, 1]^d`` with a batched backtracking line search.
+
+    ``values(X)`` returns the costs of the rows of ``X``.  Every gradient is a
+    central difference whose ``2d + 1`` points go in one call, and the
+    backtracking step sizes of a line search in another, so an iteration
+    costs one or two vectorised calls.  Written in numpy on purpose: scipy's
+    L-BFGS-B and SLSQP spend most of their time in small BLAS calls, which
+    OpenBLAS threads slowed up to forty-fold on a loaded two-core machine.
+    """
+    d = x0.size
+    h = 1e-7
+    stencil = np.vstack([np.zeros(d), h * np.eye(d), -h * np.eye(d)])
+    trial_steps = 0.5 ** np.arange(1, 13)
+    calls = [0]
+
+    def value_and_gradient(x):
+        v = values(x + stencil)
+        calls[0] += len(stencil)
+        return float(v[0]), (v[1 : d + 1] - v[d + 1 :]) / (2 * h)
+
+    x = np.clip(np.asarray(x0, dtype=float), 0.0, 1.0)
+    f, g = value_and_gradient(x)
+    S: list[np.ndarray] = []
+    Y: list[np.ndarray] = []
+    quiet = 0
+    for _ in range(maxiter):
+        # Variables held at a bound by the gradient do not move.
+        free = ~(((x <= 0.0) & (g > 0)) | ((x >= 1.0) & (g < 0)))
+        q = np.where(free, g, 0.0)
+        alphas = []
+        for s_, y_ in zip(reversed(S), reversed(Y)):
+            a = (s_ @ q) / (y_ @ s_)
+            alphas.append(a)
+            q = q - a * y_
+        if S:
+            q *= (S[-1] @ Y[-1]) / (Y[-1] @ Y[-1])
+        for (s_, y_), a in zip(zip(S, Y), reversed(alphas)):
+            q = q + (a - (y_ @ q) / (y_ @ s_)) * s_
+        direction = np.where(free, -q, 0.0)
+        if g @ direction >= 0:  # not a descent direction: steepest descent, memory reset
+            direction, S, Y = np.where(free, -g, 0.0), [], []
+        if not np.any(direction):
+            break
+        x_new = np.clip(x + direction, 0.0, 1.0)
+        f_new, g_new = value_and_gradient(x_new)
+        if not f_new <= f + 1e-4 * (g @ (x_new - x)):
+            trials = np.clip(x + trial_steps[:, None] * direction, 0.0, 1.0)
+            tv = values(trials)
+            calls[0] += len(trials)
+            ok = np.flatnonzero(tv <= f + 1e-4 * ((trials - x) @ g))
+            if not ok.size:
+                break
+            x_new = trials[ok[0]]
+            f_new, g_new = value_and_gradient(x_new)
+        s_, y_ = x_new - x, g_new - g
+        if s_ @ y_ > 1e-16 * (y_ @ y_):
+            S.append(s_)
+            Y.append(y_)
+            if len(S) > memory:
+                S.pop(0)
+                Y.pop(0)
+        quiet = quiet + 1 if f - f_new <= ftol * max(1.0, abs(f)) else 0
+        x, f, g = x_new, f_new, g_new
+        if quiet >= 3:
+            break
+    return x, calls[0]
+
+
+def polish(cost: PathCost, z: np.ndarray, maxiter: int = POLISH_MAXITER) -> tuple[np.ndarray, int]:
+    """A bounded quasi-Newton polish from ``z`` on the cost without its infeasibility step.
+
+    Returns ``(z, nfev)``.  The step (the factor on an infeasible path) has
+    no gradient and only breaks line searches, so the polish sees
+    ``infeasible_factor = 1``; the caller judges the result on the full cost.
+    """
+    smooth = PathCost(
+        cost.scene,
+        waypoints=cost.n_waypoints,
+        samples=cost.samples,
+        omega=cost.omega,
+        robot_radius=cost.robot_radius,
+        margin=cost.margin,
+        encoding=cost.encoding,
+        max_curvature=cost.max_curvature,
+        infeasible_factor=1.0,
+    )
+    return _box_lbfgs(smooth, np.asarray(z, dtype=float), maxiter)
+
+
+# ---- plan ---------------------------------------------------------------------------
+
+
+def _check_waypoints(waypoints, seeding: str) -> tuple[int, ...]:
+    if waypoints is None:
+        return DEFAULT_WAYPOINTS if seeding == "homotopy" else (PAPER_WAYPOINTS,)
+    values = (waypoints,) if isinstance(waypoints, numbers.Integral) else tuple(waypoints)
+    if not values or any(isinstance(k, bool) or not isinstance(k, numbers.Integral) or k < 1 for k in values):
+        raise ValueError(f"waypoints must be an integer >= 1 or a non-empty sequence of them; got {waypoints!r}")
+    return tuple(int(k) for k in values)
+
+
+def _check_number(name: str, value, *, minimum: float = 0.0, allow_none: bool = False, positive=False):
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+        raise TypeError(f"{name} must be a finite number; got {value!r}")
+    if value < minimum or (positive and value <= 0):
+        raise ValueError(f"{name} must be {'> 0' if positive else f'>= {minimum:g}'}; got {value!r}")
+    return float(value)
+
+
 def plan(
     scene: Scene | str,
     method: str = "apaoa",
-    waypoints: int = 3,
+    waypoints: int | Sequence[int] | None = None,
     seed: Any = None,
     workers: Any = 1,
     *,
+    seeding: str = "homotopy",
+    refine: bool = True,
+    robot_radius: float = 0.0,
+    margin: float | None = None,
+    max_curvature: float | None = None,
+    classes: int = DEFAULT_CLASSES,
     samples: int = 100,
     omega: float = 10.0,
-    clearance: float = DEFAULT_CLEARANCE,
     encoding: str = "hull",
     **minimize_options: Any,
 ) -> OptimizeResult:
@@ -51,70 +405,224 @@ def plan(
         A scene, or the name of a built-in one (``SCENES``).
     method : str
         Any method of ``island_aoa.METHODS`` ("apaoa", "aoa", "pso", "ga", "aco").
-    waypoints : int
-        Number ``k`` of intermediate waypoints (decision variables: ``2k``).
+    waypoints : int or sequence of int, optional
+        Waypoint counts ``k`` to try (decision variables: ``2k``); the best
+        path over them is returned.  Default ``(5, 7, 9)`` with homotopy
+        seeding, ``3`` (the paper's) with random seeding.
     seed, workers
-        As for :func:`~island_aoa.minimize`.
-    samples, omega, clearance, encoding
-        Points sampled along the spline, the penalty factor of eq. 11, the
-        clearance the penalty keeps from each disc (a fraction of its
-        radius) and the box the waypoints are encoded over; see
+        As for :func:`~island_aoa.minimize`.  The same seed gives the same
+        path for every worker count.
+    seeding : {"homotopy", "random"}
+        ``"homotopy"`` (default): seed from the exact shortest paths of up
+        to ``classes`` homotopy classes, refine, polish (see the module
+        notes).  ``"random"``: the method alone from a random population
+        (pop 40, 500 iterations unless given), the paper's experiment.
+    refine : bool
+        With homotopy seeding, run the method on the seeded islands before
+        the polish (default True); False gives seeding plus polish alone.
+    robot_radius : float
+        Absolute distance every point of the path keeps from every
+        obstacle (default 0).
+    margin : float, optional
+        Extra absolute distance the penalty keeps (default 0.1 % of the
+        encoding box's larger side); see
+        :class:`~island_aoa.pathplanning.cost.PathCost`.
+    max_curvature : float, optional
+        Enforce a limit on the spline's curvature through the cost.
+    classes : int
+        Homotopy classes seeded (at most; default 4).
+    samples, omega, encoding
+        Points sampled along the spline, the penalty factor of eq. 11 and
+        the box the waypoints are encoded over; see
         :class:`~island_aoa.pathplanning.cost.PathCost`.
     **minimize_options
         Passed to :func:`~island_aoa.minimize` (``pop_size``, ``maxiter``,
-        ``islands``, ``migration_interval``, ``callback``, ...).
+        ``islands``, ``migration_interval``, ``callback``, ...).  With
+        homotopy seeding the defaults are one island per class of
+        ``REFINE_ISLAND_SIZE`` members and ``REFINE_MAXITER`` iterations.
 
     Returns
     -------
     OptimizeResult
         ``points`` (the sampled path, start to goal), ``waypoints``,
-        ``length``, ``collision_free`` (exact segment-disc test of the
-        polyline), ``inside_workspace``, ``optimum`` (the exact shortest
-        length), ``ratio`` (``length / optimum``), ``optimal_points``,
-        ``cost``, ``history``, ``nfev``, ``nit``, ``x`` (the decision
-        vector), ``success``, ``message``, ``seconds``.
-        ``success`` is False when the best path found collides or leaves
-        the workspace.
+        ``length``, ``collision_free`` (the exact clearance from the true
+        obstacles is at least ``robot_radius``), ``min_clearance`` (that
+        clearance), ``max_curvature`` (of the spline, sampled finely),
+        ``inside_workspace``, ``optimum`` (the exact shortest length among
+        the obstacles grown by ``robot_radius``), ``ratio`` (``length /
+        optimum``), ``optimal_points``, ``cost``, ``history``, ``nfev``,
+        ``nit``, ``x`` (the decision vector), ``n_waypoints``,
+        ``class_lengths`` (the seeded classes' exact optima), ``success``,
+        ``message``, ``seconds``.  ``success`` is False when the path found
+        is not clear of the obstacles, leaves the workspace or breaks the
+        curvature limit.  When start equals goal the path is that point,
+        of length 0 and ratio 1, and nothing is optimised.
+
+    Raises
+    ------
+    NoPathError
+        (A ValueError.) No collision-free path exists, raised by the exact
+        solver before any optimisation.
+    ValueError, TypeError
+        For a bad argument, naming it, before any work.
 
     Examples
     --------
     >>> from island_aoa.pathplanning import plan
-    >>> res = plan("yarpiz3", seed=1, maxiter=200)
-    >>> res.collision_free, res.points.shape, res.ratio < 1.1
+    >>> res = plan("yarpiz3", seed=1)
+    >>> res.collision_free, res.points.shape, res.ratio < 1.01
     (True, (100, 2), True)
     """
+    t0 = time.perf_counter()
     scene = resolve_scene(scene)
-    problem = path_problem(
-        scene, waypoints=waypoints, samples=samples, omega=omega, clearance=clearance, encoding=encoding
-    )
-    best_possible = shortest_path(scene)
-    start = time.perf_counter()
-    res = minimize(problem, method=method, seed=seed, workers=workers, **minimize_options)
-    seconds = time.perf_counter() - start
-    path = evaluate_path(problem, res.x)
-    feasible = path.feasible
-    if not feasible:
-        message = "The best path found collides with an obstacle or leaves the workspace."
+    if not isinstance(method, str) or method.lower() not in METHODS:
+        raise ValueError(f"unknown method {method!r}; known methods: {', '.join(sorted(METHODS))}")
+    if seeding not in SEEDINGS:
+        raise ValueError(f"seeding must be one of {', '.join(SEEDINGS)}; got {seeding!r}")
+    ks = _check_waypoints(waypoints, seeding)
+    robot_radius = _check_number("robot_radius", robot_radius)
+    margin = _check_number("margin", margin, allow_none=True)
+    max_curvature = _check_number("max_curvature", max_curvature, allow_none=True, positive=True)
+    if isinstance(classes, bool) or not isinstance(classes, numbers.Integral) or classes < 1:
+        raise ValueError(f"classes must be an integer >= 1; got {classes!r}")
+    costs = {
+        k: PathCost(
+            scene,
+            waypoints=k,
+            samples=samples,
+            omega=omega,
+            robot_radius=robot_radius,
+            margin=margin,
+            encoding=encoding,
+            max_curvature=max_curvature,
+        )
+        for k in ks
+    }
+    best_possible = exact_optimum(scene, robot_radius)  # NoPathError before any optimisation
+    seed_seq = seed_sequence(seed)
+    if np.array_equal(scene.start, scene.goal):
+        return _point_result(scene, costs[ks[0]], best_possible, method, seeding, t0)
+
+    runs = []
+    class_lengths: list[float] = []
+    if seeding == "random":
+        for k, child in zip(ks, seed_seq.spawn(len(ks))):
+            cost = costs[k]
+            options = {"pop_size": 40, "maxiter": 500, **minimize_options}
+            res = minimize(cost, [(0.0, 1.0)] * cost.dim, method=method, vectorized=True, seed=child,
+                           workers=workers, **options)
+            runs.append((k, res.x, res.history, res.nfev, res.nit, res.message))
     else:
-        message = res.message
+        candidates = homotopy_candidates(scene, robot_radius, classes)
+        class_lengths = [float(c.length) for c in candidates]
+        best_length = np.inf
+        for k, child in zip(ks, seed_seq.spawn(len(ks))):
+            cost = costs[k]
+            nfev = 0
+            seeds = []
+            for cand in candidates:
+                z, spent = feasible_seed(cost, np.asarray(cand.points))
+                seeds.append(z)
+                nfev += spent
+            starts = list(seeds)
+            history = np.array([float(np.min(cost(np.array(seeds))))])
+            nit, message = 0, "seeded from the homotopy classes and polished"
+            if refine:
+                res = _refine(cost, seeds, method, child, workers, dict(minimize_options))
+                starts = [res.x] + starts
+                history, nfev, nit = res.history, nfev + res.nfev, res.nit
+                message = f"seeded from the homotopy classes, refined by {method} and polished"
+            # A path of a class is never shorter than the class's exact optimum, so
+            # a class whose optimum is not below the best length found is skipped.
+            bounds_ = [0.0] * (len(starts) - len(seeds)) + class_lengths
+            values = cost(np.array(starts))
+            nfev += len(starts)
+            best_z, best_value = None, np.inf
+            for i in np.argsort(values, kind="stable"):
+                if bounds_[i] >= best_length:
+                    continue
+                polished, spent = polish(cost, starts[i])
+                nfev += spent + 2
+                for cand_z in (starts[i], polished):
+                    evaluation = cost.path(cand_z)
+                    if evaluation.cost < best_value:
+                        best_z, best_value = cand_z, evaluation.cost
+                    if evaluation.feasible:
+                        best_length = min(best_length, evaluation.length)
+            runs.append((k, best_z, history, nfev, nit, message))
+
+    # The best over k by the full cost.
+    values = [float(costs[k](np.asarray(z)[None, :])[0]) for k, z, *_ in runs]
+    pick = int(np.argmin(values))
+    k, x, history, _, nit, message = runs[pick]
+    cost = costs[k]
+    path = cost.path(x)
+    clearance = _clearance(path.points, scene)
+    collision_free = bool(clearance >= robot_radius)
+    feasible = collision_free and path.inside_workspace and path.curvature_ok
+    if not feasible:
+        message = "The best path found collides, leaves the workspace or breaks the curvature limit."
     return OptimizeResult(
-        x=res.x,
+        x=np.asarray(x),
         points=path.points,
         waypoints=path.waypoints,
+        n_waypoints=k,
         length=path.length,
-        collision_free=not path.collides,
+        collision_free=collision_free,
+        min_clearance=clearance,
+        max_curvature=path.max_curvature,
         inside_workspace=path.inside_workspace,
         optimum=best_possible.length,
         ratio=path.length / best_possible.length,
-        optimal_points=best_possible.points,
+        optimal_points=np.asarray(best_possible.points),
+        class_lengths=class_lengths,
         cost=path.cost,
-        fun=res.fun,
-        history=res.history,
-        nfev=res.nfev,
-        nit=res.nit,
-        success=bool(res.success and feasible),
+        fun=path.cost,
+        history=np.asarray(history),
+        nfev=int(sum(r[3] for r in runs)),
+        nit=int(nit),
+        success=bool(feasible),
         message=message,
         method=method,
+        seeding=seeding,
+        refine=bool(refine) if seeding == "homotopy" else True,
+        robot_radius=robot_radius,
+        margin=cost.margin,
         scene=scene,
-        seconds=seconds,
+        seconds=time.perf_counter() - t0,
+    )
+
+
+def _point_result(scene, cost, best_possible, method, seeding, t0) -> OptimizeResult:
+    """start == goal: the path is that point, length 0, ratio 1; nothing to optimise."""
+    points = np.repeat(scene.start[None, :], cost.samples, axis=0)
+    clearance = _clearance(points, scene)
+    return OptimizeResult(
+        x=cost.encode(np.repeat(scene.start[None, :], cost.n_waypoints, axis=0)),
+        points=points,
+        waypoints=np.repeat(scene.start[None, :], cost.n_waypoints, axis=0),
+        n_waypoints=cost.n_waypoints,
+        length=0.0,
+        collision_free=bool(clearance >= cost.robot_radius),
+        min_clearance=clearance,
+        max_curvature=0.0,
+        inside_workspace=True,
+        optimum=float(best_possible.length),
+        ratio=1.0,
+        optimal_points=np.asarray(best_possible.points),
+        class_lengths=[0.0],
+        cost=0.0,
+        fun=0.0,
+        history=np.zeros(0),
+        nfev=0,
+        nit=0,
+        success=bool(clearance >= cost.robot_radius),
+        message="start equals goal: the path is that point",
+        method=method,
+        seeding=seeding,
+        refine=False,
+        robot_radius=cost.robot_radius,
+        margin=cost.margin,
+        scene=scene,
+        seconds=time.perf_counter() - t0,
     )
