@@ -25,7 +25,6 @@ exact shortest path.
 
 from __future__ import annotations
 
-import inspect
 import numbers
 import time
 from collections.abc import Sequence
@@ -37,7 +36,8 @@ from scipy.optimize import OptimizeResult
 from ..methods import METHODS
 from ..optimize import minimize, seed_sequence
 from . import geometry
-from .cost import PathCost, path_clearance
+from .cost import PathCost
+from .geometry import NoPathError
 from .scene import SCENES, Scene
 
 __all__ = ["DEFAULT_WAYPOINTS", "SEEDINGS", "NoPathError", "plan", "resolve_scene"]
@@ -57,8 +57,6 @@ SEED_SPREAD = 0.005
 #: Iterations of the quasi-Newton polish.
 POLISH_MAXITER = 200
 
-NoPathError: type[ValueError] = getattr(geometry, "NoPathError", ValueError)
-_MINIMIZE_TAKES_INIT = "init" in inspect.signature(minimize).parameters
 
 
 def resolve_scene(scene: Scene | str) -> Scene:
@@ -73,73 +71,13 @@ def resolve_scene(scene: Scene | str) -> Scene:
 # ---- geometry: the exact optimum, the homotopy classes, the clearance --------------
 
 
-def _grown_disc_scene(scene: Scene, robot_radius: float) -> Scene:
-    if robot_radius == 0:
-        return scene
-    grown = np.asarray(scene.obstacles, dtype=float).copy()
-    grown[:, 2] += robot_radius
-    return Scene(start=scene.start, goal=scene.goal, obstacles=grown, bounds=scene.bounds, name=scene.name)
-
-
-def exact_optimum(scene: Scene, robot_radius: float = 0.0):
-    """The exact shortest path among the obstacles grown by ``robot_radius`` (a ShortestPath)."""
-    if _has_generalised_solver():
-        return geometry.shortest_path(scene, robot_radius=robot_radius)
-    return geometry.shortest_path(_grown_disc_scene(scene, robot_radius))
-
-
-def _has_generalised_solver() -> bool:
-    return "robot_radius" in inspect.signature(geometry.shortest_path).parameters
-
-
 def homotopy_candidates(scene: Scene, robot_radius: float = 0.0, max_classes: int = DEFAULT_CLASSES) -> list:
     """Exact shortest paths of up to ``max_classes`` distinct homotopy classes, shortest first.
 
-    Uses :func:`~island_aoa.pathplanning.geometry.homotopy_paths` where the
-    geometry provides it; otherwise the class optimum of the shortest path
-    and, for each of the obstacles nearest to it, the shortest path that
-    passes that obstacle on the other side (a barrier ray from its centre
-    through the optimum to the wall).
+    :func:`~island_aoa.pathplanning.geometry.homotopy_paths`, among the
+    obstacles grown by ``robot_radius``.
     """
-    homotopy_paths = getattr(geometry, "homotopy_paths", None)
-    if homotopy_paths is not None:
-        return list(homotopy_paths(scene, robot_radius=robot_radius, max_classes=max_classes))
-    grown = _grown_disc_scene(scene, robot_radius)
-    best = geometry.shortest_path(grown)
-    paths = [best]
-    if max_classes < 2 or not len(grown.obstacles):
-        return paths
-    pts = np.asarray(best.points)
-    centres = grown.obstacles[:, :2]
-    # Distance from every centre to the optimum's polyline, and the nearest point.
-    P, D = pts[:-1], np.diff(pts, axis=0)
-    d2 = geometry.segment_sq_distances(P[:, 0:1], P[:, 1:2], D[:, 0:1], D[:, 1:2], centres[:, 0], centres[:, 1])
-    gap = np.sqrt(d2.min(axis=0)) - grown.obstacles[:, 2]
-    reach = 4.0 * float(np.abs(np.asarray(grown.bounds)).max() + 1.0)
-    for i in np.argsort(gap, kind="stable")[: 2 * max_classes]:
-        seg = int(np.argmin(d2[:, i]))
-        len2 = float(D[seg] @ D[seg])
-        t = 0.0 if len2 == 0 else float(np.clip((centres[i] - P[seg]) @ D[seg] / len2, 0.0, 1.0))
-        direction = P[seg] + t * D[seg] - centres[i]
-        norm = float(np.hypot(*direction))
-        if norm == 0:
-            continue
-        ray = np.array([[centres[i], centres[i] + direction / norm * reach]])
-        try:
-            other = geometry.shortest_path(grown, barriers=ray)
-        except ValueError:
-            continue
-        if all(abs(other.length - p.length) > 1e-9 * best.length for p in paths):
-            paths.append(other)
-    paths.sort(key=lambda p: p.length)
-    return paths[:max_classes]
-
-
-def _clearance(points: np.ndarray, scene: Scene) -> float:
-    scene_clearance = getattr(geometry, "scene_clearance", None)
-    if scene_clearance is not None:
-        return float(scene_clearance(points, scene))
-    return path_clearance(points, scene)
+    return list(geometry.homotopy_paths(scene, robot_radius=robot_radius, max_classes=max_classes))
 
 
 # ---- seeds: fit the spline to a polyline, then make it feasible ---------------------
@@ -254,16 +192,8 @@ def _refine(cost, seeds, method, rng_seed, workers, options):
     bounds = [(0.0, 1.0)] * cost.dim
     if isinstance(workers, numbers.Integral) and workers > islands:
         workers = islands
-    if _MINIMIZE_TAKES_INIT:
-        return minimize(
-            cost, bounds, method=method, vectorized=True, seed=run_seq, workers=workers, init=init, **options
-        )
-    # Without an initial population: search a small box around the best seed.
-    best = seeds[0]
-    lo, hi = np.clip(best - 20 * SEED_SPREAD, 0, 1), np.clip(best + 20 * SEED_SPREAD, 0, 1)
-    hi = np.maximum(hi, lo + 1e-9)
     return minimize(
-        cost, list(zip(lo, hi)), method=method, vectorized=True, seed=run_seq, workers=workers, **options
+        cost, bounds, method=method, vectorized=True, seed=run_seq, workers=workers, init=init, **options
     )
 
 
@@ -498,7 +428,8 @@ def plan(
         )
         for k in ks
     }
-    best_possible = exact_optimum(scene, robot_radius)  # NoPathError before any optimisation
+    # NoPathError before any optimisation.
+    best_possible = geometry.shortest_path(scene, robot_radius=robot_radius)
     seed_seq = seed_sequence(seed)
     if np.array_equal(scene.start, scene.goal):
         return _point_result(scene, costs[ks[0]], best_possible, method, seeding, t0)
@@ -557,8 +488,8 @@ def plan(
     k, x, history, _, nit, message = runs[pick]
     cost = costs[k]
     path = cost.path(x)
-    clearance = _clearance(path.points, scene)
-    collision_free = bool(clearance >= robot_radius)
+    clearance = float(geometry.scene_clearance(path.points, scene))
+    collision_free = not geometry.path_collides(path.points, scene, robot_radius)
     feasible = collision_free and path.inside_workspace and path.curvature_ok
     if not feasible:
         message = "The best path found collides, leaves the workspace or breaks the curvature limit."
@@ -596,7 +527,7 @@ def plan(
 def _point_result(scene, cost, best_possible, method, seeding, t0) -> OptimizeResult:
     """start == goal: the path is that point, length 0, ratio 1; nothing to optimise."""
     points = np.repeat(scene.start[None, :], cost.samples, axis=0)
-    clearance = _clearance(points, scene)
+    clearance = float(geometry.scene_clearance(points, scene))
     return OptimizeResult(
         x=cost.encode(np.repeat(scene.start[None, :], cost.n_waypoints, axis=0)),
         points=points,

@@ -1,0 +1,114 @@
+"""The planner's generalisation study: plan() on the built-in scenes and two seeded random sets.
+
+    python scripts/study_planner.py                     # the full study: writes docs/results-pathplanning-study.json
+    python scripts/study_planner.py --quick --out /tmp/study    # a smoke test (seconds)
+
+Reports, per scene set, configuration (method and seeding) and robot radius, the
+length over the exact optimum (mean, worst, share above 1.03), how many paths keep
+the robot radius from every obstacle, and the time per plan (median, max); writes the
+JSON and re-renders docs/results-pathplanning.md (atomically) in --out.
+"""
+
+from __future__ import annotations
+
+import sys as _sys
+from pathlib import Path as _Path
+
+# The harness (benchmarks/) sits beside the package and is not installed.
+_sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
+
+import argparse
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.paths_page import STUDY_JSON, write_page
+from benchmarks.planner_study import CONFIGS, SETS, format_summary, run_study, scene_set, summarise
+from island_aoa.atomic import write_json
+
+DEFAULT_CONFIGS = ("homotopy", "homotopy-norefine", "random")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="2 scenes per set, 1 seed, small budgets")
+    parser.add_argument("--seeds", type=int, default=10, help="seeds per (scene, configuration) (default 10)")
+    parser.add_argument(
+        "--random-seeds", type=int, default=3, help="seeds of the random-seeding configurations (default 3)"
+    )
+    parser.add_argument("--scenes", type=int, default=50, help="scenes per random set (default 50)")
+    parser.add_argument("--sets", nargs="+", default=list(SETS), choices=SETS)
+    parser.add_argument("--configs", nargs="+", default=list(DEFAULT_CONFIGS), choices=sorted(CONFIGS))
+    parser.add_argument("--robot-radii", nargs="+", type=float, default=[0.0, 0.1])
+    parser.add_argument("--polygons", type=float, default=0.0, help="share of polygon obstacles (default 0)")
+    parser.add_argument("--overlaps", action="store_true", help="let random obstacles overlap")
+    parser.add_argument("--processes", type=int, default=2, help="plans in parallel (default 2)")
+    parser.add_argument("--out", type=Path, default=Path("docs"))
+    args = parser.parse_args(argv)
+    count = 2 if args.quick else args.scenes
+    seeds = [0] if args.quick else list(range(args.seeds))
+    random_seeds = [0] if args.quick else list(range(args.random_seeds))
+    scene_options = {"polygon_share": args.polygons, "overlaps": args.overlaps}
+    sets = {name: scene_set(name, count, **scene_options) for name in args.sets}
+    if args.quick:
+        sets = {name: scenes[:2] for name, scenes in sets.items()}
+    options = {"maxiter": 10} if args.quick else {}
+    total_scenes = sum(len(s) for s in sets.values())
+    print(f"{total_scenes} scenes ({', '.join(f'{k}: {len(v)}' for k, v in sets.items())})", flush=True)
+    start = time.perf_counter()
+    done = [0]
+
+    def progress(_):
+        done[0] += 1
+        if done[0] % 100 == 0:
+            print(f"  {done[0]} plans ({time.perf_counter() - start:.0f} s)", flush=True)
+
+    results = run_study(
+        sets,
+        args.configs,
+        seeds,
+        robot_radii=args.robot_radii,
+        processes=args.processes,
+        progress=progress,
+        random_seeds=random_seeds,
+        **options,
+    )
+    wall = time.perf_counter() - start
+    rows = summarise(results)
+    cmd = "python scripts/study_planner.py" + (" --quick" if args.quick else "")
+    if not args.quick:
+        defaults = {"seeds": 10, "random_seeds": 3, "scenes": 50, "polygons": 0.0, "processes": 2}
+        for key, value in defaults.items():
+            if getattr(args, key) != value:
+                cmd += f" --{key.replace('_', '-')} {getattr(args, key)}"
+        if args.overlaps:
+            cmd += " --overlaps"
+        if list(args.configs) != list(DEFAULT_CONFIGS):
+            cmd += " --configs " + " ".join(args.configs)
+    payload = {
+        "command": cmd,
+        "wall_seconds": wall,
+        "machine": f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}",
+        "processes": args.processes,
+        "seeds": seeds,
+        "random_seeds": random_seeds,
+        "robot_radii": args.robot_radii,
+        "scene_options": scene_options,
+        "sets": {name: [s.name for s in scenes] for name, scenes in sets.items()},
+        "summary": rows,
+        "runs": results,
+    }
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_json(args.out / STUDY_JSON, payload)
+    page = write_page(args.out)
+    print(format_summary(rows))
+    print(f"\nwrote {args.out / STUDY_JSON} and {page} ({wall:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
