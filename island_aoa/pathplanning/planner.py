@@ -33,6 +33,8 @@ from typing import Any
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from ..backends import IslandPool
+from ..backends.processes import resolve_workers
 from ..methods import METHODS
 from ..optimize import minimize, seed_sequence
 from . import geometry
@@ -434,6 +436,30 @@ def plan(
     if np.array_equal(scene.start, scene.goal):
         return _point_result(scene, costs[ks[0]], best_possible, method, seeding, t0)
 
+    # Worker processes are started once for every waypoint count (and closed after).
+    pool = None
+    if isinstance(workers, numbers.Integral) and not isinstance(workers, bool) and workers != 1:
+        wanted = "islands" in minimize_options and minimize_options["islands"] or (
+            METHODS[method.lower()].islands if seeding == "random" else classes
+        )
+        count = resolve_workers(workers, wanted)
+        if count > 1:
+            pool = IslandPool(count)
+            workers = pool
+    try:
+        return _plan(
+            scene, method, ks, seed_seq, workers, seeding, refine, robot_radius, classes,
+            costs, best_possible, minimize_options, t0,
+        )
+    finally:
+        if pool is not None:
+            pool.close()
+
+
+def _plan(
+    scene, method, ks, seed_seq, workers, seeding, refine, robot_radius, classes,
+    costs, best_possible, minimize_options, t0,
+) -> OptimizeResult:
     runs = []
     class_lengths: list[float] = []
     if seeding == "random":

@@ -1,4 +1,7 @@
-"""Figures of a planned path (the paper's Figures 8-9): scene, path, optimum, convergence."""
+"""Figures of a planned path (the paper's Figures 8-9): scene, path, optimum, convergence.
+
+matplotlib is imported only when a figure is drawn, so planning never needs it.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +12,18 @@ import numpy as np
 
 from ..atomic import atomic_path
 
-__all__ = ["plot_plan", "save_figure"]
+__all__ = ["draw_scene", "escape_mathtext", "plot_plan", "save_figure"]
+
+
+def escape_mathtext(text: str) -> str:
+    r"""``text`` with every ``$`` escaped, so matplotlib shows it as typed instead of parsing mathtext.
+
+    Examples
+    --------
+    >>> escape_mathtext("$x^$")
+    '\\$x^\\$'
+    """
+    return str(text).replace("\\", "\\\\").replace("$", r"\$")
 
 
 def save_figure(fig, path: str | os.PathLike, **kwargs) -> Path:
@@ -23,21 +37,62 @@ def save_figure(fig, path: str | os.PathLike, **kwargs) -> Path:
     return Path(path)
 
 
+def draw_scene(ax, scene, robot_radius: float = 0.0) -> None:
+    """Draw the scene's discs and polygons on ``ax`` and, when ``robot_radius > 0``, lightly, the
+    obstacles grown by it (discs of radius ``r + robot_radius``, polygons as rounded polygons)."""
+    from matplotlib.patches import Circle, Polygon
+
+    polygons = [np.asarray(p, dtype=float) for p in getattr(scene, "polygons", ())]
+    if robot_radius > 0:
+        grown = {"facecolor": "0.93", "edgecolor": "0.7", "lw": 0.6, "ls": "--", "zorder": 0}
+        for cx, cy, r in scene.obstacles:
+            ax.add_patch(Circle((cx, cy), r + robot_radius, **grown))
+        for vertices in polygons:
+            # The rounded polygon: a disc at every vertex and the edges pushed out.
+            for x, y in vertices:
+                ax.add_patch(Circle((x, y), robot_radius, **{**grown, "ls": "-", "lw": 0}))
+            ax.add_patch(Polygon(_offset_polygon(vertices, robot_radius), closed=True, **grown))
+    for cx, cy, r in scene.obstacles:
+        ax.add_patch(Circle((cx, cy), r, facecolor="0.75", edgecolor="0.35", lw=1, zorder=1))
+    for vertices in polygons:
+        ax.add_patch(Polygon(vertices, closed=True, facecolor="0.75", edgecolor="0.35", lw=1, zorder=1))
+
+
+def _offset_polygon(vertices: np.ndarray, distance: float) -> np.ndarray:
+    """The outline of a counter-clockwise convex polygon grown by ``distance`` (arcs as short chords)."""
+    points = []
+    v = len(vertices)
+    for i in range(v):
+        prev_edge = vertices[i] - vertices[i - 1]
+        next_edge = vertices[(i + 1) % v] - vertices[i]
+        a0 = np.arctan2(-prev_edge[0], prev_edge[1])  # outward normal of the edge arriving
+        a1 = np.arctan2(-next_edge[0], next_edge[1])
+        if a1 < a0:
+            a1 += 2 * np.pi
+        angles = np.linspace(a0, a1, 8)
+        points.append(vertices[i] + distance * np.stack([np.cos(angles), np.sin(angles)], axis=1))
+    return np.vstack(points)
+
+
 def plot_plan(result, title: str | None = None):
     """A figure with the scene, the planned path, its waypoints and the exact optimal path
-    (left), and the convergence curve of the cost (right). Returns the matplotlib figure."""
+    (left), and the convergence curve of the cost (right). Returns the matplotlib figure.
+
+    Polygons are drawn as well as discs and, when the plan kept a robot radius,
+    the grown obstacles lightly behind them.  The scene name in the title is
+    escaped, so ``$`` or ``^`` in a name cannot break the figure.
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle
 
     scene = result.scene
+    robot_radius = float(getattr(result, "robot_radius", 0.0))
     fig, (ax, conv) = plt.subplots(1, 2, figsize=(11, 5), gridspec_kw={"width_ratios": [1.1, 1]})
-    for cx, cy, r in scene.obstacles:
-        ax.add_patch(Circle((cx, cy), r, facecolor="0.75", edgecolor="0.35", lw=1))
+    draw_scene(ax, scene, robot_radius)
     ax.plot(
-        *result.optimal_points.T,
+        *np.asarray(result.optimal_points).T,
         color="tab:green",
         lw=1.5,
         ls="--",
@@ -53,27 +108,34 @@ def plot_plan(result, title: str | None = None):
     ax.plot(*result.waypoints.T, "o", color="tab:orange", ms=6, label="waypoints")
     ax.plot(*scene.start, "ks", ms=8, label="start")
     ax.plot(*scene.goal, "k*", ms=12, label="goal")
-    lo, hi = (
-        np.min(np.vstack([result.points, result.optimal_points]), axis=0),
-        np.max(np.vstack([result.points, result.optimal_points]), axis=0),
-    )
+    shown = [result.points, np.asarray(result.optimal_points)]
+    if len(scene.obstacles):
+        c, r = scene.obstacles[:, :2], scene.obstacles[:, 2:3] + robot_radius
+        shown += [c - r, c + r]
+    shown += [np.asarray(p, dtype=float) for p in getattr(scene, "polygons", ())]
+    allpts = np.vstack(shown)
+    lo, hi = allpts.min(axis=0), allpts.max(axis=0)
     (xmin, xmax), (ymin, ymax) = scene.bounds
-    pad = 0.05 * max(hi - lo)
-    ax.set_xlim(max(xmin, lo[0] - pad - 1), min(xmax, hi[0] + pad + 1))
-    ax.set_ylim(max(ymin, lo[1] - pad - 1), min(ymax, hi[1] + pad + 1))
+    pad = 0.05 * max(float(max(hi - lo)), 1e-9)
+    ax.set_xlim(max(xmin, lo[0] - pad), min(xmax, hi[0] + pad))
+    ax.set_ylim(max(ymin, lo[1] - pad), min(ymax, hi[1] + pad))
     ax.set_aspect("equal")
     ax.grid(alpha=0.3)
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8, frameon=False)
-    ax.set_title(title or f"{scene.name}: {len(scene.obstacles)} obstacles")
+    n_shapes = len(scene.obstacles) + len(getattr(scene, "polygons", ()))
+    ax.set_title(escape_mathtext(title if title is not None else f"{scene.name}: {n_shapes} obstacles"))
 
-    iterations = np.arange(1, len(result.history) + 1)
-    conv.plot(iterations, result.history, color="tab:blue", label=f"{result.method} best cost")
+    history = np.asarray(result.history, dtype=float)
+    if history.size:
+        iterations = np.arange(1, len(history) + 1)
+        conv.plot(iterations, history, color="tab:blue", label=f"{result.method} best cost")
     conv.axhline(result.optimum, color="tab:green", ls="--", label="exact optimum length")
+    conv.axhline(result.length, color="tab:blue", ls=":", label="returned path (after the polish)")
     conv.set_xlabel("iteration")
     conv.set_ylabel("best cost so far")
-    finite = result.history[np.isfinite(result.history)]
+    finite = history[np.isfinite(history)]
     if finite.size and finite.max() / max(result.optimum, 1e-12) > 3:
         conv.set_yscale("log")
     conv.grid(alpha=0.3)
