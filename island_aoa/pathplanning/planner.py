@@ -113,6 +113,9 @@ def _push_out(targets: np.ndarray, cost: PathCost, distance: float) -> np.ndarra
                 out = np.where(inside[..., None], moved, out)
         for poly in cost._polygons:
             out = _push_out_of_polygon(out, poly, grow)
+        # Keep off the walls too: the spline overshoots its targets a little.
+        inset = np.minimum(distance, 0.25 * (scene.upper - scene.lower))
+        out = np.clip(out, scene.lower + inset, scene.upper - inset)
     return out
 
 
