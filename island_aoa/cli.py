@@ -44,7 +44,7 @@ def safe_stem(name: str, max_length: int = MAX_SLUG) -> str:
     Examples
     --------
     >>> safe_stem("../x"), safe_stem("$x^$"), safe_stem(""), safe_stem("paper7")
-    ('_._x', '_x_', 'scene', 'paper7')
+    ('__x', '_x_', 'scene', 'paper7')
     """
     slug = re.sub(r"[^A-Za-z0-9._-]+", "_", str(name))
     slug = re.sub(r"\.{2,}", ".", slug)
