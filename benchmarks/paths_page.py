@@ -80,7 +80,9 @@ def _study_section(data: dict) -> list[str]:
         f"{'allowed' if opts['overlaps'] else 'not allowed'}, the straight line blocked, a path "
         "for a robot of radius 0.1 existing). `holdout` was never looked at while the planner was "
         "built. The optimum is the exact shortest path among the obstacles grown by the robot "
-        f"radius; seeds {_seed_text(data['seeds'])} (random seeding: {_seed_text(data['random_seeds'])}; "
+        f"radius; seeds {_seed_text(data['seeds'])} on `builtin`, "
+        f"{_seed_text(data.get('set_seeds', data['seeds']))} on `random` and `holdout` "
+        f"(random seeding: {_seed_text(data['random_seeds'])}; "
         "the configuration without the metaheuristic draws no random number, so one seed is its "
         "result for every seed).",
         "",

@@ -40,19 +40,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--random-seeds", type=int, default=3, help="seeds of the random-seeding configurations (default 3)"
     )
+    parser.add_argument(
+        "--set-seeds",
+        type=int,
+        default=None,
+        help="seeds per scene on the random and holdout sets (default: --seeds)",
+    )
     parser.add_argument("--scenes", type=int, default=50, help="scenes per random set (default 50)")
     parser.add_argument("--sets", nargs="+", default=list(SETS), choices=SETS)
     parser.add_argument("--configs", nargs="+", default=list(DEFAULT_CONFIGS), choices=sorted(CONFIGS))
     parser.add_argument("--robot-radii", nargs="+", type=float, default=[0.0, 0.1])
-    parser.add_argument("--polygons", type=float, default=0.0, help="share of polygon obstacles (default 0)")
-    parser.add_argument("--overlaps", action="store_true", help="let random obstacles overlap")
+    parser.add_argument("--polygons", type=float, default=0.25, help="share of polygon obstacles (default 0.25)")
+    parser.add_argument("--disjoint", action="store_true", help="keep random obstacles apart (default: overlaps)")
     parser.add_argument("--processes", type=int, default=2, help="plans in parallel (default 2)")
     parser.add_argument("--out", type=Path, default=Path("docs"))
     args = parser.parse_args(argv)
     count = 2 if args.quick else args.scenes
     seeds = [0] if args.quick else list(range(args.seeds))
     random_seeds = [0] if args.quick else list(range(args.random_seeds))
-    scene_options = {"polygon_share": args.polygons, "overlaps": args.overlaps}
+    scene_options = {"polygon_share": args.polygons, "overlaps": not args.disjoint}
     sets = {name: scene_set(name, count, **scene_options) for name in args.sets}
     if args.quick:
         sets = {name: scenes[:2] for name, scenes in sets.items()}
@@ -67,26 +73,40 @@ def main(argv: list[str] | None = None) -> int:
         if done[0] % 100 == 0:
             print(f"  {done[0]} plans ({time.perf_counter() - start:.0f} s)", flush=True)
 
-    results = run_study(
-        sets,
-        args.configs,
-        seeds,
-        robot_radii=args.robot_radii,
-        processes=args.processes,
-        progress=progress,
-        random_seeds=random_seeds,
-        **options,
-    )
+    set_seeds = seeds if args.quick or args.set_seeds is None else list(range(args.set_seeds))
+    results = []
+    for group, chosen in (({"builtin"}, seeds), ({"random", "holdout"}, set_seeds)):
+        part = {name: scenes for name, scenes in sets.items() if name in group}
+        if part:
+            results += run_study(
+                part,
+                args.configs,
+                chosen,
+                robot_radii=args.robot_radii,
+                processes=args.processes,
+                progress=progress,
+                random_seeds=random_seeds,
+                **options,
+            )
     wall = time.perf_counter() - start
     rows = summarise(results)
     cmd = "python scripts/study_planner.py" + (" --quick" if args.quick else "")
     if not args.quick:
-        defaults = {"seeds": 10, "random_seeds": 3, "scenes": 50, "polygons": 0.0, "processes": 2}
+        defaults = {
+            "seeds": 10,
+            "set_seeds": None,
+            "random_seeds": 3,
+            "scenes": 50,
+            "polygons": 0.25,
+            "processes": 2,
+        }
         for key, value in defaults.items():
             if getattr(args, key) != value:
                 cmd += f" --{key.replace('_', '-')} {getattr(args, key)}"
-        if args.overlaps:
-            cmd += " --overlaps"
+        if args.disjoint:
+            cmd += " --disjoint"
+        if args.robot_radii != [0.0, 0.1]:
+            cmd += " --robot-radii " + " ".join(f"{r:g}" for r in args.robot_radii)
         if list(args.configs) != list(DEFAULT_CONFIGS):
             cmd += " --configs " + " ".join(args.configs)
     payload = {
@@ -95,6 +115,7 @@ def main(argv: list[str] | None = None) -> int:
         "machine": f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}",
         "processes": args.processes,
         "seeds": seeds,
+        "set_seeds": set_seeds,
         "random_seeds": random_seeds,
         "robot_radii": args.robot_radii,
         "scene_options": scene_options,

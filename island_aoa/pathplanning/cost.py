@@ -672,8 +672,18 @@ class PathCost:
                     collides |= np.bincount(r_[hit], minlength=n) > 0
                 grow = self.robot_radius + self.margin
                 for j, poly in enumerate(self._polygons):
-                    sel = obstacle == b + j
-                    if not sel.any():
+                    sel = np.flatnonzero(obstacle == b + j)
+                    if not sel.size:
+                        continue
+                    # A segment whose two ends lie beyond one edge's line by grow or more
+                    # is at least that far from the polygon (the half-plane holds it):
+                    # it adds nothing, and the exact kernel need not see it.
+                    nx, ny, c = poly.normals[:, 0], poly.normals[:, 1], poly.offsets
+                    sx, sy = px[sel, None], py[sel, None]
+                    beyond_p = nx * sx + ny * sy - c
+                    beyond_q = beyond_p + nx * dx[sel, None] + ny * dy[sel, None]
+                    sel = sel[np.minimum(beyond_p, beyond_q).max(axis=1) < grow]
+                    if not sel.size:
                         continue
                     r_ = row[sel]
                     signed = _segment_polygon_signed(px[sel], py[sel], dx[sel], dy[sel], poly)

@@ -56,6 +56,8 @@ REFINE_ISLAND_SIZE = 10
 REFINE_MAXITER = 60
 #: Standard deviation of the perturbations around a seed, in the decision space [0, 1]^(2k).
 SEED_SPREAD = 0.005
+#: Largest move of one coordinate in the polish's steepest-descent steps (decision space [0, 1]).
+FIRST_STEP = 0.02
 #: Iterations of the quasi-Newton polish.
 POLISH_MAXITER = 200
 
@@ -157,21 +159,33 @@ def fit_waypoints(cost: PathCost, targets: np.ndarray) -> np.ndarray:
     return np.clip(cost.encode(W), 0.0, 1.0)
 
 
-def feasible_seed(cost: PathCost, polyline: np.ndarray) -> tuple[np.ndarray, int]:
+def feasible_seed(cost: PathCost, polyline: np.ndarray, signature=None) -> tuple[np.ndarray, int]:
     """The fitted seed of one candidate polyline, pushed out until it is feasible.
 
     The candidate's arc-length samples are moved to a growing distance
     beyond the grown obstacles (0, then 1, 2, 4, ... 256 margins, in one
-    vectorised batch), each is fitted, and the cheapest fit by the full cost
-    (feasible ones win: an infeasible fit costs double) is returned, with
-    the number of cost evaluations spent.
+    vectorised batch) and each is fitted.  Returned, with the number of
+    cost evaluations spent: the cheapest feasible fit that stays in the
+    candidate's homotopy class (``signature``, when given); else the
+    cheapest fit in the class, infeasible, for the polish to repair (a
+    class through a gap too narrow for the pushes); else the unpushed fit.
     """
     targets = _arc_length_samples(polyline, cost.samples)
     distances = cost.margin * np.concatenate([[0.0], 2.0 ** np.arange(9)])
     stack = np.stack([_push_out(targets, cost, d) for d in distances])
     Z = fit_waypoints(cost, stack)
     values = cost(Z)
-    return Z[int(np.argmin(values))], len(Z)
+    in_class = np.ones(len(Z), dtype=bool)
+    if signature is not None:
+        paths = cost.sample_paths(Z)
+        in_class = np.array([geometry.winding_signature(p, cost.scene) == tuple(signature) for p in paths])
+    if not in_class.any():
+        return Z[0], len(Z)
+    feasible = values == cost.terms(Z)[0] * (1 + cost.omega * (cost.terms(Z)[1] + cost.terms(Z)[2]))
+    pool = np.flatnonzero(in_class & feasible)
+    if not pool.size:
+        pool = np.flatnonzero(in_class)
+    return Z[pool[np.argmin(values[pool])]], len(Z)
 
 
 # ---- refinement: the island model seeded by class, then a local polish -------------
@@ -215,7 +229,7 @@ def _box_lbfgs(values, x0: np.ndarray, maxiter: int, memory: int = 10, ftol: flo
     d = x0.size
     h = 1e-7
     stencil = np.vstack([np.zeros(d), h * np.eye(d), -h * np.eye(d)])
-    trial_steps = 0.5 ** np.arange(1, 13)
+    trial_steps = 0.5 ** np.arange(1, 31)
     calls = [0]
 
     def value_and_gradient(x):
@@ -242,8 +256,11 @@ def _box_lbfgs(values, x0: np.ndarray, maxiter: int, memory: int = 10, ftol: flo
         for (s_, y_), a in zip(zip(S, Y), reversed(alphas)):
             q = q + (a - (y_ @ q) / (y_ @ s_)) * s_
         direction = np.where(free, -q, 0.0)
-        if g @ direction >= 0:  # not a descent direction: steepest descent, memory reset
+        if not S or g @ direction >= 0:  # steepest descent (memory reset), its first step bounded
             direction, S, Y = np.where(free, -g, 0.0), [], []
+            largest = float(np.abs(direction).max())
+            if largest > FIRST_STEP:
+                direction *= FIRST_STEP / largest
         if not np.any(direction):
             break
         x_new = np.clip(x + direction, 0.0, 1.0)
@@ -276,20 +293,35 @@ def polish(cost: PathCost, z: np.ndarray, maxiter: int = POLISH_MAXITER) -> tupl
 
     Returns ``(z, nfev)``.  The step (the factor on an infeasible path) has
     no gradient and only breaks line searches, so the polish sees
-    ``infeasible_factor = 1``; the caller judges the result on the full cost.
+    ``infeasible_factor = 1``.  Where the penalised minimum still cuts an
+    obstacle (a sharp corner of a polygon or of overlapping obstacles can
+    be worth cutting at ``omega = 10``), the polish goes on from there with
+    ``omega`` ten and a hundred times larger.  The result is the best of the
+    stages by the full cost.
     """
-    smooth = PathCost(
-        cost.scene,
-        waypoints=cost.n_waypoints,
-        samples=cost.samples,
-        omega=cost.omega,
-        robot_radius=cost.robot_radius,
-        margin=cost.margin,
-        encoding=cost.encoding,
-        max_curvature=cost.max_curvature,
-        infeasible_factor=1.0,
-    )
-    return _box_lbfgs(smooth, np.asarray(z, dtype=float), maxiter)
+    nfev = 0
+    best, best_value = np.asarray(z, dtype=float), float(cost(np.asarray(z, dtype=float)[None, :])[0])
+    current = best
+    for factor in (1.0, 10.0, 100.0):
+        smooth = PathCost(
+            cost.scene,
+            waypoints=cost.n_waypoints,
+            samples=cost.samples,
+            omega=cost.omega * factor,
+            robot_radius=cost.robot_radius,
+            margin=cost.margin,
+            encoding=cost.encoding,
+            max_curvature=cost.max_curvature,
+            infeasible_factor=1.0,
+        )
+        current, spent = _box_lbfgs(smooth, current, maxiter)
+        evaluation = cost.path(current)
+        nfev += spent + 1
+        if evaluation.cost < best_value:
+            best, best_value = current, evaluation.cost
+        if evaluation.feasible:
+            break
+    return best, nfev
 
 
 # ---- plan ---------------------------------------------------------------------------
@@ -481,7 +513,7 @@ def _plan(
             nfev = 0
             seeds = []
             for cand in candidates:
-                z, spent = feasible_seed(cost, np.asarray(cand.points))
+                z, spent = feasible_seed(cost, np.asarray(cand.points), cand.signature)
                 seeds.append(z)
                 nfev += spent
             starts = list(seeds)
