@@ -1,9 +1,10 @@
-"""Tables 9-10 of the paper, reproduced: planners on the path-planning scenes.
+"""Tables 9-10 of the paper, on our scenes: planners on the path-planning scenes.
 
-Every method plans on every scene from the same seeds at the same budget
-(pop 40, 500 iterations: 20,040 evaluations); lengths are reported with their
-ratio to the exact shortest path.  Runs are independent, so they are fanned
-out over the experiments' worker processes.
+Every method plans on every scene from the same seeds, with each seeding:
+``"random"`` at the paper's budget (pop 40, 500 iterations: 20,040
+evaluations), ``"homotopy"`` with plan's defaults; lengths are reported with
+their ratio to the exact shortest path.  Runs are independent, so they are
+fanned out over the experiments' worker processes.
 """
 
 from __future__ import annotations
@@ -45,7 +46,11 @@ def _one(cell: tuple) -> dict:
     return {
         "scene": scene,
         "method": method,
+        "seeding": options.get("seeding", "homotopy"),
         "seed": seed,
+        "max_curvature": float(res.max_curvature),
+        "max_curvature_limit": options.get("max_curvature"),
+        "success": bool(res.success),
         "length": float(res.length),
         "ratio": float(res.ratio),
         "optimum": float(res.optimum),
@@ -81,10 +86,10 @@ def run_path_study(
 
 
 def summarise(results: list[dict]) -> dict[tuple[str, str], dict]:
-    """Per (scene, method): best / mean / std / worst length and ratio, collision-free count, mean time."""
-    table: dict[tuple[str, str], dict] = {}
+    """Per (scene, method, seeding): best / mean / std / worst length and ratio, collision-free count, mean time."""
+    table: dict[tuple, list] = {}
     for r in results:
-        table.setdefault((r["scene"], r["method"]), []).append(r)
+        table.setdefault((r["scene"], r["method"], r.get("seeding", "random")), []).append(r)
     out = {}
     for key, runs in table.items():
         lengths = np.array([r["length"] for r in runs])
@@ -101,6 +106,7 @@ def summarise(results: list[dict]) -> dict[tuple[str, str], dict]:
             "seconds": float(np.mean([r["seconds"] for r in runs])),
             "optimum": runs[0]["optimum"],
             "nfev": runs[0]["nfev"],
+            "max_curvature": float(np.mean([r["max_curvature"] for r in runs])),
         }
     return out
 
@@ -115,7 +121,7 @@ def format_table(summary: dict, scene: str, methods: Iterable[str] = PATH_METHOD
     rule = "|" + " --- |" * (10 + (2 if paper else 0))
     rows = [head, rule]
     for m in methods:
-        s = summary.get((scene, m))
+        s = next((v for k, v in summary.items() if k[0] == scene and k[1] == m), None)
         if s is None:
             continue
         row = (

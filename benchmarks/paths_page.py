@@ -60,6 +60,25 @@ def _tables_section(data: dict) -> list[str]:
         if table.get("figure"):
             lines += ["", f"![{scene}]({table['figure']})"]
         lines.append("")
+    if data.get("curvature"):
+        lines += [
+            "### What a curvature limit costs (default planner, `plan(..., max_curvature=limit)`)",
+            "",
+            "With a limit the tangent path is only a lower bound (its arcs have the discs' curvature and "
+            "its junctions are kinks), so the fitted seeds break the limit and the refinement and the "
+            "polish have to trade length for curvature through the penalty.",
+            "",
+            "| scene | limit | runs | mean length | mean length / optimum | largest curvature | within the limit "
+            "and collision-free | mean time (s) |",
+            "|" + " --- |" * 8,
+        ]
+        for c in data["curvature"]:
+            limit = "none" if c["limit"] is None else f"{c['limit']:g}"
+            lines.append(
+                f"| {c['scene']} | {limit} | {c['runs']} | {c['length_mean']:.4f} | {c['ratio_mean']:.4f} | "
+                f"{c['max_curvature']:.3f} | {c['success']}/{c['runs']} | {c['seconds']:.2f} |"
+            )
+        lines.append("")
     return lines
 
 

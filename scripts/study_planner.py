@@ -34,7 +34,9 @@ DEFAULT_CONFIGS = ("homotopy", "homotopy-norefine", "random")
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--quick", action="store_true", help="2 scenes per set, 1 seed, small budgets")
     parser.add_argument("--seeds", type=int, default=10, help="seeds per (scene, configuration) (default 10)")
     parser.add_argument(
@@ -50,8 +52,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sets", nargs="+", default=list(SETS), choices=SETS)
     parser.add_argument("--configs", nargs="+", default=list(DEFAULT_CONFIGS), choices=sorted(CONFIGS))
     parser.add_argument("--robot-radii", nargs="+", type=float, default=[0.0, 0.1])
-    parser.add_argument("--polygons", type=float, default=0.25, help="share of polygon obstacles (default 0.25)")
-    parser.add_argument("--disjoint", action="store_true", help="keep random obstacles apart (default: overlaps)")
+    parser.add_argument(
+        "--polygons", type=float, default=0.25, help="share of polygon obstacles (default 0.25)"
+    )
+    parser.add_argument(
+        "--disjoint", action="store_true", help="keep random obstacles apart (default: overlaps)"
+    )
     parser.add_argument("--processes", type=int, default=2, help="plans in parallel (default 2)")
     parser.add_argument("--out", type=Path, default=Path("docs"))
     args = parser.parse_args(argv)

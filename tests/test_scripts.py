@@ -59,13 +59,22 @@ def test_plan_path_script_prints_and_writes_the_figure(tmp_path):
 
 def _plan(*args, timeout=120):
     return subprocess.run(
-        [sys.executable, str(SCRIPTS / "plan_path.py"), *args], capture_output=True, text=True, timeout=timeout
+        [sys.executable, str(SCRIPTS / "plan_path.py"), *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
     )
 
 
 def _scene_text(name):
     return json.dumps(
-        {"name": name, "start": [0, 0], "goal": [4, 0], "obstacles": [[2, 0.3, 1]], "bounds": [[-1, 5], [-2, 2]]}
+        {
+            "name": name,
+            "start": [0, 0],
+            "goal": [4, 0],
+            "obstacles": [[2, 0.3, 1]],
+            "bounds": [[-1, 5], [-2, 2]],
+        }
     )
 
 
@@ -142,7 +151,9 @@ def test_plan_path_answers_every_bad_scene_file_with_one_line_and_exit_2(tmp_pat
 def test_plan_path_exits_3_with_one_line_when_there_is_no_path(tmp_path):
     scene = tmp_path / "closed.json"
     scene.write_text(
-        json.dumps({"start": [0, 0], "goal": [4, 0], "obstacles": [[2, 0, 1.5]], "bounds": [[-1, 5], [-1, 1]]})
+        json.dumps(
+            {"start": [0, 0], "goal": [4, 0], "obstacles": [[2, 0, 1.5]], "bounds": [[-1, 5], [-1, 1]]}
+        )
     )
     proc = _plan("--scene-file", str(scene), "--out", str(tmp_path / "out"), timeout=60)
     assert proc.returncode == 3, proc.stderr
@@ -164,7 +175,15 @@ def test_plan_path_without_matplotlib_still_prints_the_numbers(tmp_path):
 
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(blocker), os.environ["PYTHONPATH"]]))
     proc = subprocess.run(
-        [sys.executable, str(SCRIPTS / "plan_path.py"), "--scene", "paper4", "--no-refine", "--out", str(tmp_path / "o")],
+        [
+            sys.executable,
+            str(SCRIPTS / "plan_path.py"),
+            "--scene",
+            "paper4",
+            "--no-refine",
+            "--out",
+            str(tmp_path / "o"),
+        ],
         capture_output=True,
         text=True,
         timeout=120,
@@ -198,7 +217,9 @@ def test_plan_titles_escape_mathtext(tmp_path):
     from island_aoa.pathplanning.plot import plot_plan, save_figure
 
     base = SCENES["paper4"]
-    scene = Scene(start=base.start, goal=base.goal, obstacles=base.obstacles, bounds=base.bounds, name="$x^$ \\frac")
+    scene = Scene(
+        start=base.start, goal=base.goal, obstacles=base.obstacles, bounds=base.bounds, name="$x^$ \\frac"
+    )
     res = plan(scene, refine=False, waypoints=5, robot_radius=0.1)
     fig = plot_plan(res)
     assert save_figure(fig, tmp_path / "t.png").stat().st_size > 10_000

@@ -47,9 +47,12 @@ def test_the_same_seed_gives_the_same_scene_and_the_sets_differ():
 
 def test_run_study_summary_counts_and_ratios():
     sets = {"builtin": scene_set("builtin")[:1]}
-    results = run_study(sets, ["homotopy-norefine", "random"], seeds=[0, 1], robot_radii=(0.0,), processes=1,
-                        maxiter=5)
-    assert [r["config"] for r in results] == ["homotopy-norefine"] + ["random"] * 2  # a deterministic config runs once
+    results = run_study(
+        sets, ["homotopy-norefine", "random"], seeds=[0, 1], robot_radii=(0.0,), processes=1, maxiter=5
+    )
+    assert [r["config"] for r in results] == ["homotopy-norefine"] + [
+        "random"
+    ] * 2  # a deterministic config runs once
     rows = {r["config"]: r for r in summarise(results)}
     assert rows["homotopy-norefine"]["runs"] == 1 and rows["random"]["runs"] == 2
     assert rows["homotopy-norefine"]["ratio_worst"] < 1.01 and rows["random"]["ratio_mean"] >= 1.0
@@ -57,7 +60,15 @@ def test_run_study_summary_counts_and_ratios():
 
 def test_study_quick_writes_json_and_the_page(tmp_path):
     proc = subprocess.run(
-        [sys.executable, str(SCRIPTS / "study_planner.py"), "--quick", "--processes", "1", "--out", str(tmp_path)],
+        [
+            sys.executable,
+            str(SCRIPTS / "study_planner.py"),
+            "--quick",
+            "--processes",
+            "1",
+            "--out",
+            str(tmp_path),
+        ],
         capture_output=True,
         text=True,
         timeout=600,
@@ -67,7 +78,9 @@ def test_study_quick_writes_json_and_the_page(tmp_path):
     assert data["command"] == "python scripts/study_planner.py --quick"
     keys = {(r["set"], r["config"], r["robot_radius"]) for r in data["summary"]}
     assert len(keys) == 3 * 3 * 2
-    assert all(r["collision_free"] == r["runs"] for r in data["summary"] if r["config"].startswith("homotopy"))
+    assert all(
+        r["collision_free"] == r["runs"] for r in data["summary"] if r["config"].startswith("homotopy")
+    )
     page = (tmp_path / "results-pathplanning.md").read_text()
     assert "| holdout | apaoa, homotopy seeding (default) | 0.1 |" in page
     assert "python scripts/study_planner.py --quick" in page and "mean length / optimum" in proc.stdout

@@ -62,7 +62,6 @@ FIRST_STEP = 0.02
 POLISH_MAXITER = 200
 
 
-
 def resolve_scene(scene: Scene | str) -> Scene:
     """A :class:`Scene`, or the built-in scene of that name."""
     if isinstance(scene, Scene):
@@ -332,7 +331,9 @@ def _check_waypoints(waypoints, seeding: str) -> tuple[int, ...]:
         return DEFAULT_WAYPOINTS if seeding == "homotopy" else (PAPER_WAYPOINTS,)
     values = (waypoints,) if isinstance(waypoints, numbers.Integral) else tuple(waypoints)
     if not values or any(isinstance(k, bool) or not isinstance(k, numbers.Integral) or k < 1 for k in values):
-        raise ValueError(f"waypoints must be an integer >= 1 or a non-empty sequence of them; got {waypoints!r}")
+        raise ValueError(
+            f"waypoints must be an integer >= 1 or a non-empty sequence of them; got {waypoints!r}"
+        )
     return tuple(int(k) for k in values)
 
 
@@ -474,8 +475,10 @@ def plan(
     # Worker processes are started once for every waypoint count (and closed after).
     pool = None
     if isinstance(workers, numbers.Integral) and not isinstance(workers, bool) and workers != 1:
-        wanted = "islands" in minimize_options and minimize_options["islands"] or (
-            METHODS[method.lower()].islands if seeding == "random" else classes
+        wanted = (
+            "islands" in minimize_options
+            and minimize_options["islands"]
+            or (METHODS[method.lower()].islands if seeding == "random" else classes)
         )
         count = resolve_workers(workers, wanted)
         if count > 1:
@@ -483,8 +486,19 @@ def plan(
             workers = pool
     try:
         return _plan(
-            scene, method, ks, seed_seq, workers, seeding, refine, robot_radius, classes,
-            costs, best_possible, minimize_options, t0,
+            scene,
+            method,
+            ks,
+            seed_seq,
+            workers,
+            seeding,
+            refine,
+            robot_radius,
+            classes,
+            costs,
+            best_possible,
+            minimize_options,
+            t0,
         )
     finally:
         if pool is not None:
@@ -492,8 +506,19 @@ def plan(
 
 
 def _plan(
-    scene, method, ks, seed_seq, workers, seeding, refine, robot_radius, classes,
-    costs, best_possible, minimize_options, t0,
+    scene,
+    method,
+    ks,
+    seed_seq,
+    workers,
+    seeding,
+    refine,
+    robot_radius,
+    classes,
+    costs,
+    best_possible,
+    minimize_options,
+    t0,
 ) -> OptimizeResult:
     runs = []
     class_lengths: list[float] = []
@@ -501,8 +526,15 @@ def _plan(
         for k, child in zip(ks, seed_seq.spawn(len(ks))):
             cost = costs[k]
             options = {"pop_size": 40, "maxiter": 500, **minimize_options}
-            res = minimize(cost, [(0.0, 1.0)] * cost.dim, method=method, vectorized=True, seed=child,
-                           workers=workers, **options)
+            res = minimize(
+                cost,
+                [(0.0, 1.0)] * cost.dim,
+                method=method,
+                vectorized=True,
+                seed=child,
+                workers=workers,
+                **options,
+            )
             runs.append((k, res.x, res.history, res.nfev, res.nit, res.message))
     else:
         candidates = homotopy_candidates(scene, robot_radius, classes)
