@@ -67,9 +67,9 @@ def scene_set(name: str, count: int = 50, **options) -> list[Scene]:
 
 def _one(cell: tuple) -> dict:
     set_name, scene, key, options, seed, robot_radius = cell
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     res = plan(scene, seed=seed, robot_radius=robot_radius, workers=1, **options)
-    seconds = time.perf_counter() - start
+    seconds, cpu_seconds = time.perf_counter() - start, time.process_time() - cpu
     return {
         "set": set_name,
         "scene": scene.name,
@@ -85,6 +85,7 @@ def _one(cell: tuple) -> dict:
         "max_curvature": float(res.max_curvature),
         "n_waypoints": int(res.n_waypoints),
         "seconds": seconds,
+        "cpu_seconds": cpu_seconds,
     }
 
 
@@ -130,6 +131,7 @@ def summarise(results: list[dict]) -> list[dict]:
     for (set_name, key, radius), runs in groups.items():
         ratios = np.array([r["ratio"] for r in runs])
         seconds = np.array([r["seconds"] for r in runs])
+        cpu = np.array([r.get("cpu_seconds", np.nan) for r in runs])
         rows.append(
             {
                 "set": set_name,
@@ -146,6 +148,8 @@ def summarise(results: list[dict]) -> list[dict]:
                 "min_clearance_over_radius": float(min(r["min_clearance"] - radius for r in runs)),
                 "seconds_median": float(np.median(seconds)),
                 "seconds_max": float(seconds.max()),
+                "cpu_seconds_median": float(np.median(cpu)),
+                "cpu_seconds_max": float(cpu.max()),
             }
         )
     return rows
@@ -155,14 +159,16 @@ def format_summary(rows: list[dict]) -> str:
     """The summary as a markdown table."""
     head = (
         "| set | configuration | robot radius | scenes | runs | mean length / optimum | worst | "
-        "share > 1.03 | collision-free | least clearance - radius | median time (s) | max time (s) |"
+        "share > 1.03 | collision-free | least clearance - radius | median time (s) | max time (s) | "
+        "median CPU (s) | max CPU (s) |"
     )
-    lines = [head, "|" + " --- |" * 12]
+    lines = [head, "|" + " --- |" * 14]
     for r in rows:
         lines.append(
             f"| {r['set']} | {r['label']} | {r['robot_radius']:g} | {r['scenes']} | {r['runs']} | "
             f"{r['ratio_mean']:.4f} | {r['ratio_worst']:.4f} | {100 * r['share_above_1_03']:.1f} % | "
             f"{r['collision_free']}/{r['runs']} | {r['min_clearance_over_radius']:.4f} | "
-            f"{r['seconds_median']:.3f} | {r['seconds_max']:.3f} |"
+            f"{r['seconds_median']:.3f} | {r['seconds_max']:.3f} | "
+            f"{r.get('cpu_seconds_median', float('nan')):.3f} | {r.get('cpu_seconds_max', float('nan')):.3f} |"
         )
     return "\n".join(lines)

@@ -21,7 +21,7 @@ import re
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -56,7 +56,7 @@ def safe_stem(name: str, max_length: int = MAX_SLUG) -> str:
 class _Parser(argparse.ArgumentParser):
     """argparse, but an error is one line on stderr and exit status 2."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str):
         _fail(f"{self.prog}: error: {message}", EXIT_USAGE)
 
 
@@ -210,7 +210,7 @@ def _minimize_command(args: argparse.Namespace, parser: argparse.ArgumentParser)
         problem = get_benchmark(args.function, args.dim)
         start = time.perf_counter()
         res = minimize(
-            problem,
+            cast(Any, problem),
             method=args.method,
             maxiter=args.maxiter,
             pop_size=args.pop_size,

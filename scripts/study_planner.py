@@ -33,6 +33,13 @@ from island_aoa.atomic import write_json
 DEFAULT_CONFIGS = ("homotopy", "homotopy-norefine", "random")
 
 
+def _load() -> list[float]:
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:  # not on every platform
+        return []
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -71,6 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     options = {"maxiter": 10} if args.quick else {}
     total_scenes = sum(len(s) for s in sets.values())
     print(f"{total_scenes} scenes ({', '.join(f'{k}: {len(v)}' for k, v in sets.items())})", flush=True)
+    load_before = _load()
     start = time.perf_counter()
     done = [0]
 
@@ -119,6 +127,7 @@ def main(argv: list[str] | None = None) -> int:
         "command": cmd,
         "wall_seconds": wall,
         "machine": f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}",
+        "load_average": [load_before, _load()],
         "processes": args.processes,
         "seeds": seeds,
         "set_seeds": set_seeds,

@@ -239,15 +239,20 @@ def test_reproduce_paths_quick_writes_tables_and_figures(tmp_path):
         "1",
         "--out",
         str(tmp_path),
-        timeout=300,
+        timeout=600,
     )
     md = (tmp_path / "results-pathplanning.md").read_text()
     rows = [line for line in md.splitlines() if line.startswith("| apaoa") or line.startswith("| pso")]
-    assert len(rows) == 2
+    assert len(rows) == 4  # two methods, two seedings
     for row in rows:
         cells = [c.strip() for c in row.strip("|").split("|")]
-        assert cells[1] == "2" and cells[8] in ("0/2", "1/2", "2/2")
-        best, mean, worst, ratio = float(cells[2]), float(cells[3]), float(cells[5]), float(cells[6])
+        assert cells[1] in ("random", "homotopy") and cells[2] == "2"
+        assert cells[9] in ("0/2", "1/2", "2/2")
+        best, mean, worst, ratio = float(cells[3]), float(cells[4]), float(cells[6]), float(cells[7])
         assert best <= mean <= worst and ratio >= 1.0
+        if cells[1] == "homotopy":
+            assert ratio < 1.01 and cells[9] == "2/2"
+    assert "not comparable" in md and "What a curvature limit costs" in md
     assert (tmp_path / "results-pathplanning-paper4.png").exists()
-    assert "paper4" in out
+    assert (tmp_path / "results-pathplanning-tables.json").exists()
+    assert "limit 0.5" in out

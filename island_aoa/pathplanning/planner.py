@@ -340,7 +340,7 @@ def _check_waypoints(waypoints, seeding: str) -> tuple[int, ...]:
 def _check_number(name: str, value, *, minimum: float = 0.0, allow_none: bool = False, positive=False):
     if value is None and allow_none:
         return None
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(float(value)):
         raise TypeError(f"{name} must be a finite number; got {value!r}")
     if value < minimum or (positive and value <= 0):
         raise ValueError(f"{name} must be {'> 0' if positive else f'>= {minimum:g}'}; got {value!r}")
@@ -475,11 +475,10 @@ def plan(
     # Worker processes are started once for every waypoint count (and closed after).
     pool = None
     if isinstance(workers, numbers.Integral) and not isinstance(workers, bool) and workers != 1:
-        wanted = (
-            "islands" in minimize_options
-            and minimize_options["islands"]
-            or (METHODS[method.lower()].islands if seeding == "random" else classes)
-        )
+        if "islands" in minimize_options:
+            wanted = int(minimize_options["islands"])
+        else:
+            wanted = METHODS[method.lower()].islands if seeding == "random" else classes
         count = resolve_workers(workers, wanted)
         if count > 1:
             pool = IslandPool(count)
