@@ -110,7 +110,63 @@ def _study_section(data: dict) -> list[str]:
         format_summary(rows),
         "",
     ]
+    lines += _targets(rows) + _refinement_reading(rows)
     return lines
+
+
+def _targets(rows: list[dict]) -> list[str]:
+    """The default planner against its targets, per set and radius, worded from the numbers."""
+    mine = [r for r in rows if r["config"] == "homotopy"]
+    if not mine:
+        return []
+    out = [
+        "**The default planner against its targets** (mean length / optimum <= 1.01, worst <= 1.03, "
+        "every path collision-free with the robot radius honoured, median time under 1 s):",
+        "",
+    ]
+    for r in mine:
+        checks = [
+            f"mean {r['ratio_mean']:.4f} ({'met' if r['ratio_mean'] <= 1.01 else 'NOT met'})",
+            f"worst {r['ratio_worst']:.4f} ({'met' if r['ratio_worst'] <= 1.03 else 'NOT met'})",
+            f"collision-free {r['collision_free']}/{r['runs']} "
+            f"({'met' if r['collision_free'] == r['runs'] else 'NOT met'})",
+            f"median wall time {r['seconds_median']:.2f} s "
+            f"({'met' if r['seconds_median'] < 1 else 'NOT met'}; CPU "
+            f"{r.get('cpu_seconds_median', float('nan')):.2f} s)",
+        ]
+        out.append(f"* `{r['set']}`, robot radius {r['robot_radius']:g}: " + "; ".join(checks) + ".")
+    out.append("")
+    return out
+
+
+def _refinement_reading(rows: list[dict]) -> list[str]:
+    """What the metaheuristic adds over seeding and polish alone, from the two configurations' rows."""
+    by = {(r["set"], r["config"], r["robot_radius"]): r for r in rows}
+    pairs = [
+        (by[key], by[(key[0], "homotopy-norefine", key[2])])
+        for key in by
+        if key[1] == "homotopy" and (key[0], "homotopy-norefine", key[2]) in by
+    ]
+    if not pairs:
+        return []
+    gains = [b["ratio_mean"] - a["ratio_mean"] for a, b in pairs]
+    worst = [b["ratio_worst"] - a["ratio_worst"] for a, b in pairs]
+    extra = [a["seconds_median"] - b["seconds_median"] for a, b in pairs]
+    best_gain = max(gains)
+    verdict = (
+        "adds almost nothing"
+        if max(abs(g) for g in gains) < 5e-4 and max(abs(w) for w in worst) < 2e-3
+        else ("helps" if min(gains) >= 0 and best_gain > 0 else "helps on some sets and hurts on others")
+    )
+    return [
+        f"**What the metaheuristic adds.** Over seeding and polish alone, the refinement by APAOA on the "
+        f"seeded islands {verdict}: across the {len(pairs)} (set, radius) pairs it lowers the mean "
+        f"length / optimum by {min(gains):+.4f} to {max(gains):+.4f} and the worst by "
+        f"{min(worst):+.4f} to {max(worst):+.4f} (a positive number is an improvement), and costs "
+        f"{min(extra):+.2f} to {max(extra):+.2f} s of median wall time per plan."
+        + (" The homotopy seeds and the polish do the work." if verdict == "adds almost nothing" else ""),
+        "",
+    ]
 
 
 def _load_text(load) -> str:
