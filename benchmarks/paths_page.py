@@ -68,14 +68,17 @@ def _tables_section(data: dict) -> list[str]:
             "its junctions are kinks), so the fitted seeds break the limit and the refinement and the "
             "polish have to trade length for curvature through the penalty.",
             "",
-            "| scene | limit | runs | mean length | mean length / optimum | largest curvature | within the limit "
-            "and collision-free | mean time (s) |",
-            "|" + " --- |" * 8,
+            "Without the refinement (`refine=False`) nothing is random, so one run stands for every seed.",
+            "",
+            "| scene | limit | refinement | runs | mean length | mean length / optimum | largest curvature | "
+            "within the limit and collision-free | mean time (s) |",
+            "|" + " --- |" * 9,
         ]
         for c in data["curvature"]:
             limit = "none" if c["limit"] is None else f"{c['limit']:g}"
             lines.append(
-                f"| {c['scene']} | {limit} | {c['runs']} | {c['length_mean']:.4f} | {c['ratio_mean']:.4f} | "
+                f"| {c['scene']} | {limit} | {'apaoa' if c.get('refine', True) else 'none'} | {c['runs']} | "
+                f"{c['length_mean']:.4f} | {c['ratio_mean']:.4f} | "
                 f"{c['max_curvature']:.3f} | {c['success']}/{c['runs']} | {c['seconds']:.2f} |"
             )
         lines.append("")

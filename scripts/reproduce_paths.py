@@ -136,29 +136,32 @@ def main(argv: list[str] | None = None) -> int:
     curvature_seeds = range(1) if args.quick else range(args.curvature_seeds)
     curvature = []
     for limit in CURVATURE_LIMITS:
-        runs = run_path_study(
-            args.scenes,
-            ["apaoa"],
-            curvature_seeds,
-            processes=args.processes,
-            progress=progress,
-            max_curvature=limit,
-            **homotopy_budget,
-        )
-        for scene in args.scenes:
-            mine = [r for r in runs if r["scene"] == scene]
-            curvature.append(
-                {
-                    "scene": scene,
-                    "limit": limit,
-                    "runs": len(mine),
-                    "length_mean": float(np.mean([r["length"] for r in mine])),
-                    "ratio_mean": float(np.mean([r["ratio"] for r in mine])),
-                    "max_curvature": float(max(r["max_curvature"] for r in mine)),
-                    "success": int(sum(r["success"] for r in mine)),
-                    "seconds": float(np.mean([r["seconds"] for r in mine])),
-                }
+        for refine in (True, False):
+            runs = run_path_study(
+                args.scenes,
+                ["apaoa"],
+                curvature_seeds if refine else curvature_seeds[:1],
+                processes=args.processes,
+                progress=progress,
+                max_curvature=limit,
+                refine=refine,
+                **homotopy_budget,
             )
+            for scene in args.scenes:
+                mine = [r for r in runs if r["scene"] == scene]
+                curvature.append(
+                    {
+                        "scene": scene,
+                        "limit": limit,
+                        "refine": refine,
+                        "runs": len(mine),
+                        "length_mean": float(np.mean([r["length"] for r in mine])),
+                        "ratio_mean": float(np.mean([r["ratio"] for r in mine])),
+                        "max_curvature": float(max(r["max_curvature"] for r in mine)),
+                        "success": int(sum(r["success"] for r in mine)),
+                        "seconds": float(np.mean([r["seconds"] for r in mine])),
+                    }
+                )
     wall = time.perf_counter() - start
     summary = summarise(results)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -213,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
     page = write_page(args.out)
     for c in curvature:
         print(
-            f"{c['scene']:8s} limit {c['limit']!s:5s} length {c['length_mean']:.4f} ratio {c['ratio_mean']:.4f} "
+            f"{c['scene']:8s} limit {c['limit']!s:5s} refine {c['refine']!s:5s} length {c['length_mean']:.4f} ratio {c['ratio_mean']:.4f} "
             f"max curvature {c['max_curvature']:.3f} ok {c['success']}/{c['runs']}"
         )
     print(f"\nwrote {args.out / TABLES_JSON} and {page} ({wall:.0f} s)")
