@@ -432,14 +432,14 @@ class TestCost:
     def test_penalty_grows_with_depth(self):
         penalties = []
         for offset in [1.5, 1.0, 0.75, 0.5, 0.25, 0.0]:
-            cost = PathCost(scene([(2.0, offset, 1.0)]), waypoints=3, clearance=0.0, encoding="workspace")
+            cost = PathCost(scene([(2.0, offset, 1.0)]), waypoints=3, margin=0.0, encoding="workspace")
             penalties.append(cost.terms(straight_z(cost)[None])[1][0])
         assert penalties[0] == 0.0 and penalties[1] == 0.0  # clear, then tangent
         assert all(b > a for a, b in zip(penalties[1:], penalties[2:]))
 
     def test_paper_penalty_sign_is_wrong_and_ours_is_not(self):
         # Eq. 10 adds mean(min(d, 0)), d = dist / r - 1: negative inside an obstacle.
-        cost = PathCost(scene([(2.0, 0.0, 1.0)]), waypoints=3, clearance=0.0, encoding="workspace")
+        cost = PathCost(scene([(2.0, 0.0, 1.0)]), waypoints=3, margin=0.0, encoding="workspace")
         pts = cost.sample_paths(straight_z(cost)[None])[0]
         d = np.hypot(*(pts - [2.0, 0.0]).T) / 1.0 - 1
         assert np.mean(np.minimum(d, 0)) < 0  # the paper's term lowers the cost
@@ -461,7 +461,7 @@ class TestCost:
     def test_zero_penalty_iff_collision_free(self):
         rng = np.random.default_rng(11)
         for name, sc in SCENES.items():
-            cost = PathCost(sc, clearance=0.0, encoding="workspace")
+            cost = PathCost(sc, margin=0.0, encoding="workspace")
             Z = rng.random((400, cost.dim))
             free = paths_collision_free(cost.sample_paths(Z), sc.obstacles)
             assert 0 < free.sum() < 400, name
@@ -470,7 +470,7 @@ class TestCost:
     def test_matches_brute_force_and_rows_are_independent(self):
         rng = np.random.default_rng(5)
         for _name, sc in SCENES.items():
-            cost = PathCost(sc, waypoints=4, samples=80, omega=7.0, clearance=0.0, encoding="workspace")
+            cost = PathCost(sc, waypoints=4, samples=80, omega=7.0, margin=0.0, encoding="workspace")
             Z = rng.uniform(-0.3, 1.3, size=(60, cost.dim))  # some paths leave the workspace
             length, obstacle, outside = cost.terms(Z)
             ref_length, ref_obstacle, ref_outside = reference_terms(cost, Z)
@@ -487,7 +487,7 @@ class TestCost:
 
     def test_leaving_the_workspace_is_penalised(self):
         sc = scene([], bounds=((-1.0, 5.0), (-1.0, 1.0)))
-        cost = PathCost(sc, waypoints=2, clearance=0.0, encoding="workspace")
+        cost = PathCost(sc, waypoints=2, margin=0.0, encoding="workspace")
         inside = cost.encode([[4 / 3, 0.5], [8 / 3, 0.5]])
         outside = cost.encode([[4 / 3, 0.95], [8 / 3, 0.95]])  # the cubic peaks at y = 1.07
         assert cost.path(inside).inside_workspace and cost.terms(inside[None])[2][0] == 0
