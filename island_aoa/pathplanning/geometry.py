@@ -425,6 +425,7 @@ def scene_clearance(points, scene: Scene) -> np.ndarray | float:
     >>> float(scene_clearance([(0, 0), (4, 0)], sc))
     0.5
     """
+    _check_scene(scene)
     P, Q = _polyline_segments(points)
     gaps, _ = _obstacle_gaps(P, Q, scene, 0.0)
     if not gaps:
@@ -468,9 +469,8 @@ def path_collides(points, scene: Scene, robot_radius: float = 0.0, tol: float = 
     >>> path_collides([(0, 0), (4, 0)], sc, robot_radius=1.01)
     True
     """
-    robot_radius = float(robot_radius)
-    if not (robot_radius >= 0 and np.isfinite(robot_radius)):
-        raise ValueError(f"robot_radius must be a finite number >= 0; got {robot_radius!r}")
+    _check_scene(scene)
+    robot_radius = _check_robot_radius(robot_radius)
     P, Q = _polyline_segments(points)
     if tol == 0:
         _, hits = _obstacle_gaps(P, Q, scene, robot_radius)
@@ -540,22 +540,22 @@ def winding_signature(points, scene: Scene) -> tuple[int, ...]:
 
 @dataclass(frozen=True, eq=False)
 class ShortestPath:
-    """The exact shortest collision-free path of a scene.
+    """The exact shortest collision-free path of a scene (for a robot of some radius).
 
     Attributes
     ----------
     length : float
-        Exact length: tangent segments plus exact arc lengths.
+        Exact length: tangent segments plus exact arc lengths; 0 when start == goal.
     points : ndarray, shape (m, 2)
         The path as a polyline for drawing: tangent segments, with every arc
         drawn as a circumscribed polygon whose edges touch the circle, so the
-        polyline never enters a disc (up to rounding) and is slightly longer
-        than ``length``.
+        polyline keeps at least ``robot_radius`` from every obstacle and is
+        slightly longer than ``length``.  ``[start]`` when start == goal.
     nodes : ndarray, shape (p, 2)
         Start, the tangent points where the path switches between a
-        segment and an arc, in order, and goal.
+        segment and an arc (or turns at a polygon vertex), in order, and goal.
     bounds_active : bool
-        True if the shortest path among the discs alone leaves the workspace,
+        True if the shortest path among the obstacles alone leaves the workspace,
         so the workspace walls changed the answer (``length`` is then the
         optimum inside the workspace).
     unconstrained_length : float
@@ -576,6 +576,31 @@ class ShortestPath:
     unconstrained_length: float
     signature: tuple[int, ...] = ()
     robot_radius: float = 0.0
+
+
+def _check_scene(scene) -> None:
+    from .scene import Scene as _Scene
+
+    if not isinstance(scene, _Scene):
+        raise TypeError(f"scene must be a Scene; got {type(scene).__name__}")
+
+
+def _check_barriers(barriers):
+    if barriers is None:
+        return None
+    try:
+        arr = np.asarray(barriers, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            "barriers must be an array of segments ((x0, y0), (x1, y1)), shape (w, 2, 2)"
+        ) from exc
+    if arr.size == 0:
+        return np.zeros((0, 2, 2))
+    if arr.ndim not in (2, 3) or arr.shape[-2:] != (2, 2) or not np.all(np.isfinite(arr)):
+        raise ValueError(
+            f"barriers must be finite segments ((x0, y0), (x1, y1)), shape (w, 2, 2); got shape {arr.shape}"
+        )
+    return arr.reshape(-1, 2, 2)
 
 
 def _check_robot_radius(robot_radius) -> float:
@@ -649,14 +674,18 @@ def shortest_path(
     >>> round(shortest_path(scene).length, 6)   # 2 sqrt(3) + pi/3
     4.511299
     """
+    _check_scene(scene)
     robot_radius = _check_robot_radius(robot_radius)
+    barriers = _check_barriers(barriers)
+    if not (isinstance(arc_step, (int, float, np.floating, np.integer)) and 0 < arc_step <= np.pi):
+        raise ValueError(f"arc_step must be an angle in (0, pi] radians; got {arc_step!r}")
     _check_ends_free(scene, robot_radius)
     if np.array_equal(scene.start, scene.goal):
         return _trivial_path(scene, robot_radius)
     from .visibility import TangentGraph
 
     graph = TangentGraph(scene, robot_radius)
-    return graph.solve(respect_bounds=respect_bounds, barriers=barriers, arc_step=arc_step)
+    return graph.solve(respect_bounds=bool(respect_bounds), barriers=barriers, arc_step=float(arc_step))
 
 
 def _trivial_path(scene: Scene, robot_radius: float) -> ShortestPath:
@@ -685,7 +714,9 @@ def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int 
     removes paths, so a child is never shorter than its parent; the search
     pops the shortest path first and stops once ``max_classes`` classes are
     known and no open path is shorter than the longest of them, or after a
-    budget of ``8 * max_classes + 8`` solves.  Classes are told apart by
+    budget of ``8 * max_classes + 8`` solves.  If that finds fewer than
+    ``max_classes`` classes, the search runs again with barriers at every
+    obstacle, near or not.  Classes are told apart by
     :attr:`ShortestPath.signature` (the winding number round every
     obstacle); for each signature the shortest path found is kept.
 
@@ -718,6 +749,7 @@ def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int 
     """
     import heapq
 
+    _check_scene(scene)
     robot_radius = _check_robot_radius(robot_radius)
     if isinstance(max_classes, bool) or not isinstance(max_classes, (int, np.integer)) or max_classes < 1:
         raise ValueError(f"max_classes must be an integer >= 1; got {max_classes!r}")
@@ -731,35 +763,45 @@ def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int 
     found = {best.signature: best}
     if max_classes == 1:
         return [best]
-    budget = 8 * max_classes + 8
-    tried: set[tuple] = set()
-    queue: list[tuple[float, int, ShortestPath, list]] = [(best.length, 0, best, [])]
-    counter = 1
-    while queue and budget > 0:
-        length, _, path, barriers = heapq.heappop(queue)
-        if len(found) >= max_classes and length >= sorted(p.length for p in found.values())[max_classes - 1]:
+    # First the obstacles near each path; if that finds too few classes, every obstacle.
+    for every_obstacle in (False, True):
+        if len(found) >= max_classes:
             break
-        for key, ray in _side_barriers(scene, path, robot_radius):
-            combo = tuple(sorted(set(k for k, _ in barriers) | {key}))
-            if combo in tried or budget <= 0:
-                continue
-            tried.add(combo)
-            budget -= 1
-            new_barriers = barriers + [(key, ray)]
-            try:
-                other = graph.solve(barriers=np.array([r for _, r in new_barriers]))
-            except NoPathError:
-                continue
-            if other.signature not in found or other.length < found[other.signature].length:
-                found[other.signature] = other
-            heapq.heappush(queue, (other.length, counter, other, new_barriers))
-            counter += 1
+        budget = 8 * max_classes + 8
+        tried: set[tuple] = set()
+        queue: list[tuple[float, int, ShortestPath, list]] = [(best.length, 0, best, [])]
+        counter = 1
+        while queue and budget > 0:
+            length, _, path, barriers = heapq.heappop(queue)
+            if (
+                len(found) >= max_classes
+                and length >= sorted(p.length for p in found.values())[max_classes - 1]
+            ):
+                break
+            for key, ray in _side_barriers(scene, path, robot_radius, every_obstacle):
+                combo = tuple(sorted(set(k for k, _ in barriers) | {key}))
+                if combo in tried or budget <= 0:
+                    continue
+                tried.add(combo)
+                budget -= 1
+                new_barriers = barriers + [(key, ray)]
+                try:
+                    other = graph.solve(barriers=np.array([r for _, r in new_barriers]))
+                except NoPathError:
+                    continue
+                if other.signature not in found or other.length < found[other.signature].length:
+                    found[other.signature] = other
+                heapq.heappush(queue, (other.length, counter, other, new_barriers))
+                counter += 1
     ordered = sorted(found.values(), key=lambda p: p.length)
     return ordered[:max_classes]
 
 
-def _side_barriers(scene: Scene, path: ShortestPath, robot_radius: float):
+def _side_barriers(scene: Scene, path: ShortestPath, robot_radius: float, every_obstacle: bool = False):
     """``(key, ray)`` pairs, nearest obstacle first: each ray forbids the side ``path`` passes one obstacle.
+
+    The obstacles are those ``path`` wraps round or passes within half their
+    size, or all of them with ``every_obstacle``.
 
     The key ``(obstacle, side)`` names the ray by the obstacle and the side
     of the start-goal line it points to, so a search does not add the same
@@ -787,7 +829,11 @@ def _side_barriers(scene: Scene, path: ShortestPath, robot_radius: float):
     d2 = _segment_sq_distances_to_discs(P, Q, np.column_stack([refs, np.zeros(len(refs))]))  # (s, k)
     nearest_seg = np.argmin(d2, axis=0)
     gap = np.sqrt(d2[nearest_seg, np.arange(len(refs))]) - sizes
-    near = np.flatnonzero(gap <= np.maximum(0.5 * sizes, 1e-9 * span))
+    near = (
+        np.arange(len(refs))
+        if every_obstacle
+        else np.flatnonzero(gap <= np.maximum(0.5 * sizes, 1e-9 * span))
+    )
     near = near[np.argsort(gap[near], kind="stable")]
     chord = np.asarray(scene.goal, dtype=float) - np.asarray(scene.start, dtype=float)
     out = []
@@ -805,7 +851,7 @@ def _side_barriers(scene: Scene, path: ShortestPath, robot_radius: float):
     return out
 
 
-def shortest_path_length(scene: Scene, *, respect_bounds: bool = True) -> float:
+def shortest_path_length(scene: Scene, *, robot_radius: float = 0.0, respect_bounds: bool = True) -> float:
     """Exact length of the shortest collision-free start-goal path of ``scene``.
 
     See :func:`shortest_path` for the method, the workspace handling and the
@@ -818,4 +864,4 @@ def shortest_path_length(scene: Scene, *, respect_bounds: bool = True) -> float:
     >>> shortest_path_length(scene)
     5.0
     """
-    return shortest_path(scene, respect_bounds=respect_bounds).length
+    return shortest_path(scene, robot_radius=robot_radius, respect_bounds=respect_bounds).length
