@@ -97,12 +97,15 @@ def run_study(
     processes: int = 2,
     progress: Callable[[dict], None] | None = None,
     random_seeds: Sequence[int] | None = None,
+    random_scenes_per_set: int | None = None,
     **options,
 ) -> list[dict]:
     """Plan every (set, scene, configuration, seed, radius); results in cell order.
 
     ``random_seeds`` (default ``seeds``) are the seeds of the random-seeding
-    configurations, whose runs take ten times longer; ``options`` go to
+    configurations, whose runs take ten times longer, and
+    ``random_scenes_per_set`` (default all) how many scenes of each set they
+    plan on (the first ones); ``options`` go to
     every ``plan`` call.  Each plan runs in-process (``workers=1``) in one of
     ``processes`` worker processes; the results do not depend on it.
     """
@@ -114,7 +117,10 @@ def run_study(
             chosen = seeds[:1]
         elif config.options.get("seeding") == "random" and random_seeds is not None:
             chosen = random_seeds
+        is_random = config.options.get("seeding") == "random"
         for set_name, scenes in sets.items():
+            if is_random and random_scenes_per_set is not None:
+                scenes = scenes[:random_scenes_per_set]
             for scene in scenes:
                 for radius in robot_radii:
                     for seed in chosen:

@@ -56,6 +56,12 @@ def main(argv: list[str] | None = None) -> int:
         help="seeds per scene on the random and holdout sets (default: --seeds)",
     )
     parser.add_argument("--scenes", type=int, default=50, help="scenes per random set (default 50)")
+    parser.add_argument(
+        "--random-scenes",
+        type=int,
+        default=None,
+        help="scenes per set for the random-seeding configurations (default: all)",
+    )
     parser.add_argument("--sets", nargs="+", default=list(SETS), choices=SETS)
     parser.add_argument("--configs", nargs="+", default=list(DEFAULT_CONFIGS), choices=sorted(CONFIGS))
     parser.add_argument("--robot-radii", nargs="+", type=float, default=[0.0, 0.1])
@@ -100,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
                 processes=args.processes,
                 progress=progress,
                 random_seeds=random_seeds,
+                random_scenes_per_set=args.random_scenes,
                 **options,
             )
     wall = time.perf_counter() - start
@@ -110,6 +117,7 @@ def main(argv: list[str] | None = None) -> int:
             "seeds": 10,
             "set_seeds": None,
             "random_seeds": 3,
+            "random_scenes": None,
             "scenes": 50,
             "polygons": 0.25,
             "processes": 2,
