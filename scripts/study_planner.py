@@ -88,12 +88,62 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     done = [0]
 
-    def progress(_):
+    finished: list[dict] = []
+
+    def progress(result):
         done[0] += 1
-        if done[0] % 100 == 0:
+        finished.append(result)
+        if done[0] % 20 == 0:
             print(f"  {done[0]} plans ({time.perf_counter() - start:.0f} s)", flush=True)
+            if not args.quick:  # what has finished so far, in case the run is cut short
+                save(finished, partial=True)
 
     set_seeds = seeds if args.quick or args.set_seeds is None else list(range(args.set_seeds))
+
+    def save(results: list[dict], partial: bool) -> None:
+        wall = time.perf_counter() - start
+        rows = summarise(results)
+        cmd = "python scripts/study_planner.py" + (" --quick" if args.quick else "")
+        if not args.quick:
+            defaults = {
+                "seeds": 10,
+                "set_seeds": None,
+                "random_seeds": 3,
+                "random_scenes": None,
+                "scenes": 50,
+                "polygons": 0.25,
+                "processes": 2,
+            }
+            for key, value in defaults.items():
+                if getattr(args, key) != value:
+                    cmd += f" --{key.replace('_', '-')} {getattr(args, key)}"
+            if args.disjoint:
+                cmd += " --disjoint"
+            if args.robot_radii != [0.0, 0.1]:
+                cmd += " --robot-radii " + " ".join(f"{r:g}" for r in args.robot_radii)
+            if list(args.configs) != list(DEFAULT_CONFIGS):
+                cmd += " --configs " + " ".join(args.configs)
+        payload = {
+            "command": cmd,
+            "partial": partial,
+            "completed": len(results),
+            "wall_seconds": wall,
+            "machine": f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}",
+            "load_average": [load_before, _load()],
+            "processes": args.processes,
+            "seeds": seeds,
+            "set_seeds": set_seeds,
+            "random_seeds": random_seeds,
+            "robot_radii": args.robot_radii,
+            "scene_options": scene_options,
+            "sets": {name: [s.name for s in scenes] for name, scenes in sets.items()},
+            "summary": rows,
+            "runs": results,
+        }
+        args.out.mkdir(parents=True, exist_ok=True)
+        write_json(args.out / STUDY_JSON, payload)
+        write_page(args.out)
+
     results = []
     for group, chosen in (({"builtin"}, seeds), ({"random", "holdout"}, set_seeds)):
         part = {name: scenes for name, scenes in sets.items() if name in group}
@@ -109,48 +159,10 @@ def main(argv: list[str] | None = None) -> int:
                 random_scenes_per_set=args.random_scenes,
                 **options,
             )
-    wall = time.perf_counter() - start
+    save(results, partial=False)
     rows = summarise(results)
-    cmd = "python scripts/study_planner.py" + (" --quick" if args.quick else "")
-    if not args.quick:
-        defaults = {
-            "seeds": 10,
-            "set_seeds": None,
-            "random_seeds": 3,
-            "random_scenes": None,
-            "scenes": 50,
-            "polygons": 0.25,
-            "processes": 2,
-        }
-        for key, value in defaults.items():
-            if getattr(args, key) != value:
-                cmd += f" --{key.replace('_', '-')} {getattr(args, key)}"
-        if args.disjoint:
-            cmd += " --disjoint"
-        if args.robot_radii != [0.0, 0.1]:
-            cmd += " --robot-radii " + " ".join(f"{r:g}" for r in args.robot_radii)
-        if list(args.configs) != list(DEFAULT_CONFIGS):
-            cmd += " --configs " + " ".join(args.configs)
-    payload = {
-        "command": cmd,
-        "wall_seconds": wall,
-        "machine": f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}",
-        "load_average": [load_before, _load()],
-        "processes": args.processes,
-        "seeds": seeds,
-        "set_seeds": set_seeds,
-        "random_seeds": random_seeds,
-        "robot_radii": args.robot_radii,
-        "scene_options": scene_options,
-        "sets": {name: [s.name for s in scenes] for name, scenes in sets.items()},
-        "summary": rows,
-        "runs": results,
-    }
-    args.out.mkdir(parents=True, exist_ok=True)
-    write_json(args.out / STUDY_JSON, payload)
-    page = write_page(args.out)
     print(format_summary(rows))
-    print(f"\nwrote {args.out / STUDY_JSON} and {page} ({wall:.0f} s)")
+    print(f"\nwrote {args.out / STUDY_JSON} and {args.out / 'results-pathplanning.md'}")
     return 0
 
 
