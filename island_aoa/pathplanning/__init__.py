@@ -9,13 +9,14 @@
 """
 
 from .cost import (
-    DEFAULT_CLEARANCE,
+    MARGIN_FRACTION,
     PathCost,
     PathEvaluation,
     decode_waypoints,
     encode_waypoints,
     encoding_box,
     evaluate_path,
+    path_clearance,
     path_problem,
     spline_basis,
 )
@@ -41,7 +42,7 @@ from .planner import plan, resolve_scene
 from .scene import SCENES, Scene, SceneError
 
 __all__ = [
-    "DEFAULT_CLEARANCE",
+    "MARGIN_FRACTION",
     "SCENES",
     "NoPathError",
     "PathCost",
@@ -55,6 +56,7 @@ __all__ = [
     "evaluate_path",
     "homotopy_paths",
     "overlapping_obstacles",
+    "path_clearance",
     "path_collides",
     "path_problem",
     "paths_collision_free",
