@@ -211,7 +211,7 @@ def _refine(cost, seeds, method, rng_seed, workers, options):
     if isinstance(workers, numbers.Integral) and workers > islands:
         workers = islands
     return minimize(
-        cost, bounds, method=method, vectorized=True, seed=run_seq, workers=workers, init=init, **options
+        cost, bounds, method=method, vectorized="rows", seed=run_seq, workers=workers, init=init, **options
     )
 
 
@@ -529,7 +529,7 @@ def _plan(
                 cost,
                 [(0.0, 1.0)] * cost.dim,
                 method=method,
-                vectorized=True,
+                vectorized="rows",
                 seed=child,
                 workers=workers,
                 **options,
