@@ -85,10 +85,10 @@ class CountingObjective:
         return value
 
 
-def _default_get_benchmark(name: str, dim: int | None) -> Any:
+def _default_get_benchmark(name: str, dim: int | None, shift: Sequence[float] | None = None) -> Any:
     from island_aoa.benchmarks import get_benchmark
 
-    return get_benchmark(name, dim=dim)
+    return get_benchmark(name, dim=dim, shift=shift)
 
 
 def _version(module: Any) -> str | None:
@@ -123,8 +123,9 @@ def run_job(
     import_module : callable
         Imports ``mealpy`` and the optimiser's module; tests pass a stub.
     get_benchmark : callable
-        ``get_benchmark(name, dim)``, returning an object with ``evaluate``
-        and ``bounds = (lower, upper)``.
+        ``get_benchmark(name, dim)`` (``get_benchmark(name, dim, shift)`` for
+        a shifted job), returning an object with ``evaluate`` and
+        ``bounds = (lower, upper)``.
 
     Returns
     -------
@@ -137,7 +138,10 @@ def run_job(
     mealpy = import_module("mealpy")
     optimiser_class = getattr(import_module(algorithm.module), algorithm.class_name)
 
-    benchmark = get_benchmark(job["function"], job["dim"])
+    if job["shift"] is None:
+        benchmark = get_benchmark(job["function"], job["dim"])
+    else:
+        benchmark = get_benchmark(job["function"], job["dim"], job["shift"])
     lower, upper = (np.asarray(b, dtype=float).reshape(-1) for b in benchmark.bounds)
     # The noise stream is a child of the seed, apart from the one mealpy draws from.
     noise_rng = np.random.default_rng(np.random.SeedSequence(job["seed"]).spawn(1)[0])

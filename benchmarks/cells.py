@@ -7,6 +7,12 @@ result record::
      "history": best-so-far on the grid pop_size * (k + 1), k = 1..maxiter,
      "seconds": wall time of the run, "cpu_seconds": its process CPU time}
 
+and, on a noisy benchmark (F7), ``"fun_noise_free"``: the noise-free part of
+the objective at the point the run returned (:func:`noise_free_value`).  The
+value a noisy run reports is the least of many noise draws (about
+``1 / nfev`` for F7, whatever the optimiser did); the noise-free value at its
+best point is what it actually found.
+
 for our methods (:func:`~island_aoa.minimize`), scipy's differential
 evolution, CMA-ES and pygmo, all in this interpreter; mealpy cells go to their
 own environment in batches (:func:`run_mealpy_batch`).  A cell's result depends
@@ -32,7 +38,7 @@ import numpy as np
 from benchmarks.cache import Cell
 from benchmarks.peers import evaluation_grid, run_cma, run_pygmo, run_scipy_de
 from island_aoa.aoa import AOAParams
-from island_aoa.benchmarks import BENCHMARK_INFO, get_benchmark, random_shift
+from island_aoa.benchmarks import BENCHMARK_INFO, get_benchmark, quartic, random_shift
 from island_aoa.island import AOA
 from island_aoa.optimize import DEFAULT_MIGRATION_INTERVAL, minimize
 from island_aoa.problem import Problem
@@ -43,6 +49,7 @@ __all__ = [
     "make_problem",
     "mealpy_job",
     "mealpy_result",
+    "noise_free_value",
     "run_cell",
     "run_mealpy_batch",
     "shift_vector",
@@ -50,6 +57,9 @@ __all__ = [
 
 #: The fields of a result that a rerun of the cell reproduces exactly (times excluded).
 DETERMINISTIC_FIELDS = ("fun", "nfev", "history")
+
+#: The noise-free part of each noisy benchmark (a vectorised function of X).
+NOISE_FREE_PART = {"F7": quartic}
 
 
 def function_index(name: str) -> int:
@@ -75,6 +85,21 @@ def make_problem(function: str, dim: int, shift_seed: int | None = None) -> Prob
     return get_benchmark(function, d, shift=shift)
 
 
+def noise_free_value(function: str, dim: int, shift_seed: int | None, x: Sequence[float]) -> float:
+    """The noise-free part of noisy benchmark ``function`` at ``x`` (shifted like the cell's problem).
+
+    >>> noise_free_value("F7", 2, None, [1.0, 1.0])
+    3.0
+    """
+    part = NOISE_FREE_PART[function]
+    point = np.asarray(x, dtype=float).reshape(1, -1)
+    if point.shape[1] != dim:
+        raise ValueError(f"x has {point.shape[1]} coordinates; {function} here has dim = {dim}")
+    if shift_seed is not None:
+        point = point - shift_vector(function, dim, shift_seed)
+    return float(part(point)[0])
+
+
 def _island_strategy(options: Mapping[str, Any]) -> Any:
     """The ``method`` argument of :func:`minimize` for an ``island_aoa`` cell."""
     if "adaptive_alpha" in options:
@@ -96,7 +121,12 @@ def _run_island_aoa(cell: Cell, problem: Problem) -> dict[str, Any]:
         migrants=opt.get("migrants", 1),
         seed=cell.seed,
     )
-    return {"fun": float(res.fun), "nfev": int(res.nfev), "history": np.asarray(res.history, float).tolist()}
+    return {
+        "fun": float(res.fun),
+        "nfev": int(res.nfev),
+        "history": np.asarray(res.history, float).tolist(),
+        "x": np.asarray(res.x, float).tolist(),
+    }
 
 
 def run_cell(cell: Cell) -> dict[str, Any]:
@@ -119,7 +149,11 @@ def run_cell(cell: Cell) -> dict[str, Any]:
         out = run_pygmo(problem, cell.option["algorithm"], cell.pop_size, cell.maxiter, cell.seed)
     else:
         raise ValueError(f"run_cell cannot run a {cell.runner!r} cell here")
-    out.pop("x", None)
+    x = out.pop("x", None)
+    if problem.noisy:
+        if x is None:
+            raise RuntimeError(f"{cell.runner} returned no point for the noisy cell {cell}")
+        out["fun_noise_free"] = noise_free_value(cell.function, problem.dim, cell.shift_seed, x)
     out["seconds"] = time.perf_counter() - start
     out["cpu_seconds"] = time.process_time() - cpu
     return out
@@ -133,12 +167,14 @@ def mealpy_job(cell: Cell) -> dict[str, Any]:
 
     ``cell.maxiter`` is mealpy's number of epochs; options ``algorithm`` (a
     key of ``MEALPY_ALGORITHMS``) and ``params`` (JSON text of the
-    constructor arguments that override the registry's).
+    constructor arguments that override the registry's).  A shifted cell
+    sends its shift vector (drawn here, so that both environments use the
+    same one).
     """
-    if cell.runner != "mealpy" or cell.shift_seed is not None:
-        raise ValueError(f"not an unshifted mealpy cell: {cell}")
+    if cell.runner != "mealpy":
+        raise ValueError(f"not a mealpy cell: {cell}")
     opt = cell.option
-    return {
+    job: dict[str, Any] = {
         "algorithm": opt["algorithm"],
         "function": cell.function,
         "dim": cell.dim,
@@ -147,6 +183,10 @@ def mealpy_job(cell: Cell) -> dict[str, Any]:
         "seed": cell.seed,
         "params": json.loads(opt.get("params", "{}")),
     }
+    if cell.shift_seed is not None:
+        d = make_problem(cell.function, cell.dim).dim
+        job["shift"] = shift_vector(cell.function, d, cell.shift_seed).tolist()
+    return job
 
 
 def mealpy_result(cell: Cell, raw: Mapping[str, Any], grid: np.ndarray) -> dict[str, Any]:
@@ -166,7 +206,7 @@ def mealpy_result(cell: Cell, raw: Mapping[str, Any], grid: np.ndarray) -> dict[
     ends = nfev - per_epoch * epochs + per_epoch * np.arange(1, hist.size + 1)
     idx = np.searchsorted(ends, np.asarray(grid), side="right") - 1
     on_grid = np.where(idx >= 0, hist[np.clip(idx, 0, None)], np.nan)
-    return {
+    out = {
         "fun": float(raw["best_fitness"]),
         "nfev": nfev,
         "history": on_grid.tolist(),
@@ -175,6 +215,10 @@ def mealpy_result(cell: Cell, raw: Mapping[str, Any], grid: np.ndarray) -> dict[
         "mealpy_nfe": int(raw["mealpy_nfe"]),
         "versions": dict(raw.get("versions", {})),
     }
+    if BENCHMARK_INFO[cell.function].noisy:
+        x = np.asarray(raw["best_position"], dtype=float)
+        out["fun_noise_free"] = noise_free_value(cell.function, x.size, cell.shift_seed, x)
+    return out
 
 
 def run_mealpy_batch(cells: Sequence[Cell], env_path: str) -> list[dict[str, Any]]:

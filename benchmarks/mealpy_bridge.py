@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -168,7 +169,7 @@ PAPER_PEERS: dict[str, str] = {
 }
 
 _JOB_REQUIRED = ("algorithm", "function", "pop_size", "epochs", "seed")
-_JOB_OPTIONAL = ("dim", "params")
+_JOB_OPTIONAL = ("dim", "params", "shift")
 
 
 # --------------------------------------------------------------------------- jobs
@@ -223,13 +224,15 @@ def validate_job(job: Mapping[str, Any]) -> dict[str, Any]:
         ``algorithm`` (see :func:`resolve_algorithm`), ``function`` (a
         benchmark name for ``island_aoa.benchmarks.get_benchmark``),
         ``pop_size``, ``epochs`` and ``seed`` (integers); optionally ``dim``
-        (default: the benchmark's own) and ``params`` (overrides of the
-        algorithm's constructor arguments).
+        (default: the benchmark's own), ``params`` (overrides of the
+        algorithm's constructor arguments) and ``shift`` (a list of finite
+        numbers, one per coordinate: the problem becomes ``f(x - shift)``).
 
     Returns
     -------
     dict
-        All seven keys, ``algorithm`` as the registry key, JSON-serialisable.
+        All eight keys (``shift`` None if not given), ``algorithm`` as the
+        registry key, JSON-serialisable.
 
     Raises
     ------
@@ -265,6 +268,19 @@ def validate_job(job: Mapping[str, Any]) -> dict[str, Any]:
     for reserved in ("epoch", "pop_size"):
         if reserved in params:
             raise ValueError(f"job 'params' may not set {reserved!r}; use the job's own keys")
+    shift = job.get("shift")
+    if shift is not None:
+        if (
+            not isinstance(shift, (list, tuple))
+            or not shift
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in shift)
+            or not all(math.isfinite(v) for v in shift)
+        ):
+            raise ValueError(f"job 'shift' must be a non-empty list of finite numbers; got {shift!r}")
+        dim = job.get("dim")
+        if dim is not None and len(shift) != dim:
+            raise ValueError(f"job 'shift' has {len(shift)} numbers; 'dim' is {dim}")
+        shift = [float(v) for v in shift]
     normal = {
         "algorithm": key,
         "function": job["function"],
@@ -273,6 +289,7 @@ def validate_job(job: Mapping[str, Any]) -> dict[str, Any]:
         "epochs": _positive_int(job, "epochs"),
         "seed": seed,
         "params": dict(params),
+        "shift": shift,
     }
     try:
         json.dumps(normal, allow_nan=False)

@@ -119,6 +119,10 @@ class Method:
         options = self.options
         if maxiter != settings.maxiter:
             options = options + (("grid_maxiter", settings.maxiter),)
+        if info.noisy:
+            # such a cell also records the noise-free value at its best point: a result of
+            # another kind, so a cell of its own (a cache from before holds no such value)
+            options = options + (("record", "noise-free value at the best point"),)
         return [
             Cell(
                 self.runner,
@@ -244,7 +248,6 @@ METHODS_30D = (AOA_OURS, APAOA, APAOA_PAPER_BUDGET)
 OUR_BASELINES = (APAOA, AOA_OURS, PSO, GA, ACO)
 STRONG_BASELINES = (DE, CMAES, SADE, PSO_PYGMO)
 ABLATION = (AOA_OURS, ALPHA_ONLY, ISLANDS_ONLY, APAOA)
-CENTRE_METHODS = (APAOA, AOA_OURS, PSO, GA, ACO, DE, CMAES)
 
 
 # ---------------------------------------------------------------------------- settings
@@ -259,7 +262,11 @@ class Settings:
     """Everything that sizes the reproduction; :data:`FULL` and :data:`QUICK` are the two used.
 
     ``runs_by_method`` overrides ``runs`` for the Table 8 methods named
-    (by label): the slow mealpy peers.
+    (by label): the slow mealpy peers; ``runs_centre_by_method`` overrides
+    ``runs_centre`` in the centre-bias check the same way.  A method with
+    fewer than ``min_runs_friedman`` runs per function stays out of the
+    Friedman test (its mean over so few runs is not a location estimate);
+    its ranks are shown with bootstrap intervals over functions instead.
     """
 
     mode: str
@@ -280,21 +287,40 @@ class Settings:
     runs_crosscheck: int = 10
     mealpy_peers: tuple[str, ...] = tuple(PAPER_PEERS)
     runs_by_method: tuple[tuple[str, int], ...] = ()
+    runs_centre_by_method: tuple[tuple[str, int], ...] = ()
+    min_runs_friedman: int = 5
 
     def runs_of(self, method: Method) -> int:
+        """Runs per function of ``method`` in Table 8."""
         return dict(self.runs_by_method).get(method.label, self.runs)
+
+    def runs_centre_of(self, method: Method) -> int:
+        """Runs per function (and per shift) of ``method`` in the centre-bias check."""
+        return dict(self.runs_centre_by_method).get(method.label, self.runs_centre)
 
     @property
     def budget(self) -> int:
         return self.pop * (self.maxiter + 1)
 
 
-#: The full reproduction.  The slow mealpy peers make fewer runs at 100D so that
-#: the whole of it fits in 90 minutes on two cores; docs/results.md gives the
-#: measured seconds per run behind each number.
+#: The full reproduction.  The slow mealpy peers make fewer runs so that the
+#: whole of it fits in about 100 minutes on two free cores (seconds per run at
+#: 100D: ALO ~119, MVO ~27, SCA ~26, DA ~5.6, IMODE ~4; at 30D ALO ~41, MVO
+#: ~13, SCA ~9).  ALO's single run per function keeps it out of the Friedman
+#: test (``min_runs_friedman``); docs/results.md gives the measured seconds
+#: per run behind each number.
 FULL = Settings(
     mode="full",
-    runs_by_method=(("ALO", 1), ("SCA", 2), ("MVO", 2), ("DA", 5), ("MTDE (IMODE)", 10), ("CMA-ES", 15)),
+    runs_by_method=(("ALO", 1), ("SCA", 5), ("MVO", 5), ("DA", 5), ("MTDE (IMODE)", 10), ("CMA-ES", 15)),
+    runs_centre_by_method=(
+        ("ALO", 1),
+        ("SCA", 3),
+        ("MVO", 3),
+        ("DA", 5),
+        ("MTDE (IMODE)", 5),
+        ("SSA", 10),
+        ("MFO", 10),
+    ),
 )
 
 #: A few functions, few runs and 50 iterations, for the tests and for development.
@@ -302,8 +328,8 @@ QUICK = Settings(
     mode="quick",
     runs=3,
     maxiter=50,
-    functions_30d=("F1", "F9", "F15"),
-    functions_table8=("F1", "F9", "F10"),
+    functions_30d=("F1", "F7", "F9", "F15"),
+    functions_table8=("F1", "F7", "F9", "F10"),
     functions_ablation=("F1", "F9", "F10"),
     intervals=(1, 10, 50),
     migrants=(1, 2),
@@ -314,6 +340,8 @@ QUICK = Settings(
     runs_crosscheck=2,
     mealpy_peers=("SSA", "MFO"),
     runs_by_method=(("SSA", 2),),
+    runs_centre_by_method=(("SSA", 2),),
+    min_runs_friedman=3,
 )
 
 
@@ -390,10 +418,10 @@ def plan(settings: Settings, *, mealpy: bool, available: Mapping[str, bool]) -> 
     out["centre_bias"] = [
         c
         for f in s.functions_centre
-        for m in CENTRE_METHODS
+        for m in table8_methods(s, mealpy)
         if ok(m)
         for shift in (False, True)
-        for c in m.cells(f, s.dim, s.runs_centre, s, shift=shift)
+        for c in m.cells(f, s.dim, s.runs_centre_of(m), s, shift=shift)
     ]
     return out
 
@@ -473,8 +501,23 @@ def friedman(means: Mapping[str, Sequence[float]]) -> dict[str, Any]:
     }
 
 
+def final_value(cell: Cell, result: Mapping[str, Any]) -> float:
+    """The value a run is judged by: its final best, or on a noisy benchmark the noise-free value there.
+
+    Raises
+    ------
+    KeyError
+        For a noisy cell whose result holds no noise-free value.
+    """
+    if BENCHMARK_INFO[cell.function].noisy:
+        if "fun_noise_free" not in result:
+            raise KeyError(f"the result of the noisy cell {cell} holds no 'fun_noise_free'")
+        return float(result["fun_noise_free"])
+    return float(result["fun"])
+
+
 def _values(lookup: Callable[[Cell], dict], cells: Sequence[Cell]) -> np.ndarray:
-    return np.array([lookup(c)["fun"] for c in cells], dtype=float)
+    return np.array([final_value(c, lookup(c)) for c in cells], dtype=float)
 
 
 def _histories(lookup: Callable[[Cell], dict], cells: Sequence[Cell]) -> np.ndarray:
@@ -610,13 +653,13 @@ def analyse(
     out["sensitivity"] = {k: study(v, s.runs_sensitivity) for k, v in sensitivity_methods(s).items()}
 
     # centre bias ---------------------------------------------------------------------
-    cm = [m for m in CENTRE_METHODS if ok(m)]
+    cm = [m for m in table8_methods(s, mealpy) if ok(m)]
     cb_rows = []
     for f in s.functions_centre:
         row = {"function": f, "shift_seed": shift_seed_of(f), "methods": {}}
         for m in cm:
-            plain = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre, s)))
-            shifted = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre, s, shift=True)))
+            plain = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre_of(m), s)))
+            shifted = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre_of(m), s, shift=True)))
             row["methods"][m.label] = {
                 "unshifted": plain,
                 "shifted": shifted,

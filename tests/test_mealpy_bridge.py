@@ -60,9 +60,18 @@ class NoisySphere(Sphere):
         return np.sum(X**2, axis=1) + rng.random(X.shape[0])
 
 
-def get_stand_in(name, dim):
+class ShiftedSphere(Sphere):
+    def __init__(self, dim, shift):
+        super().__init__(dim)
+        self.shift = np.asarray(shift, float)
+
+    def evaluate(self, X):
+        return np.sum((X - self.shift) ** 2, axis=1)
+
+
+def get_stand_in(name, dim, shift=None):
     if name == "F1":
-        return Sphere(dim or 30)
+        return Sphere(dim or 30) if shift is None else ShiftedSphere(dim or 30, shift)
     if name == "F7":
         return NoisySphere(dim or 30)
     raise KeyError(f"no benchmark {name!r}")
@@ -144,7 +153,7 @@ def fake_env(tmp_path: Path, script: str) -> Path:
 
 def test_validate_job_fills_defaults_and_resolves_class_names():
     job = validate_job({**JOB, "algorithm": "OriginalAOA", "dim": None})
-    assert job == {**JOB, "dim": None, "params": {}}
+    assert job == {**JOB, "dim": None, "params": {}, "shift": None}
     assert validate_job({k: v for k, v in JOB.items() if k != "dim"})["dim"] is None
 
 
@@ -160,6 +169,11 @@ def test_validate_job_fills_defaults_and_resolves_class_names():
         ({"function": ""}, "function"),
         ({"params": {"epoch": 3}}, "may not set 'epoch'"),
         ({"params": {"miu": object()}}, "JSON"),
+        ({"shift": 3.0}, "shift"),
+        ({"shift": []}, "shift"),
+        ({"shift": [0.0, float("nan"), 0, 0, 0]}, "finite"),
+        ({"shift": [0.0, True, 0, 0, 0]}, "shift"),
+        ({"shift": [0.0, 1.0]}, "'shift' has 2 numbers; 'dim' is 5"),
     ],
 )
 def test_validate_job_rejects(change, message):
@@ -201,7 +215,7 @@ def test_counting_objective_counts_and_threads_noise():
 def test_run_job_result_fields_and_counts():
     result = run_stub({**JOB, "params": {"miu": 0.499}})
     model = StubOptimizer.last
-    assert result["job"] == {**JOB, "params": {"miu": 0.499}}
+    assert result["job"] == {**JOB, "params": {"miu": 0.499}, "shift": None}
     assert result["algorithm_class"] == "mealpy.math_based.AOA.OriginalAOA"
     assert result["params"] == {"alpha": 5, "miu": 0.499, "moa_min": 0.2, "moa_max": 0.9}
     assert result["mealpy_parameters"] == {"epoch": 7, "pop_size": 10, **result["params"]}
@@ -226,6 +240,16 @@ def test_run_job_seed_decides_everything():
     assert a["best_position"] != c["best_position"]
     noisy = {**JOB, "function": "F7"}
     assert run_stub(noisy)["history"] == run_stub(noisy)["history"]
+
+
+def test_run_job_solves_the_shifted_problem_it_is_given():
+    shift = [10.0, -20.0, 30.0, 0.0, 5.0]
+    plain, shifted = run_stub(JOB), run_stub({**JOB, "shift": shift})
+    assert shifted["job"]["shift"] == shift
+    # the same points are drawn (same seed); only the objective moved
+    x = np.asarray(shifted["best_position"])
+    assert shifted["best_fitness"] == pytest.approx(float(np.sum((x - shift) ** 2)))
+    assert shifted["best_fitness"] != plain["best_fitness"]
 
 
 def test_main_round_trip(tmp_path):

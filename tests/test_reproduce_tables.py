@@ -382,3 +382,66 @@ def test_a_killed_worker_is_replaced_and_its_task_sent_again():
     assert {t.cells[0].seed for t, _, _ in done} == {1, 2}
     assert all(err is None and out[0]["nfev"] > 0 for _, out, err in done)
     assert not pool.workers[0].is_alive()
+
+
+# ------------------------------------------------------------ what a cell records
+
+
+def test_a_noisy_cell_records_the_noise_free_value_at_its_best_point():
+    from island_aoa import minimize
+    from island_aoa.benchmarks import quartic
+
+    cell = tables.AOA_OURS.cells("F7", 5, 1, replace(QUICK, maxiter=20))[0]
+    assert ("record", "noise-free value at the best point") in cell.options
+    out = run_cell(cell)
+    res = minimize(
+        get_benchmark("F7", 5),
+        method="aoa",
+        islands=1,
+        pop_size=cell.pop_size,
+        maxiter=20,
+        migration_interval=tables.DEFAULT_MIGRATION_INTERVAL,
+        seed=cell.seed,
+    )
+    assert out["fun"] == res.fun
+    assert out["fun_noise_free"] == float(quartic(np.asarray(res.x)[None, :])[0])
+    # the reported (noisy) value is the noise-free one plus the least of the noise draws seen
+    assert 0 <= out["fun"] - out["fun_noise_free"] < 1
+    assert tables.final_value(cell, out) == out["fun_noise_free"]
+    # a noise-free function keeps its value, and records nothing more
+    plain = tables.AOA_OURS.cells("F1", 5, 1, replace(QUICK, maxiter=5))[0]
+    got = run_cell(plain)
+    assert "fun_noise_free" not in got and tables.final_value(plain, got) == got["fun"]
+    with pytest.raises(KeyError, match="fun_noise_free"):
+        tables.final_value(cell, {"fun": 1.0})
+
+
+def test_a_shifted_noisy_cell_measures_from_the_shifted_minimiser():
+    from benchmarks.cells import noise_free_value, shift_vector
+
+    shift = shift_vector("F7", 4, 7007)
+    assert noise_free_value("F7", 4, 7007, shift) == 0.0
+    assert noise_free_value("F7", 4, None, shift) > 0
+
+
+def test_mealpy_cells_send_their_shift_and_get_the_noise_free_value():
+    from benchmarks.cells import mealpy_job, shift_vector
+    from island_aoa.benchmarks import quartic
+
+    s = replace(QUICK, maxiter=4)
+    shifted = tables.MEALPY_PEERS["SSA"].cells("F7", 6, 1, s, shift=True)[0]
+    job = mealpy_job(shifted)
+    assert job["shift"] == shift_vector("F7", 6, tables.shift_seed_of("F7")).tolist()
+    assert "shift" not in mealpy_job(tables.MEALPY_PEERS["SSA"].cells("F7", 6, 1, s)[0])
+    x = np.linspace(-0.5, 0.5, 6)
+    raw = {
+        "best_fitness": 9.0,
+        "nfev": 200,
+        "history": [9.0] * 4,
+        "solve_time": 0.1,
+        "mealpy_nfe": 201,
+        "best_position": x.tolist(),
+    }
+    got = mealpy_result(shifted, raw, evaluation_grid(40, 4))
+    assert got["fun"] == 9.0
+    assert got["fun_noise_free"] == pytest.approx(float(quartic((x - job["shift"])[None, :])[0]), rel=1e-12)
