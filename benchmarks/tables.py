@@ -48,6 +48,7 @@ from benchmarks.cells import function_index, make_problem
 from benchmarks.mealpy_bridge import MEALPY_ALGORITHMS, PAPER_PEERS
 from benchmarks.paper import PAPER_TABLE_8, PAPER_TABLE_8_MEAN_RANK, PAPER_TABLES_4_6, paper_float
 from benchmarks.peers import CMA_SETTINGS, DE_SETTINGS, PYGMO_ALGORITHMS, evaluation_grid
+from benchmarks.stats import LEVEL, bootstrap_rank_intervals, compare, friedman, holm, rank_sum_p, verdict
 from island_aoa.benchmarks import BENCHMARK_INFO
 from island_aoa.optimize import DEFAULT_MIGRATION_INTERVAL
 
@@ -72,8 +73,6 @@ __all__ = [
 MEALPY_AOA_PARAMS = {"alpha": 5, "miu": 0.499, "moa_min": 0.2, "moa_max": 0.999999}
 #: The shift vector of Fi in the centre-bias check is drawn from default_rng(SHIFT_SEED_BASE + i).
 SHIFT_SEED_BASE = 7000
-#: Significance level used in the plain-language summaries.
-ALPHA_LEVEL = 0.05
 
 
 def seed_of(function: str, run: int) -> int:
@@ -429,8 +428,15 @@ def plan(settings: Settings, *, mealpy: bool, available: Mapping[str, bool]) -> 
 # -------------------------------------------------------------------------- statistics
 
 
-def summary(values: Sequence[float]) -> dict[str, float]:
-    """Mean, standard deviation (ddof = 1), best, median and worst of final values."""
+def summary(values: Sequence[float]) -> dict[str, Any]:
+    """Mean, standard deviation (ddof = 1), best, median, worst, and the values themselves.
+
+    ``values`` are the runs' final values in seed order, kept so that every
+    statistic of the pages can be recomputed from ``results.json``.
+
+    >>> summary([1.0, 3.0])["std"]
+    1.4142135623730951
+    """
     v = np.asarray(values, dtype=float)
     return {
         "n": int(v.size),
@@ -439,65 +445,7 @@ def summary(values: Sequence[float]) -> dict[str, float]:
         "best": float(np.min(v)),
         "median": float(np.median(v)),
         "worst": float(np.max(v)),
-    }
-
-
-def rank_sum_p(a: Sequence[float], b: Sequence[float]) -> float:
-    """Two-sided Wilcoxon rank-sum p-value (``scipy.stats.mannwhitneyu``, asymptotic, tie-corrected).
-
-    All values equal in both samples gives 1.
-
-    >>> rank_sum_p([0.0] * 5, [0.0] * 5)
-    1.0
-    """
-    from scipy.stats import mannwhitneyu
-
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    if a.size < 2 or b.size < 2:
-        return float("nan")
-    if np.all(np.concatenate([a, b]) == a[0]):
-        return 1.0
-    # +inf (a run that never saw a finite value) ranks last, as it should
-    return float(mannwhitneyu(a, b, alternative="two-sided", method="asymptotic").pvalue)
-
-
-def friedman(means: Mapping[str, Sequence[float]]) -> dict[str, Any]:
-    """Ranks per function, mean ranks and the Friedman test over functions (the blocks).
-
-    ``means[method]`` holds one value per function (lower is better; NaN
-    ranks last).  Ties share the average rank.  Returns ``ranks`` (method ->
-    per-function ranks), ``mean_rank``, ``final_rank`` (the rank of the mean
-    ranks), ``statistic`` and ``p`` of ``scipy.stats.friedmanchisquare``
-    (NaN with fewer than 3 methods or 2 functions).
-
-    >>> r = friedman({"a": [1, 1, 1], "b": [2, 2, 2], "c": [3, 3, 0]})
-    >>> r["mean_rank"]
-    {'a': 1.3333333333333333, 'b': 2.0, 'c': 2.6666666666666665}
-    """
-    from scipy.stats import friedmanchisquare, rankdata
-
-    names = list(means)
-    table = np.array([np.asarray(means[n], dtype=float) for n in names])  # (methods, functions)
-    table = np.where(np.isnan(table), np.inf, table)
-    ranks = np.column_stack([rankdata(table[:, j]) for j in range(table.shape[1])]) if table.size else table
-    mean_rank = ranks.mean(axis=1) if table.size else np.zeros(len(names))
-    final = rankdata(mean_rank, method="min")
-    stat = p = float("nan")
-    if len(names) >= 3 and table.shape[1] >= 2:
-        finite = np.where(np.isfinite(table), table, np.finfo(float).max)
-        try:
-            res = friedmanchisquare(*finite)
-            stat, p = float(res.statistic), float(res.pvalue)
-        except ValueError:
-            pass
-    return {
-        "methods": names,
-        "ranks": {n: ranks[i].tolist() for i, n in enumerate(names)},
-        "mean_rank": {n: float(mean_rank[i]) for i, n in enumerate(names)},
-        "final_rank": {n: int(final[i]) for i, n in enumerate(names)},
-        "statistic": stat,
-        "p": p,
+        "values": [float(x) for x in v],
     }
 
 
@@ -524,6 +472,60 @@ def _histories(lookup: Callable[[Cell], dict], cells: Sequence[Cell]) -> np.ndar
     return np.array([lookup(c)["history"] for c in cells], dtype=float)
 
 
+def compare_family(pairs: Sequence[tuple[Sequence[float], Sequence[float]]]) -> list[dict[str, Any]]:
+    """:func:`~benchmarks.stats.compare` for each (a, b), Holm-adjusted over the family, with the verdict.
+
+    >>> out = compare_family([([1, 2, 3, 4, 5], [6, 7, 8, 9, 10]), ([1, 2], [1, 2])])
+    >>> [(o["a12"], o["verdict"]) for o in out]
+    [(1.0, 'better'), (0.5, 'no difference')]
+    """
+    rows = [compare(a, b) for a, b in pairs]
+    adjusted = holm([r["p"] for r in rows])
+    for r, q in zip(rows, adjusted):
+        r["p_holm"] = q
+        r["verdict"] = verdict(r["a12"], q) if not math.isnan(r["p"]) else "not tested"
+    return rows
+
+
+def count_verdicts(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
+    """How many comparisons came out ``better``, ``worse``, ``no difference`` and ``not tested``."""
+    out = {"better": 0, "worse": 0, "no difference": 0, "not tested": 0}
+    for r in rows:
+        out[r["verdict"]] += 1
+    out["n"] = len(rows)
+    return out
+
+
+def ranking(
+    means: Mapping[str, Sequence[float]], runs: Mapping[str, int], min_runs: int, seed: int = 0
+) -> dict[str, Any]:
+    """Mean ranks over every method, the Friedman test over those with at least ``min_runs`` runs.
+
+    Adds ``intervals``: bootstrap percentile intervals (95 %, functions
+    resampled) of every method's mean rank, and ``untested``: the methods
+    left out of the test.
+    """
+    tested = [m for m in means if runs[m] >= min_runs]
+    out = friedman(means, tested=tested)
+    out["untested"] = [m for m in means if m not in tested]
+    out["intervals"] = bootstrap_rank_intervals(out["ranks"], seed=seed)
+    out["min_runs"] = min_runs
+    return out
+
+
+def paper_step_not_comparable(paper_row: Mapping[str, Sequence[str]]) -> bool:
+    """Whether the paper's printed F6 values cannot come from our floor step function.
+
+    ``sum floor(x + 0.5)^2`` takes integer values only, so a printed best that
+    is not an integer shows that the paper ran the smooth ``sum (x + 0.5)^2``.
+
+    >>> paper_step_not_comparable({"AOA": ("2.56e+00", "2.10e-01", "2.34e+00")})
+    True
+    """
+    bests = [paper_float(v[2]) for v in paper_row.values() if len(v) > 2]
+    return any(math.isfinite(b) and b != round(b) for b in bests)
+
+
 # ---------------------------------------------------------------------------- analysis
 
 
@@ -532,8 +534,11 @@ def analyse(
 ) -> dict[str, Any]:
     """Every table's numbers from the cells' results (``lookup(cell) -> result``).
 
-    The returned structure is plain JSON data (written as ``results.json``);
-    :mod:`benchmarks.report` renders it.
+    The returned structure is plain JSON data (written as ``results.json``),
+    with every run's final value beside the statistics computed from them;
+    :mod:`benchmarks.report` renders it.  Directions of differences come from
+    the ranks (:func:`~benchmarks.stats.prob_lower`), significance from the
+    rank-sum test after Holm's adjustment over each table's family.
     """
     s = settings
 
@@ -546,24 +551,42 @@ def analyse(
         "pop": s.pop,
         "maxiter": s.maxiter,
         "migration_interval": DEFAULT_MIGRATION_INTERVAL,
+        "level": LEVEL,
+        "noisy_functions": [f for f in BENCHMARK_INFO if BENCHMARK_INFO[f].noisy],
     }
 
     # Tables 4-6 ------------------------------------------------------------------
     rows = []
     for f in s.functions_30d:
-        vals = {m.label: _values(lookup, m.cells(f, s.dim, s.runs, s)) for m in METHODS_30D}
-        base = vals[AOA_OURS.label]
         d = METHODS_30D[0].cells(f, s.dim, 1, s)[0].dim
-        row = {"function": f, "dim": d, "f_min": make_problem(f, d).f_min, "methods": {}}
+        row: dict[str, Any] = {"function": f, "dim": d, "f_min": make_problem(f, d).f_min, "methods": {}}
         for m in METHODS_30D:
-            entry = summary(vals[m.label])
-            entry["nfev"] = int(lookup(m.cells(f, s.dim, 1, s)[0])["nfev"])
-            if m is not AOA_OURS:
-                entry["p_vs_aoa"] = rank_sum_p(vals[m.label], base)
+            cells = m.cells(f, s.dim, s.runs, s)
+            entry = summary(_values(lookup, cells))
+            entry["nfev"] = sorted({int(lookup(c)["nfev"]) for c in cells})
             row["methods"][m.label] = entry
         row["paper"] = {k: list(v) for k, v in PAPER_TABLES_4_6.get(f, {}).items()}
+        row["paper_comparable"] = not (f == "F6" and row["paper"] and paper_step_not_comparable(row["paper"]))
         rows.append(row)
-    out["tables_4_6"] = {"rows": rows, "seeds": _seed_note(s.runs), "runs": s.runs}
+    comparisons = {}
+    for m in METHODS_30D:
+        if m is AOA_OURS:
+            continue
+        family = compare_family(
+            [(r["methods"][m.label]["values"], r["methods"][AOA_OURS.label]["values"]) for r in rows]
+        )
+        for r, c in zip(rows, family):
+            c["function"] = r["function"]
+            c["mean_lower"] = r["methods"][m.label]["mean"] < r["methods"][AOA_OURS.label]["mean"]
+        comparisons[m.label] = family
+    out["tables_4_6"] = {
+        "rows": rows,
+        "seeds": _seed_note(s.runs),
+        "runs": s.runs,
+        "baseline": AOA_OURS.label,
+        "comparisons": comparisons,
+        "counts": {k: count_verdicts(v) for k, v in comparisons.items()},
+    }
 
     # Table 8 -----------------------------------------------------------------------
     methods = [m for m in table8_methods(s, mealpy) if ok(m)]
@@ -591,15 +614,49 @@ def analyse(
             "seconds_per_run": float(np.mean(seconds)),
             "seconds_total": float(np.sum(seconds)),
             "nfev": sorted(set(int(n) for n in nfev)),
-            "epochs": methods and m.cells(s.functions_table8[0], s.dim_table8, 1, s)[0].maxiter,
+            "epochs": m.cells(s.functions_table8[0], s.dim_table8, 1, s)[0].maxiter,
         }
     means = {
         m.label: [t8["methods"][m.label]["functions"][f]["mean"] for f in s.functions_table8] for m in methods
     }
-    t8["friedman_all"] = friedman(means)
-    paper_set = [APAOA.label] + [MEALPY_PEERS[p].label for p in PAPER_PEERS if mealpy and p in s.mealpy_peers]
+    runs = {m.label: s.runs_of(m) for m in methods}
+    t8["min_runs_friedman"] = s.min_runs_friedman
+    t8["friedman_all"] = ranking(means, runs, s.min_runs_friedman)
+    peers = [p for p in PAPER_PEERS if mealpy and p in s.mealpy_peers]
+    paper_set = [APAOA.label] + [MEALPY_PEERS[p].label for p in peers]
+    # the paper's MTDE is not in mealpy; IMODE stands in for it, so the paper's ranking is
+    # given with and without the stand-in
+    named = [APAOA.label] + [MEALPY_PEERS[p].label for p in peers if p == PAPER_PEERS[p]]
     t8["paper_set"] = paper_set
-    t8["friedman_paper_set"] = friedman({k: means[k] for k in paper_set if k in means})
+    t8["paper_named"] = named
+    t8["stand_ins"] = [MEALPY_PEERS[p].label for p in peers if p != PAPER_PEERS[p]]
+    t8["friedman_paper_set"] = ranking(
+        {k: means[k] for k in paper_set if k in means}, runs, s.min_runs_friedman
+    )
+    t8["friedman_paper_named"] = ranking(
+        {k: means[k] for k in named if k in means}, runs, s.min_runs_friedman
+    )
+    others = [m for m in methods if m is not APAOA]
+    family = compare_family(
+        [
+            (
+                t8["methods"][APAOA.label]["functions"][f]["values"],
+                t8["methods"][m.label]["functions"][f]["values"],
+            )
+            for m in others
+            for f in s.functions_table8
+        ]
+    )
+    h2h: dict[str, list[dict[str, Any]]] = {}
+    k = 0
+    for m in others:
+        h2h[m.label] = []
+        for f in s.functions_table8:
+            family[k]["function"] = f
+            h2h[m.label].append(family[k])
+            k += 1
+    t8["head_to_head"] = h2h
+    t8["head_to_head_counts"] = {label: count_verdicts(v) for label, v in h2h.items()}
     t8["paper"] = {k: {f: list(v) for f, v in d.items()} for k, d in PAPER_TABLE_8.items()}
     t8["paper_mean_rank"] = {k: list(v) for k, v in PAPER_TABLE_8_MEAN_RANK.items()}
     paper_means = {k: [paper_float(PAPER_TABLE_8[k][f][0]) for f in _fs(1, 13)] for k in PAPER_TABLE_8}
@@ -611,70 +668,111 @@ def analyse(
     ]
     out["table_8"] = t8
 
+    # evaluations actually spent, per method ------------------------------------------
+    budgets: dict[str, list[int]] = {}
+    for r in rows:
+        for label, e in r["methods"].items():
+            budgets.setdefault(label + " (30D)", [])
+            budgets[label + " (30D)"] = sorted(set(budgets[label + " (30D)"]) | set(e["nfev"]))
+    for label, m8 in t8["methods"].items():
+        budgets[label] = m8["nfev"]
+    out["evaluations"] = budgets
+
     # cross-check against mealpy's AOA --------------------------------------------------
     if mealpy:
-        rows = []
+        cc_rows = []
         for f in s.functions_crosscheck:
             ours = _values(lookup, AOA_OURS.cells(f, s.dim, s.runs_crosscheck, s))
             theirs = _values(lookup, AOA_MEALPY.cells(f, s.dim, s.runs_crosscheck, s))
-            rows.append(
-                {
-                    "function": f,
-                    "ours": summary(ours),
-                    "mealpy": summary(theirs),
-                    "p": rank_sum_p(ours, theirs),
-                }
-            )
+            cc_rows.append({"function": f, "ours": summary(ours), "mealpy": summary(theirs)})
+        for r, c in zip(
+            cc_rows, compare_family([(r["ours"]["values"], r["mealpy"]["values"]) for r in cc_rows])
+        ):
+            r.update(c)
         out["crosscheck"] = {
-            "rows": rows,
+            "rows": cc_rows,
             "runs": s.runs_crosscheck,
             "params": MEALPY_AOA_PARAMS,
             "dim": s.dim,
+            "counts": count_verdicts(cc_rows),
         }
     else:
         out["crosscheck"] = None
 
     # ablation and sensitivity ----------------------------------------------------------
-    def study(variants: Sequence[tuple[str, Method]], runs: int) -> dict[str, Any]:
+    def study(variants: Sequence[tuple[str, Method]], n_runs: int, base: str | None = None) -> dict[str, Any]:
         per = {
-            label: {f: summary(_values(lookup, m.cells(f, s.dim, runs, s))) for f in s.functions_ablation}
+            label: {f: summary(_values(lookup, m.cells(f, s.dim, n_runs, s))) for f in s.functions_ablation}
             for label, m in variants
         }
-        fr = friedman({label: [per[label][f]["mean"] for f in s.functions_ablation] for label, _ in variants})
-        return {
-            "variants": [label for label, _ in variants],
+        labels = [label for label, _ in variants]
+        fr = ranking(
+            {label: [per[label][f]["mean"] for f in s.functions_ablation] for label in labels},
+            {label: n_runs for label in labels},
+            s.min_runs_friedman,
+        )
+        result: dict[str, Any] = {
+            "variants": labels,
             "functions": list(s.functions_ablation),
             "summaries": per,
             "friedman": fr,
-            "runs": runs,
+            "runs": n_runs,
         }
+        if base is not None:
+            against = [v for v in labels if v != base]
+            fam = compare_family(
+                [(per[v][f]["values"], per[base][f]["values"]) for v in against for f in s.functions_ablation]
+            )
+            vs: dict[str, list[dict[str, Any]]] = {}
+            for i, v in enumerate(against):
+                vs[v] = fam[i * len(s.functions_ablation) : (i + 1) * len(s.functions_ablation)]
+                for c, f in zip(vs[v], s.functions_ablation):
+                    c["function"] = f
+            result["base"] = base
+            result["vs_base"] = vs
+            result["counts"] = {v: count_verdicts(c) for v, c in vs.items()}
+        return result
 
-    out["ablation"] = study([(m.label, m) for m in ABLATION], s.runs)
+    out["ablation"] = study([(m.label, m) for m in ABLATION], s.runs, base=AOA_OURS.label)
     out["sensitivity"] = {k: study(v, s.runs_sensitivity) for k, v in sensitivity_methods(s).items()}
 
     # centre bias ---------------------------------------------------------------------
     cm = [m for m in table8_methods(s, mealpy) if ok(m)]
     cb_rows = []
+    pairs = []
     for f in s.functions_centre:
         row = {"function": f, "shift_seed": shift_seed_of(f), "methods": {}}
         for m in cm:
-            plain = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre_of(m), s)))
-            shifted = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre_of(m), s, shift=True)))
+            n = s.runs_centre_of(m)
+            plain = summary(_values(lookup, m.cells(f, s.dim, n, s)))
+            shifted = summary(_values(lookup, m.cells(f, s.dim, n, s, shift=True)))
             row["methods"][m.label] = {
                 "unshifted": plain,
                 "shifted": shifted,
                 "ratio": _ratio(shifted["mean"], plain["mean"]),
+                "median_ratio": _ratio(shifted["median"], plain["median"]),
             }
+            pairs.append((row["methods"][m.label], shifted["values"], plain["values"]))
         cb_rows.append(row)
+    for (entry, _, _), c in zip(pairs, compare_family([(a, b) for _, a, b in pairs])):
+        entry.update(c)  # a12 > 0.5: the shifted runs tend to be lower (better)
+    labels = [m.label for m in cm]
+    centre_runs = {m.label: s.runs_centre_of(m) for m in cm}
     out["centre_bias"] = {
         "rows": cb_rows,
-        "methods": [m.label for m in cm],
-        "runs": s.runs_centre,
-        "friedman_unshifted": friedman(
-            {m.label: [r["methods"][m.label]["unshifted"]["mean"] for r in cb_rows] for m in cm}
+        "methods": labels,
+        "runs": centre_runs,
+        "geomean_ratio": {m: _geomean([r["methods"][m]["ratio"] for r in cb_rows]) for m in labels},
+        "counts": {m: count_verdicts([r["methods"][m] for r in cb_rows]) for m in labels},
+        "friedman_unshifted": ranking(
+            {m: [r["methods"][m]["unshifted"]["mean"] for r in cb_rows] for m in labels},
+            centre_runs,
+            s.min_runs_friedman,
         ),
-        "friedman_shifted": friedman(
-            {m.label: [r["methods"][m.label]["shifted"]["mean"] for r in cb_rows] for m in cm}
+        "friedman_shifted": ranking(
+            {m: [r["methods"][m]["shifted"]["mean"] for r in cb_rows] for m in labels},
+            centre_runs,
+            s.min_runs_friedman,
         ),
     }
     return out
@@ -685,6 +783,15 @@ def _ratio(a: float, b: float) -> float:
     if b == 0:
         return 1.0 if a == 0 else float("inf")
     return a / b
+
+
+def _geomean(values: Sequence[float]) -> float:
+    """The geometric mean of positive ratios; inf if any is inf (NaN and 0 left out)."""
+    v = np.asarray(values, dtype=float)
+    if np.any(np.isinf(v)):
+        return float("inf")
+    v = v[np.isfinite(v) & (v > 0)]
+    return float(np.exp(np.mean(np.log(v)))) if v.size else float("nan")
 
 
 def _seed_note(runs: int) -> str:

@@ -35,7 +35,7 @@ MEALPY_ENV = os.environ.get("ISLAND_AOA_MEALPY_ENV")
 RUNS_LINE = re.compile(r"runs: (\d+) in all, (\d+) from the cache, (\d+) computed, (\d+) tasks failed")
 
 
-def run_script(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
+def run_script(*args: str, timeout: float = 1800) -> subprocess.CompletedProcess:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     env["MPLBACKEND"] = "Agg"
@@ -113,21 +113,38 @@ def _in_unit(p):
 
 def test_tables_4_6_rows_and_values(quick):
     res = quick["first"][1]["results"]
-    rows = res["tables_4_6"]["rows"]
+    t = res["tables_4_6"]
+    rows = t["rows"]
     assert [r["function"] for r in rows] == list(QUICK.functions_30d)
     for r in rows:
         assert set(r["methods"]) == {"AOA", "APAOA", "APAOA 4×40"}
-        for label, m in r["methods"].items():
-            assert m["n"] == QUICK.runs
+        for m in r["methods"].values():
+            assert m["n"] == QUICK.runs == len(m["values"])
             assert all(math.isfinite(m[k]) for k in ("mean", "std", "best", "median", "worst"))
             assert m["best"] <= m["mean"] <= m["worst"] and m["std"] >= 0
             assert m["best"] >= r["f_min"] - 1e-9
-            if label != "AOA":
-                assert 0.0 <= m["p_vs_aoa"] <= 1.0
-        # the paper's budget spends four times the evaluations, the equal budget the same
-        assert r["methods"]["APAOA"]["nfev"] == r["methods"]["AOA"]["nfev"] == QUICK.budget
-        assert r["methods"]["APAOA 4×40"]["nfev"] == 4 * QUICK.budget
+        # the paper's budget spends four times the evaluations, the equal budget the same, exactly
+        assert r["methods"]["APAOA"]["nfev"] == r["methods"]["AOA"]["nfev"] == [QUICK.budget]
+        assert r["methods"]["APAOA 4×40"]["nfev"] == [4 * QUICK.budget]
         assert set(r["paper"]) == {"AOA", "APAOA"}
+    for label in ("APAOA", "APAOA 4×40"):
+        comp = t["comparisons"][label]
+        assert [c["function"] for c in comp] == list(QUICK.functions_30d)
+        for c in comp:
+            assert 0 <= c["p"] <= c["p_holm"] <= 1 and 0 <= c["a12"] <= 1
+            assert c["verdict"] == tables.verdict(c["a12"], c["p_holm"])
+        assert t["counts"][label]["n"] == len(rows)
+
+
+def test_f7_is_judged_by_its_noise_free_value(quick):
+    rows = {r["function"]: r for r in quick["first"][1]["results"]["tables_4_6"]["rows"]}
+    cache = CellCache(quick["cache"])
+    for m in tables.METHODS_30D:
+        cells = m.cells("F7", QUICK.dim, QUICK.runs, QUICK)
+        stored = [cache.get(c) for c in cells]
+        assert rows["F7"]["methods"][m.label]["values"] == [r["fun_noise_free"] for r in stored]
+        # the noisy value a run reports is the noise-free one plus the least noise draw seen
+        assert all(0 <= r["fun"] - r["fun_noise_free"] < 1 for r in stored)
 
 
 def test_table_8_ranks_and_friedman(quick):
@@ -149,8 +166,22 @@ def test_table_8_ranks_and_friedman(quick):
     for j in range(n_f):  # each function's ranks are a permutation of 1..k (ties averaged)
         assert sum(fr["ranks"][m][j] for m in fr["methods"]) == pytest.approx(k * (k + 1) / 2)
     assert _in_unit(fr["p"]) and fr["statistic"] >= 0
-    for m in t8["methods"].values():
-        assert min(m["nfev"]) >= QUICK.budget - QUICK.pop and max(m["nfev"]) <= QUICK.budget + QUICK.pop
+    assert fr["tested"] == [m for m in fr["methods"] if t8["methods"][m]["runs"] >= QUICK.min_runs_friedman]
+    assert fr["untested"] == (["SSA"] if MEALPY_ENV else [])
+    for label, m in t8["methods"].items():
+        lo, hi = fr["intervals"][label]
+        assert lo <= fr["mean_rank"][label] <= hi
+        if label == "DE (scipy)":  # may stop by its own test, never spends more
+            assert max(m["nfev"]) <= QUICK.budget
+        elif label == "DA":  # two evaluations per individual and epoch, half the epochs
+            assert m["nfev"] == [2 * QUICK.pop * (QUICK.maxiter // 2 + 1)]
+        else:
+            assert m["nfev"] == [QUICK.budget], label
+    assert set(t8["head_to_head"]) == set(t8["methods"]) - {"APAOA"}
+    ps = t8["friedman_paper_set"]["methods"]
+    named = t8["friedman_paper_named"]["methods"]
+    assert ps[0] == named[0] == "APAOA" and set(named) <= set(ps)
+    assert not any("IMODE" in m for m in named)
 
 
 def test_ablation_sensitivity_and_centre_bias(quick):
@@ -189,32 +220,114 @@ def test_page_and_figures(quick):
 
 def test_the_short_reading_follows_the_numbers(quick):
     md = quick["first"][3]
+    res = quick["first"][1]["results"]
     short = md.split("In short:")[1].split("In detail:")[0]
-    rows = quick["first"][1]["results"]["tables_4_6"]["rows"]
-    better = sum(r["methods"]["APAOA"]["mean"] < r["methods"]["AOA"]["mean"] for r in rows)
-    worse = sum(r["methods"]["APAOA"]["mean"] > r["methods"]["AOA"]["mean"] for r in rows)
-    assert f"lower on {better} of {len(rows)} functions, higher on {worse};" in short
-    assert re.search(r"\*\*(holds|does not hold|is mixed) at an equal budget\*\*", short)
+    counts = {}
+    for label in ("APAOA", "APAOA 4×40"):
+        comp = res["tables_4_6"]["comparisons"][label]
+        counts[label] = {
+            v: sum(c["verdict"] == v for c in comp) for v in ("better", "worse", "no difference")
+        }
+    from benchmarks.report import claim_verdict
+
+    eq, pb = counts["APAOA"], counts["APAOA 4×40"]
+    n = len(res["tables_4_6"]["rows"])
+    assert (
+        f"**{claim_verdict(eq)} at an equal budget**: APAOA is significantly better on {eq['better']} of {n} "
+        f"functions and significantly worse on {eq['worse']}" in short
+    )
+    assert f"it **{claim_verdict(pb)}**: {pb['better']} better, {pb['worse']} worse." in short
     assert "Moving the optimum off the centre" in short
+    t8 = res["table_8"]["friedman_all"]
+    assert f"APAOA is position {t8['final_rank']['APAOA']} ({t8['mean_rank']['APAOA']:.2f}," in short
 
 
 @pytest.mark.parametrize(
     "counts, verdict",
     [
-        ((5, 12, 4, 10), "does not hold"),  # worse more often, and significantly so
-        ((9, 8, 7, 8), "is mixed"),  # better more often, but not significantly
-        ((10, 8, 7, 2), "holds"),
-        ((8, 10, 6, 2), "is mixed"),
+        ({"better": 3, "worse": 11}, "does not hold"),
+        ({"better": 10, "worse": 5}, "holds"),
+        ({"better": 4, "worse": 4}, "is undecided"),
+        ({"better": 0, "worse": 0}, "is undecided"),
     ],
 )
-def test_verdict_needs_the_count_and_the_significant_count_to_agree(counts, verdict):
-    from benchmarks.report import _verdict
+def test_the_claim_verdict_follows_the_significant_counts(counts, verdict):
+    from benchmarks.report import claim_verdict
 
-    better, worse, sig_better, sig_worse = counts
-    assert (
-        _verdict({"better": better, "worse": worse, "sig_better": sig_better, "sig_worse": sig_worse})
-        == verdict
+    assert claim_verdict(counts) == verdict
+
+
+def _skewed_pair():
+    """APAOA-like runs: mostly higher than AOA's, with one disastrous AOA run that drags its mean up."""
+    rng = np.random.default_rng(5)
+    apaoa = 10.0 + rng.random(30)  # every run near 10
+    aoa = 1.0 + rng.random(30)  # most runs near 1 ...
+    aoa[:3] = 1e4  # ... but three fail badly
+    return apaoa, aoa
+
+
+def test_direction_comes_from_the_ranks_when_mean_and_ranks_disagree():
+    apaoa, aoa = _skewed_pair()
+    assert apaoa.mean() < aoa.mean()  # the mean says APAOA is better
+    c = tables.compare_family([(apaoa, aoa)])[0]
+    assert c["a12"] == pytest.approx(0.1)  # 3 of 30 AOA runs are above every APAOA run
+    assert c["p"] < 1e-4 and c["shift"] > 0
+    assert c["verdict"] == "worse"  # the ranks: APAOA's runs are mostly higher
+
+
+def test_a_skewed_row_reads_as_worse_on_the_page():
+    from benchmarks.report import reading
+
+    apaoa, aoa = _skewed_pair()
+    res = _minimal_results({"F1": (apaoa, aoa), "F2": (aoa, apaoa), "F3": (apaoa, aoa)})
+    r = reading(res)
+    assert r["equal"]["better"] == 1 and r["equal"]["worse"] == 2
+    assert r["equal"]["verdict"] == "does not hold"
+    assert r["mean_lower"]["APAOA"] == 2  # by the means APAOA would have "won" 2 of 3
+    # F1 and F3: lower mean, runs mostly higher; F2: higher mean, runs mostly lower
+    assert r["mean_against_ranks"]["APAOA"] == ["F1", "F2", "F3"]
+
+
+def _minimal_results(pairs):
+    """A results dict with only the parts :func:`reading` reads, built by the analysis' own helpers."""
+    rows, comp = [], []
+    for f, (a, b) in pairs.items():
+        rows.append(
+            {
+                "function": f,
+                "methods": {
+                    "AOA": tables.summary(b),
+                    "APAOA": tables.summary(a),
+                    "APAOA 4×40": tables.summary(a),
+                },
+                "paper": {},
+                "paper_comparable": True,
+            }
+        )
+    comp = tables.compare_family(
+        [(r["methods"]["APAOA"]["values"], r["methods"]["AOA"]["values"]) for r in rows]
     )
+    for r, c in zip(rows, comp):
+        c["function"] = r["function"]
+        c["mean_lower"] = r["methods"]["APAOA"]["mean"] < r["methods"]["AOA"]["mean"]
+    comparisons = {"APAOA": comp, "APAOA 4×40": comp}
+    empty_rank = tables.ranking({"APAOA": [1.0], "AOA": [2.0]}, {"APAOA": 30, "AOA": 30}, 5)
+    return {
+        "tables_4_6": {
+            "rows": rows,
+            "comparisons": comparisons,
+            "counts": {k: tables.count_verdicts(v) for k, v in comparisons.items()},
+        },
+        "table_8": {"methods": {}},
+        "ablation": {"base": "AOA", "variants": ["AOA"], "counts": {}},
+        "crosscheck": None,
+        "centre_bias": {
+            "methods": ["APAOA", "AOA"],
+            "geomean_ratio": {"APAOA": 1.0, "AOA": 2.0},
+            "friedman_unshifted": empty_rank,
+            "friedman_shifted": empty_rank,
+        },
+    }
 
 
 def test_scheduler_without_dask_is_a_clear_error(tmp_path, monkeypatch):
@@ -445,3 +558,110 @@ def test_mealpy_cells_send_their_shift_and_get_the_noise_free_value():
     got = mealpy_result(shifted, raw, evaluation_grid(40, 4))
     assert got["fun"] == 9.0
     assert got["fun_noise_free"] == pytest.approx(float(quartic((x - job["shift"])[None, :])[0]), rel=1e-12)
+
+
+# --------------------------------------------- every statistic recomputes from the JSON
+
+
+def _a12_by_hand(a, b):
+    wins = sum((x < y) + 0.5 * (x == y) for x in a for y in b)
+    return wins / (len(a) * len(b))
+
+
+def _holm_by_hand(ps):
+    idx = [i for i, p in enumerate(ps) if not math.isnan(p)]
+    order = sorted(idx, key=lambda i: ps[i])
+    out, running = [float("nan")] * len(ps), 0.0
+    for k, i in enumerate(order):
+        running = max(running, min(1.0, (len(order) - k) * ps[i]))
+        out[i] = running
+    return out
+
+
+def _p_by_hand(a, b):
+    from scipy.stats import mannwhitneyu
+
+    if len(a) < 2 or len(b) < 2:
+        return float("nan")
+    if len(set(a) | set(b)) == 1:
+        return 1.0
+    return mannwhitneyu(a, b, alternative="two-sided", method="asymptotic").pvalue
+
+
+def _same(x, y):
+    return (math.isnan(x) and math.isnan(y)) or x == pytest.approx(y, rel=1e-9, abs=1e-12)
+
+
+def check_recomputes(res):
+    """Recompute the page's statistics from the per-run values in ``res`` with scipy and by hand."""
+    from scipy.stats import friedmanchisquare, rankdata
+
+    t = res["tables_4_6"]
+    for label, comp in t["comparisons"].items():
+        pairs = [(r["methods"][label]["values"], r["methods"]["AOA"]["values"]) for r in t["rows"]]
+        ps = [_p_by_hand(a, b) for a, b in pairs]
+        for c, (a, b), p, q in zip(comp, pairs, ps, _holm_by_hand(ps)):
+            assert _same(c["p"], p) and _same(c["p_holm"], q)
+            assert c["a12"] == pytest.approx(_a12_by_hand(a, b))
+            assert c["mean_lower"] == (np.mean(a) < np.mean(b))
+        for r in t["rows"]:
+            m = r["methods"][label]
+            assert m["mean"] == pytest.approx(np.mean(m["values"])) and m["best"] == min(m["values"])
+    t8 = res["table_8"]
+    fs = t8["functions"]
+    # Holm over the whole head-to-head family of Table 8
+    pairs = [
+        (t8["methods"]["APAOA"]["functions"][f]["values"], t8["methods"][m]["functions"][f]["values"])
+        for m in t8["head_to_head"]
+        for f in fs
+    ]
+    ps = [_p_by_hand(a, b) for a, b in pairs]
+    flat = [c for m in t8["head_to_head"] for c in t8["head_to_head"][m]]
+    for c, p, q in zip(flat, ps, _holm_by_hand(ps)):
+        assert _same(c["p"], p) and _same(c["p_holm"], q)
+    # Friedman: ranks of the per-function means, the test over the methods with enough runs
+    fa = t8["friedman_all"]
+    means = {m: [np.mean(t8["methods"][m]["functions"][f]["values"]) for f in fs] for m in fa["methods"]}
+    table = np.array([means[m] for m in fa["methods"]])
+    ranks = np.column_stack([rankdata(table[:, j]) for j in range(len(fs))])
+    for i, m in enumerate(fa["methods"]):
+        assert fa["mean_rank"][m] == pytest.approx(ranks[i].mean())
+    tested = [m for m in fa["methods"] if t8["methods"][m]["runs"] >= t8["min_runs_friedman"]]
+    assert fa["tested"] == tested
+    if len(tested) >= 3 and len(fs) >= 2:
+        assert fa["p"] == pytest.approx(friedmanchisquare(*[means[m] for m in tested]).pvalue)
+    cb = res["centre_bias"]
+    pairs = [
+        (r["methods"][m]["shifted"]["values"], r["methods"][m]["unshifted"]["values"])
+        for r in cb["rows"]
+        for m in cb["methods"]
+    ]
+    ps = [_p_by_hand(a, b) for a, b in pairs]
+    flat = [r["methods"][m] for r in cb["rows"] for m in cb["methods"]]
+    for c, p, q in zip(flat, ps, _holm_by_hand(ps)):
+        assert _same(c["p"], p) and _same(c["p_holm"], q)
+
+
+def test_the_quick_page_statistics_recompute_from_its_json(quick):
+    check_recomputes(quick["first"][1]["results"])
+
+
+def test_the_committed_page_statistics_recompute_from_its_json():
+    committed = json.loads((ROOT / "docs" / "results.json").read_text())["results"]
+    if "comparisons" not in committed["tables_4_6"]:
+        pytest.skip("docs/results.json predates per-run values; regenerate it from the cache")
+    check_recomputes(committed)
+    # and the page shows what the JSON says
+    md = (ROOT / "docs" / "results.md").read_text()
+    eq = committed["tables_4_6"]["counts"]["APAOA"]
+    assert f"significantly better on {eq['better']} of {eq['n']} functions" in md
+
+
+def test_doctests_of_the_reproduction_modules():
+    import doctest
+
+    from benchmarks import cells, report, stats
+
+    for module in (stats, tables, report, cells):
+        failed, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+        assert attempted > 0 and failed == 0, module.__name__
