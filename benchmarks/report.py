@@ -16,7 +16,24 @@ from typing import Any
 
 from benchmarks.paper import paper_float
 
-__all__ = ["CENTRE_BIAS_FACTOR", "claim_verdict", "context", "fmt", "fmt_p", "reading", "render_results"]
+__all__ = [
+    "CENTRE_BIAS_FACTOR",
+    "README_MARKERS",
+    "claim_verdict",
+    "context",
+    "fmt",
+    "fmt_p",
+    "reading",
+    "render_readme_summary",
+    "render_results",
+    "replace_marked",
+]
+
+#: The README's results summary lies between these two lines (written by the reproduction).
+README_MARKERS = (
+    "<!-- results summary: written by scripts/reproduce_tables.py -->",
+    "<!-- end of results summary -->",
+)
 
 TEMPLATES = Path(__file__).with_name("templates")
 
@@ -555,3 +572,28 @@ def render_results(res: Mapping[str, Any], meta: Mapping[str, Any], figures: Map
     while "\n\n\n" in text:
         text = text.replace("\n\n\n", "\n\n")
     return text
+
+
+def render_readme_summary(res: Mapping[str, Any]) -> str:
+    """The README's results summary, from :func:`reading` (``templates/readme-summary.md.j2``)."""
+    return _environment().get_template("readme-summary.md.j2").render(r=reading(res)).strip() + "\n"
+
+
+def replace_marked(
+    text: str, body: str, markers: tuple[str, str] = README_MARKERS, name: str = "README.md"
+) -> str:
+    """``text`` with what lies between the two marker lines replaced by ``body``.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, if the markers are missing or out of order.
+
+    >>> replace_marked("a\\n<s>\\nold\\n<e>\\nb", "new\\n", ("<s>", "<e>"))
+    'a\\n<s>\\nnew\\n<e>\\nb'
+    """
+    start, end = markers
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < i:
+        raise ValueError(f"{name} has no section between {start!r} and {end!r}")
+    return text[: i + len(start)] + "\n" + body + text[j:]

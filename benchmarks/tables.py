@@ -889,6 +889,7 @@ def reproduce(
     progress: bool = True,
     command: str = "python scripts/reproduce_tables.py",
     log: Callable[[str], None] = print,
+    readme: str | None = None,
 ) -> dict[str, Any]:
     """Run (or read from the cache) every cell, then write the tables, figures and results.md.
 
@@ -911,6 +912,9 @@ def reproduce(
         A Dask scheduler address (needs ``benchmarks.fanout``).
     command : str
         The command line shown in results.md.
+    readme : str, optional
+        A README whose results summary (between
+        :data:`~benchmarks.report.README_MARKERS`) is rewritten from the reading.
 
     Returns
     -------
@@ -925,7 +929,7 @@ def reproduce(
     from benchmarks.figures import convergence_figure
     from benchmarks.parallel import check_scheduler, run_cells
     from benchmarks.peers import available as lib_available
-    from benchmarks.report import render_results
+    from benchmarks.report import render_readme_summary, render_results, replace_marked
     from island_aoa.atomic import write_text
 
     start = time.perf_counter()
@@ -1054,5 +1058,10 @@ def reproduce(
     json_path = os.path.join(out_dir, name.replace(".md", ".json"))
     write_text(md_path, render_results(results, meta, figures))
     write_json_atomic(json_path, {"results": results, "settings": asdict(settings)})
+    if readme is not None:
+        with open(readme) as fh:
+            old = fh.read()
+        write_text(readme, replace_marked(old, render_readme_summary(results), name=readme))
+        log(f"rewrote the results summary of {readme}")
     log(f"wrote {md_path}, {json_path} and {len(figures)} figures ({time.perf_counter() - start:.0f} s)")
     return {"results": results, "report": asdict(report), "paths": [md_path, json_path, *figures.values()]}

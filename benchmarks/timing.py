@@ -19,8 +19,9 @@
   (pygmo's sade), when pygmo can be imported; it is never a dependency.
 
 Each figure is the best of ``repeats`` runs, with the spread (max - min).
-:func:`write_report` turns the result into ``docs/performance.md`` and a
-speedup plot.  ``COSTS`` is the registry of objective costs; later code adds
+:func:`write_report` adds the result to the page data (``docs/performance.json``,
+every measurement that still shows on the page) and writes ``docs/performance.md``
+from it through ``benchmarks/templates/performance.md.j2``, with a speedup plot.  ``COSTS`` is the registry of objective costs; later code adds
 its own entries (the path-planning cost, say) with :func:`register_cost`.
 """
 
@@ -52,9 +53,12 @@ __all__ = [
     "TARGETS",
     "BusySphere",
     "Cost",
+    "add_measurement",
     "calibrate",
+    "read_page_data",
     "register_cost",
     "render_markdown",
+    "render_page",
     "run_timing",
     "write_report",
 ]
@@ -642,6 +646,7 @@ def run_timing(
     selected = [COSTS[name] for name in (costs or list(COSTS))]
     started = time.perf_counter()
     result: dict[str, Any] = {
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "quick": quick,
         "repeats": repeats,
         "versions": versions(),
@@ -756,147 +761,207 @@ def check_targets(result: dict) -> list[tuple[str, str, str, bool]]:
     return out
 
 
-def render_markdown(result: dict, plot_name: str | None = None) -> str:
-    v = result["versions"]
-    lines = [
-        "# Performance of the process backend",
-        "",
-        "Measured by `python scripts/timing.py` (the logic is `benchmarks/timing.py`)"
-        + (" in `--quick` mode: tiny budgets, one repeat; not a measurement." if result["quick"] else "."),
-        "The design these figures belong to is in [processes.md](processes.md).",
-        "",
-        f"- machine: {v['cpu_count']} cores ({v['processor']}), {v['platform']}",
-        f"- Python {v['python']}, numpy {v['numpy']}, multiprocess {v['multiprocess']}, dill {v['dill']}"
-        + (f", pygmo {result['pygmo']['version']}" if result.get("pygmo") else ""),
-        f"- load average (1, 5, 15 min) before: {result['load_before']}, after: {result['load_after']} — "
-        "the machine is shared, so every figure is the best of "
-        f"{result['repeats']} runs, ± the spread (max − min) of those runs",
-        f"- whole measurement: {result['seconds']:.0f} s"
-        + (
-            f", run at niceness {v['niceness']} (a raised priority, so that other work on the shared machine "
-            "disturbs it less)"
-            if (v.get("niceness") or 0) < 0
-            else f", run at niceness {v['niceness']}"
-            if v.get("niceness")
-            else ""
-        ),
-        "",
-        f"- what the machine gave at the time: two plain processes doing {_ms(result['ceiling']['seconds'])} "
-        f"of fixed CPU work each finished {result['ceiling']['speedup']:.2f}× faster than one process doing "
-        "both (2.00× on idle cores): the ceiling of any 2-worker speedup below",
-        "",
-        "## Targets",
-        "",
-        "| what | target | measured | met |",
-        "| --- | --- | --- | --- |",
-    ]
-    for what, target, measured, met in check_targets(result):
-        lines.append(f"| {what} | {target} | {measured} | {'yes' if met else '**no**'} |")
-    lines += [
-        "",
-        "## Wall time and speedup by objective cost",
-        "",
-        f"APAOA, {POP_SIZE} individuals on {ISLANDS} islands, {DIM}D, migration every 10 iterations, seed 0. "
-        "workers = 1 runs in this process; 2 and 4 run in an `IslandPool` started beforehand (start-up below). "
-        "The cost per evaluation is measured in this process. Every worker count gave bit-identical results: "
-        + ("yes." if all(r["identical"] for r in result["costs"]) else "**no**."),
-        "",
-        "| objective | per evaluation | iterations | evaluations | workers=1 | workers=2 | workers=4 | "
-        "speedup 2 | speedup 4 |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
+def _cost_rows(result: dict) -> list[list[str]]:
+    rows = []
     for r in result["costs"]:
         w = r["workers"]
-        lines.append(
-            f"| {r['name']} | {_ms(r['per_eval'])} | {r['maxiter']} | {r['nfev']} | {_fmt_time(w[1])} | "
-            f"{_fmt_time(w[2])} | {_fmt_time(w[4])} | {w[2]['speedup']:.2f}× | {w[4]['speedup']:.2f}× |"
+        rows.append(
+            [
+                r["name"],
+                _ms(r["per_eval"]),
+                str(r["maxiter"]),
+                str(r["nfev"]),
+                _fmt_time(w[1]),
+                _fmt_time(w[2]),
+                _fmt_time(w[4]),
+                f"{w[2]['speedup']:.2f}×",
+                f"{w[4]['speedup']:.2f}×",
+            ]
         )
-    o = result["overhead"]
-    lines += [
-        "",
-        "## Coordination overhead per epoch",
-        "",
-        f"A near-zero-cost objective (sphere, 4D), 16 individuals on {ISLANDS} islands, migration every iteration, "
-        f"so {o['epochs']} epochs; {o['workers']} workers in a running pool.",
-        "",
-        "| measure | per epoch |",
-        "| --- | --- |",
-        f"| (wall time with processes − wall time in process) / epochs | {_fmt_time(o['per_epoch'])} |",
-        f"| bare round trip: `advance(0 iterations)` to every worker and back | {_fmt_time(o['round_trip'])} |",
-        "",
-        f"In-process run: {_fmt_time(o['serial'])}; in the pool: {_fmt_time(o['processes'])}.",
-        "",
-        "## Start-up",
-        "",
-        "| start method | start a pool of 2 workers |",
-        "| --- | --- |",
-    ]
-    for method, t in result["startup"].items():
-        lines.append(f"| {method} | {_fmt_time(t)} (runs: {', '.join(_ms(x) for x in t['times'])}) |")
-    if "forkserver" in result["startup"]:
-        lines.append(
-            f"| forkserver, the first pool in a process (starts the fork server too) | "
-            f"{_ms(result['startup']['forkserver']['first'])} |"
+    return rows
+
+
+def _break_even(result: dict) -> dict | None:
+    """The cheapest objective (by measured cost) at which 2 workers beat 1, and the dearest at which they lose."""
+    rows = sorted(result["costs"], key=lambda r: r["per_eval"])
+    wins = [r for r in rows if r["workers"][2]["speedup"] > 1]
+    losses = [r for r in rows if r["workers"][2]["speedup"] <= 1]
+    if not rows:
+        return None
+    return {
+        "first_win": wins[0]["name"] if wins else None,
+        "first_win_cost": _ms(wins[0]["per_eval"]) if wins else None,
+        "last_loss": losses[-1]["name"] if losses else None,
+        "last_loss_cost": _ms(losses[-1]["per_eval"]) if losses else None,
+    }
+
+
+def _measurement_context(result: dict) -> dict:
+    v = result["versions"]
+    return {
+        "m": result,
+        "v": v,
+        "niceness": v.get("niceness") or 0,
+        "ceiling": f"{result['ceiling']['speedup']:.2f}",
+        "ceiling_work": _ms(result["ceiling"]["seconds"]),
+        "cost_rows": _cost_rows(result),
+        "identical": all(r["identical"] for r in result["costs"]),
+        "break_even": _break_even(result),
+    }
+
+
+def page_context(data: dict, plot_name: str | None = None) -> dict:
+    """What the template of ``performance.md`` shows: the latest measurement in full, and the
+    cost rows that only an earlier measurement (with ``--costs``) timed, each with its own header."""
+    measurements = data["measurements"]
+    latest = measurements[-1]
+    seen = {r["name"] for r in latest["costs"]}
+    earlier = []
+    for m in reversed(measurements[:-1]):
+        own = [r for r in m["costs"] if r["name"] not in seen]
+        if own:
+            seen |= {r["name"] for r in own}
+            earlier.append(_measurement_context({**m, "costs": own}))
+    o = latest["overhead"]
+    faults = latest["faults"]
+    return {
+        "latest": _measurement_context(latest),
+        "targets": [
+            [what, target, measured, "yes" if met else "**no**"]
+            for what, target, measured, met in check_targets(latest)
+        ],
+        "overhead": {
+            "epochs": o["epochs"],
+            "workers": o["workers"],
+            "per_epoch": _fmt_time(o["per_epoch"]),
+            "round_trip": _fmt_time(o["round_trip"]),
+            "serial": _fmt_time(o["serial"]),
+            "processes": _fmt_time(o["processes"]),
+        },
+        "startup": [
+            [method, f"{_fmt_time(t)} (runs: {', '.join(_ms(x) for x in t['times'])})"]
+            for method, t in latest["startup"].items()
+        ],
+        "startup_first": _ms(latest["startup"]["forkserver"]["first"])
+        if "forkserver" in latest["startup"]
+        else None,
+        "faults": {
+            "death": _fmt_time(faults["death_to_error"]),
+            "death_left": faults["processes_left_after_death"],
+            "interrupt": _fmt_time(faults["interrupt_to_stop"]) if "interrupt_to_stop" in faults else None,
+            "interrupt_left": faults.get("processes_left_after_interrupt"),
+        },
+        "pygmo": _pygmo_context(latest),
+        "earlier": earlier,
+        "sections": data.get("sections", []),
+        "plot_name": plot_name,
+        "constants": {
+            "pop_size": POP_SIZE,
+            "islands": ISLANDS,
+            "dim": DIM,
+            "per_island": POP_SIZE // ISLANDS,
+        },
+    }
+
+
+def _pygmo_context(result: dict) -> dict | None:
+    p = result.get("pygmo")
+    if not p:
+        return None
+    rows = []
+    for r in p["rows"]:
+        w = r["workers"]
+        ours = _row_for(result, r["name"])
+        rows.append(
+            [
+                r["name"],
+                str(r["generations"]),
+                _fmt_time(w[1]),
+                _fmt_time(w[2]),
+                _fmt_time(w[4]),
+                f"{w[2]['speedup']:.2f}×",
+                f"{w[4]['speedup']:.2f}×",
+                _fmt_time(ours["workers"][2]) if ours else "-",
+            ]
         )
-    if "spawn" not in result["startup"]:
-        lines.append("| spawn | not measured in `--quick` mode |")
-    lines += [
-        "",
-        "A pool started once serves every later run; `minimize(workers=N)` with an integer pays a start each run.",
-        "",
-        "## Faults",
-        "",
-        "| what | time to the error in the caller | processes left |",
-        "| --- | --- | --- |",
-        f"| a worker killed with SIGKILL mid-run | {_fmt_time(result['faults']['death_to_error'])} | "
-        f"{result['faults']['processes_left_after_death']} |",
-    ]
-    if "interrupt_to_stop" in result["faults"]:
-        lines.append(
-            f"| SIGINT (Ctrl-C) to the caller mid-run | {_fmt_time(result['faults']['interrupt_to_stop'])} | "
-            f"{result['faults']['processes_left_after_interrupt']} |"
+    po = p["overhead"]
+    return {
+        "version": p["version"],
+        "rows": rows,
+        "rounds": po["rounds"],
+        "pool": po["pool"],
+        "per_round": _fmt_time(po["per_round"]),
+    }
+
+
+def render_page(data: dict, plot_name: str | None = None) -> str:
+    """``performance.md`` from the page data (:func:`add_measurement`), through ``templates/performance.md.j2``."""
+    from benchmarks.report import _environment
+
+    text = _environment().get_template("performance.md.j2").render(**page_context(data, plot_name))
+    while "\n\n\n" in text:
+        text = text.replace("\n\n\n", "\n\n")
+    return text
+
+
+def render_markdown(result: dict, plot_name: str | None = None) -> str:
+    """The page of a single measurement (see :func:`render_page`)."""
+    return render_page({"format": PAGE_FORMAT, "measurements": [result]}, plot_name)
+
+
+#: the version of ``performance.json``'s layout
+PAGE_FORMAT = 1
+
+
+def read_page_data(path: str | os.PathLike) -> dict:
+    """The measurements behind ``performance.md``, checked; a missing file gives an empty list.
+
+    Raises
+    ------
+    ValueError
+        Naming the file, if it is not a page-data file of this format.
+    """
+    import json
+
+    path = Path(path)
+    if not path.exists():
+        return {"format": PAGE_FORMAT, "measurements": []}
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: not readable JSON ({exc})") from exc
+    if (
+        not isinstance(data, dict)
+        or data.get("format") != PAGE_FORMAT
+        or not isinstance(data.get("measurements"), list)
+    ):
+        raise ValueError(
+            f"{path}: not a performance page-data file (format {PAGE_FORMAT} with 'measurements')"
         )
-    lines += ["", "## Beside pygmo's mp_island", ""]
-    if result.get("pygmo"):
-        p = result["pygmo"]
-        lines += [
-            f"pygmo {p['version']}: an archipelago of {ISLANDS} `pygmo.mp_island`s (ring topology), `sade` with "
-            f"{POP_SIZE // ISLANDS} individuals per island and 10 generations per migration round, the same "
-            "objectives and evaluation budget, timed right after ours for each objective; the time includes "
-            "building the archipelago (pygmo evaluates the initial populations there, in the calling process), "
-            "as ours includes its initial evaluations. The mp_island process pool is resized to 1, 2 and 4 "
-            "(so its pool of 1 also runs out of process). Speedups in this table are relative to pygmo's own pool of 1; "
-            "the plot puts pygmo against our in-process workers=1 instead, the same baseline as ours.",
-            "",
-            "| objective | generations | pool 1 | pool 2 | pool 4 | speedup 2 | speedup 4 | ours, workers=2 |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- |",
-        ]
-        for r in p["rows"]:
-            w = r["workers"]
-            ours = _row_for(result, r["name"])
-            lines.append(
-                f"| {r['name']} | {r['generations']} | {_fmt_time(w[1])} | {_fmt_time(w[2])} | {_fmt_time(w[4])} | "
-                f"{w[2]['speedup']:.2f}× | {w[4]['speedup']:.2f}× | "
-                f"{_fmt_time(ours['workers'][2]) if ours else '-'} |"
-            )
-        po = p["overhead"]
-        lines += [
-            "",
-            f"pygmo's overhead per migration round (1 generation per round, {po['rounds']} rounds, near-zero cost, "
-            f"pool of {po['pool']}; archipelago wall time minus the same evolutions in process, per round): "
-            f"{_fmt_time(po['per_round'])}. mp_island pickles the whole population, algorithm and problem to a "
-            "pool process for every island at every round.",
-        ]
-    else:
-        lines.append(result.get("pygmo_note", "pygmo was not run."))
-    if plot_name:
-        lines += [
-            "",
-            "## Speedup against objective cost",
-            "",
-            f"![speedup against objective cost]({plot_name})",
-        ]
-    return "\n".join(lines) + "\n"
+    for i, m in enumerate(data["measurements"]):
+        if not isinstance(m, dict) or not isinstance(m.get("costs"), list):
+            raise ValueError(f"{path}: measurement {i} has no 'costs' list")
+        try:
+            _int_workers(m)
+        except (AttributeError, KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"{path}: measurement {i} has malformed worker rows ({exc})") from exc
+    return data
+
+
+def _int_workers(m: dict) -> dict:
+    """A measurement with its worker counts as int keys again (JSON keeps only strings)."""
+    rows = list(m.get("costs", [])) + list((m.get("pygmo") or {}).get("rows", []))
+    for r in rows:
+        r["workers"] = {int(k): v for k, v in r["workers"].items()}
+    return m
+
+
+def add_measurement(data: dict, result: dict) -> dict:
+    """``data`` with ``result`` as the latest measurement; earlier ones whose every cost row it re-times are
+    dropped (they no longer show on the page)."""
+    names = {r["name"] for r in result["costs"]}
+    kept = [m for m in data["measurements"] if not {r["name"] for r in m["costs"]} <= names]
+    return {**data, "format": PAGE_FORMAT, "measurements": [*kept, _int_workers(_jsonable(result))]}
 
 
 def plot_speedup(result: dict, path: Path) -> None:
@@ -940,13 +1005,28 @@ def plot_speedup(result: dict, path: Path) -> None:
     write_bytes(path, buf.getvalue())
 
 
-def write_report(result: dict, out: str | os.PathLike) -> tuple[Path, Path]:
-    """Write the markdown report to ``out`` and the plot beside it (``<stem>-speedup.png``), atomically."""
+def write_report(result: dict | None, out: str | os.PathLike, data_path: str | os.PathLike | None = None):
+    """Add ``result`` to the page data and write the page, its plot and its data, each atomically.
+
+    ``out`` is the markdown page; the plot goes beside it (``<stem>-speedup.png``) and the data to
+    ``data_path`` (default ``<stem>.json`` beside it).  ``result`` None only re-renders the page
+    from the data.  Returns the paths of the page, the plot and the data.
+    """
+    import json
+
     out = Path(out)
+    data_path = Path(data_path) if data_path is not None else out.with_suffix(".json")
+    data = read_page_data(data_path)
+    if result is not None:
+        data = add_measurement(data, result)
+    if not data["measurements"]:
+        raise ValueError(f"{data_path}: no measurement to render; run the timing first")
     png = out.with_name(f"{out.stem}-speedup.png")
-    plot_speedup(result, png)
-    write_bytes(out, render_markdown(result, png.name).encode())
-    return out, png
+    plot_speedup(data["measurements"][-1], png)
+    write_bytes(out, render_page(data, png.name).encode())
+    if result is not None:
+        write_bytes(data_path, (json.dumps(data, indent=1) + "\n").encode())
+    return out, png, data_path
 
 
 def summary(result: dict) -> str:

@@ -77,8 +77,12 @@ def main(argv: list[str] | None = None) -> int:
             scheduler=args.scheduler,
             progress=not args.no_progress,
             command=command,
+            # the full run into docs/ also rewrites the README's summary of it
+            readme=str(_Path(__file__).resolve().parents[1] / "README.md")
+            if not args.quick and os.path.abspath(out) == str(_Path(__file__).resolve().parents[1] / "docs")
+            else None,
         )
-    except RuntimeError as exc:
+    except (RuntimeError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     return 0

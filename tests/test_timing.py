@@ -1,8 +1,7 @@
-"""The timing experiment's quick mode: it runs, and its report has the expected structure."""
+"""The timing experiment's quick mode: its figures are consistent, and the page shows exactly its data."""
 
 import importlib.util
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -36,23 +35,51 @@ def quick_result():
     return timing.run_timing(quick=True, pygmo=False)
 
 
-def test_quick_run_and_report(tmp_path, quick_result):
+def test_quick_figures_are_consistent(quick_result):
     result = quick_result
     assert result["quick"] and result["repeats"] == 1 and result["pygmo"] is None
     assert [r["name"] for r in result["costs"]] == list(timing.COSTS)
     for row in result["costs"]:
+        cost = timing.COSTS[row["name"]]
         assert row["identical"]  # every worker count gave the same result
-        assert set(row["workers"]) == {1, 2, 4} and row["workers"][1]["speedup"] == 1.0
-        assert all(w["best"] > 0 for w in row["workers"].values())
-    assert result["ceiling"]["speedup"] > 0
-    assert result["overhead"]["workers"] == 2 and result["overhead"]["round_trip"]["best"] > 0
-    assert set(result["startup"]) == {"forkserver"} and result["startup"]["forkserver"]["first"] > 0
+        assert row["maxiter"] == cost.quick_maxiter
+        assert row["nfev"] == timing.POP_SIZE * (cost.quick_maxiter + 1)
+        assert set(row["workers"]) == {1, 2, 4}
+        base = row["workers"][1]["best"]
+        for w in row["workers"].values():
+            assert w["best"] == min(w["times"]) and w["spread"] == max(w["times"]) - min(w["times"])
+            assert w["speedup"] == base / w["best"]
+        if cost.nominal is not None:  # a busy objective does its work: at least half its nominal cost
+            assert row["per_eval"] >= 0.5 * cost.nominal
+    c = result["ceiling"]
+    assert 0 < c["speedup"] <= 2.5 and c["seconds"] == pytest.approx(0.05)
+    o = result["overhead"]
+    assert o["workers"] == 2 and o["epochs"] == 100
+    diffs = [p - s for p, s in zip(o["processes"]["times"], o["serial"]["times"])]
+    assert o["per_epoch"]["best"] == pytest.approx(min(diffs) / o["epochs"])
+    assert 0 < o["round_trip"]["best"] < o["processes"]["best"]
+    assert set(result["startup"]) == {"forkserver"}
+    assert result["startup"]["forkserver"]["first"] >= result["startup"]["forkserver"]["best"] > 0
     faults = result["faults"]
-    assert faults["processes_left_after_death"] == 0 and faults["death_to_error"]["best"] < 2.0
-    md, png = timing.write_report(result, tmp_path / "performance.md")
-    assert png == tmp_path / "performance-speedup.png"
+    assert faults["processes_left_after_death"] == 0 and faults["processes_left_after_interrupt"] == 0
+    assert max(faults["death_to_error"]["times"]) < timing.TARGETS["death_to_error_s"]
+    assert result["load_before"] is None or len(result["load_before"]) == 3
+    # the targets table is worked out from these figures
+    targets = {what: (measured, met) for what, _, measured, met in timing.check_targets(result)}
+    s1 = next(r for r in result["costs"] if r["name"] == "1 ms")["workers"][2]["speedup"]
+    assert targets["speedup, 2 workers over 1, ~1 ms per evaluation"] == (
+        f"{s1:.2f}×",
+        s1 >= timing.TARGETS["speedup_2_workers_1ms"],
+    )
+
+
+def test_the_page_shows_exactly_its_data(tmp_path, quick_result):
+    md, png, data_path = timing.write_report(quick_result, tmp_path / "performance.md")
+    assert png == tmp_path / "performance-speedup.png" and data_path == tmp_path / "performance.json"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     text = md.read_text()
+    data = json.loads(data_path.read_text())
+    (m,) = data["measurements"]
     for heading in (
         "## Targets",
         "## Wall time and speedup by objective cost",
@@ -63,11 +90,50 @@ def test_quick_run_and_report(tmp_path, quick_result):
         "performance-speedup.png",
     ):
         assert heading in text
-    assert f"{os.cpu_count()} cores" in text and "multiprocess" in text and "numpy" in text
-    assert "| 1 ms |" in text and "--quick" in text
-    assert not [
-        p for p in tmp_path.iterdir() if p.name.endswith(".tmp")
-    ]  # atomic writes leave nothing behind
+    # every cost row of the page is the data's, figure for figure
+    for row in m["costs"]:
+        w = row["workers"]
+        cells = [row["name"], timing._ms(row["per_eval"]), str(row["maxiter"]), str(row["nfev"])]
+        cells += [timing._fmt_time(w[k]) for k in ("1", "2", "4")]
+        cells += [f"{w['2']['speedup']:.2f}×", f"{w['4']['speedup']:.2f}×"]
+        assert "| " + " | ".join(cells) + " |" in text
+    assert f"{m['ceiling']['speedup']:.2f}× faster" in text
+    assert str(m["load_before"]) in text and str(m["load_after"]) in text
+    assert "--quick" in text and "freer machine" not in text
+    # rendering again from the data alone gives the same page
+    again = tmp_path / "again.md"
+    timing.write_report(None, again, data_path)
+    assert again.read_text() == text.replace("performance-speedup.png", "again-speedup.png")
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]  # atomic writes only
+
+
+def test_a_measurement_of_some_costs_keeps_its_own_header(tmp_path, quick_result):
+    import copy
+
+    data = timing.add_measurement({"format": timing.PAGE_FORMAT, "measurements": []}, quick_result)
+    partial = copy.deepcopy(quick_result)
+    partial["costs"] = [r for r in partial["costs"] if r["name"] == "path (paper7)"]
+    partial["load_before"], partial["command"] = [9.5, 9.0, 8.5], "python scripts/timing.py --costs path"
+    data = timing.add_measurement(data, partial)
+    assert len(data["measurements"]) == 2
+    text = timing.render_page(data)
+    # the path row shows with the partial measurement's load; the rest under its own header
+    assert "[9.5, 9.0, 8.5]" in text and "### Measured separately: sphere" in text
+    # a new full measurement re-times every row: both older ones drop out
+    data = timing.add_measurement(data, quick_result)
+    assert len(data["measurements"]) == 1
+
+
+def test_a_malformed_page_data_file_is_named(tmp_path):
+    bad = tmp_path / "performance.json"
+    bad.write_text("{not json")
+    with pytest.raises(ValueError, match=r"performance\.json"):
+        timing.read_page_data(bad)
+    bad.write_text(json.dumps({"format": timing.PAGE_FORMAT, "measurements": [{"costs": "x"}]}))
+    with pytest.raises(ValueError, match="measurement 0"):
+        timing.read_page_data(bad)
+    with pytest.raises(ValueError, match="no measurement"):
+        timing.write_report(None, tmp_path / "p.md", tmp_path / "missing.json")
 
 
 def test_pygmo_comparison_when_installed():
@@ -111,6 +177,12 @@ def test_script_is_a_thin_wrapper(tmp_path, monkeypatch, capsys, quick_result):
     assert asked["quick"] and asked["pygmo"] is False and asked["costs"] == ["sphere", "1 ms"]
     assert "coordination overhead per epoch" in capsys.readouterr().out
     assert out.exists() and (tmp_path / "perf-speedup.png").exists()
-    assert json.loads((tmp_path / "perf.json").read_text())["quick"] is True
+    (m,) = json.loads((tmp_path / "perf.json").read_text())["measurements"]
+    assert m["quick"] is True and m["command"].startswith("python scripts/timing.py --quick")
+    page = out.read_text()
+    assert script.main(["--render", "--out", str(out), "--json", str(tmp_path / "perf.json")]) == 0
+    assert out.read_text() == page
     with pytest.raises(SystemExit):
         script.main(["--repeats", "0"])
+    with pytest.raises(SystemExit):
+        script.main(["--render"])
