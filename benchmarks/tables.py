@@ -6,19 +6,29 @@ runs (:mod:`~benchmarks.parallel`):
 
 * **Tables 4-6**: APAOA against AOA on F1-F18 at 30D (F14-F18 at their own
   dimension), pop 40, 500 iterations, twice: at an equal evaluation budget
-  (APAOA's 40 split over 4 islands) and at the paper's budget (four groups of
-  40: ``pop_size=160``).  Mean, std, best and a Wilcoxon rank-sum p-value
-  (:func:`scipy.stats.mannwhitneyu`, two-sided, normal approximation with tie
-  correction) per function, beside the values the paper published.
+  (APAOA's 40 split over 4 islands) and with four groups of 40
+  (``pop_size=160``, four times the evaluations).  Per function: mean, std,
+  median, best, and against AOA the rank-sum p, Vargha-Delaney A, the
+  Hodges-Lehmann shift, Holm's adjusted p over the row's 18 functions and a
+  verdict whose direction is the ranks' (:mod:`~benchmarks.stats`), beside
+  the values the paper published.
 * **Table 8**: F1-F13 at 100D, APAOA against the paper's peers (run by mealpy
   in its own environment), scipy's differential evolution, CMA-ES, pygmo's
   SADE and PSO, our PSO/GA/ACO and AOA, all at pop 40 and 500 iterations'
-  worth of evaluations; mean ranks over functions and the Friedman test.
+  worth of evaluations; mean ranks over functions with bootstrap intervals,
+  the Friedman test over the methods with enough runs, the paper's ranking
+  with and without the IMODE stand-in for MTDE, and APAOA head to head with
+  every method (Holm over the table).
 * **Cross-check** of our AOA against mealpy's ``OriginalAOA``.
-* **Ablation**: adaptive alpha and islands, one without the other; and the
-  sensitivity to ``migration_interval`` and ``migrants``.
-* **Centre-bias check** (Kudela 2022): the same methods on shifted copies of
-  F1, F5, F9, F10 and F11.
+* **Ablation**: adaptive alpha and islands, one without the other, each
+  against AOA; and the sensitivity to ``migration_interval`` and ``migrants``.
+* **Centre-bias check** (Kudela 2022): every method of Table 8 on shifted
+  copies of F1, F5, F9, F10 and F11.
+
+A noisy benchmark (F7) is judged by the noise-free value at each run's best
+point (:func:`final_value`).  Every run's final value is kept in the results
+(``summary(...)["values"]``), so every statistic recomputes from
+``results.json``.
 
 Seeds: run ``r`` (0-based) of function ``Fi`` has seed ``1000 * i + r`` for
 every method, so the methods share seeds run by run; a shifted copy of ``Fi``
