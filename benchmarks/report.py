@@ -123,6 +123,7 @@ def _position(r: Mapping[str, Any], name: str) -> dict[str, Any]:
         "second_rank": r["mean_rank"][order[1]] if len(order) > 1 else float("nan"),
         "interval": r["intervals"][name],
         "untested": r["untested"],
+        "first_untested": order[0] in r["untested"],
         "p": r["p"],
     }
 
