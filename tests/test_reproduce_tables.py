@@ -369,7 +369,10 @@ def test_cells_on_a_dask_scheduler_equal_local_runs(tmp_path):
 
 def test_rank_sum_p_and_friedman_by_hand():
     assert rank_sum_p([0.0] * 4, [0.0] * 4) == 1.0
-    assert rank_sum_p([1, 2, 3, 4, 5], [6, 7, 8, 9, 10]) < 0.05
+    # by hand: U = 0, mean 12.5, sd sqrt(5 * 5 * 11 / 12), continuity correction 0.5
+    z = (0 - 12.5 + 0.5) / math.sqrt(5 * 5 * 11 / 12)
+    assert rank_sum_p([1, 2, 3, 4, 5], [6, 7, 8, 9, 10]) == pytest.approx(math.erfc(-z / math.sqrt(2)))
+    assert rank_sum_p([6, 7, 8, 9, 10], [1, 2, 3, 4, 5]) == rank_sum_p([1, 2, 3, 4, 5], [6, 7, 8, 9, 10])
     assert rank_sum_p([1, 2, 3], [1, 2, 3]) == pytest.approx(1.0)
     r = friedman({"a": [1.0, 5.0], "b": [2.0, 4.0], "c": [3.0, 3.0]})
     assert r["ranks"] == {"a": [1.0, 3.0], "b": [2.0, 2.0], "c": [3.0, 1.0]}

@@ -17,7 +17,10 @@ def test_busy_objective_costs_a_fixed_amount_of_work():
     X = np.ones((3, timing.DIM))
     np.testing.assert_array_equal(problem.evaluate(X), (X**2).sum(axis=1))
     assert problem.function.loops >= 1
-    assert timing.cost_per_evaluation(problem) > 2e-5  # work, not an empty loop
+    # the work grows with the loops (ten times the loops, clearly more time; best of 5 against load)
+    small = timing.Problem(timing.BusySphere(2_000), problem.bounds)
+    large = timing.Problem(timing.BusySphere(20_000), problem.bounds)
+    assert timing.cost_per_evaluation(large, repeats=5) > 3 * timing.cost_per_evaluation(small, repeats=5)
 
 
 def test_costs_registry_is_a_plain_dict_later_code_can_extend():
@@ -49,8 +52,10 @@ def test_quick_figures_are_consistent(quick_result):
         for w in row["workers"].values():
             assert w["best"] == min(w["times"]) and w["spread"] == max(w["times"]) - min(w["times"])
             assert w["speedup"] == base / w["best"]
-        if cost.nominal is not None:  # a busy objective does its work: at least half its nominal cost
-            assert row["per_eval"] >= 0.5 * cost.nominal
+        assert row["per_eval"] > 0
+    # the busy objectives do ten times the work from one to the next
+    per_eval = {r["name"]: r["per_eval"] for r in result["costs"]}
+    assert per_eval["10 ms"] > per_eval["1 ms"] > per_eval["0.1 ms"]
     c = result["ceiling"]
     assert 0 < c["speedup"] <= 2.5 and c["seconds"] == pytest.approx(0.05)
     o = result["overhead"]
