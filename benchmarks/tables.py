@@ -6,19 +6,29 @@ runs (:mod:`~benchmarks.parallel`):
 
 * **Tables 4-6**: APAOA against AOA on F1-F18 at 30D (F14-F18 at their own
   dimension), pop 40, 500 iterations, twice: at an equal evaluation budget
-  (APAOA's 40 split over 4 islands) and at the paper's budget (four groups of
-  40: ``pop_size=160``).  Mean, std, best and a Wilcoxon rank-sum p-value
-  (:func:`scipy.stats.mannwhitneyu`, two-sided, normal approximation with tie
-  correction) per function, beside the values the paper published.
+  (APAOA's 40 split over 4 islands) and with four groups of 40
+  (``pop_size=160``, four times the evaluations).  Per function: mean, std,
+  median, best, and against AOA the rank-sum p, Vargha-Delaney A, the
+  Hodges-Lehmann shift, Holm's adjusted p over the row's 18 functions and a
+  verdict whose direction is the ranks' (:mod:`~benchmarks.stats`), beside
+  the values the paper published.
 * **Table 8**: F1-F13 at 100D, APAOA against the paper's peers (run by mealpy
   in its own environment), scipy's differential evolution, CMA-ES, pygmo's
   SADE and PSO, our PSO/GA/ACO and AOA, all at pop 40 and 500 iterations'
-  worth of evaluations; mean ranks over functions and the Friedman test.
+  worth of evaluations; mean ranks over functions with bootstrap intervals,
+  the Friedman test over the methods with enough runs, the paper's ranking
+  with and without the IMODE stand-in for MTDE, and APAOA head to head with
+  every method (Holm over the table).
 * **Cross-check** of our AOA against mealpy's ``OriginalAOA``.
-* **Ablation**: adaptive alpha and islands, one without the other; and the
-  sensitivity to ``migration_interval`` and ``migrants``.
-* **Centre-bias check** (Kudela 2022): the same methods on shifted copies of
-  F1, F5, F9, F10 and F11.
+* **Ablation**: adaptive alpha and islands, one without the other, each
+  against AOA; and the sensitivity to ``migration_interval`` and ``migrants``.
+* **Centre-bias check** (Kudela 2022): every method of Table 8 on shifted
+  copies of F1, F5, F9, F10 and F11.
+
+A noisy benchmark (F7) is judged by the noise-free value at each run's best
+point (:func:`final_value`).  Every run's final value is kept in the results
+(``summary(...)["values"]``), so every statistic recomputes from
+``results.json``.
 
 Seeds: run ``r`` (0-based) of function ``Fi`` has seed ``1000 * i + r`` for
 every method, so the methods share seeds run by run; a shifted copy of ``Fi``
@@ -48,6 +58,7 @@ from benchmarks.cells import function_index, make_problem
 from benchmarks.mealpy_bridge import MEALPY_ALGORITHMS, PAPER_PEERS
 from benchmarks.paper import PAPER_TABLE_8, PAPER_TABLE_8_MEAN_RANK, PAPER_TABLES_4_6, paper_float
 from benchmarks.peers import CMA_SETTINGS, DE_SETTINGS, PYGMO_ALGORITHMS, evaluation_grid
+from benchmarks.stats import LEVEL, bootstrap_rank_intervals, compare, friedman, holm, rank_sum_p, verdict
 from island_aoa.benchmarks import BENCHMARK_INFO
 from island_aoa.optimize import DEFAULT_MIGRATION_INTERVAL
 
@@ -72,8 +83,6 @@ __all__ = [
 MEALPY_AOA_PARAMS = {"alpha": 5, "miu": 0.499, "moa_min": 0.2, "moa_max": 0.999999}
 #: The shift vector of Fi in the centre-bias check is drawn from default_rng(SHIFT_SEED_BASE + i).
 SHIFT_SEED_BASE = 7000
-#: Significance level used in the plain-language summaries.
-ALPHA_LEVEL = 0.05
 
 
 def seed_of(function: str, run: int) -> int:
@@ -119,6 +128,10 @@ class Method:
         options = self.options
         if maxiter != settings.maxiter:
             options = options + (("grid_maxiter", settings.maxiter),)
+        if info.noisy:
+            # such a cell also records the noise-free value at its best point: a result of
+            # another kind, so a cell of its own (a cache from before holds no such value)
+            options = options + (("record", "noise-free value at the best point"),)
         return [
             Cell(
                 self.runner,
@@ -244,7 +257,6 @@ METHODS_30D = (AOA_OURS, APAOA, APAOA_PAPER_BUDGET)
 OUR_BASELINES = (APAOA, AOA_OURS, PSO, GA, ACO)
 STRONG_BASELINES = (DE, CMAES, SADE, PSO_PYGMO)
 ABLATION = (AOA_OURS, ALPHA_ONLY, ISLANDS_ONLY, APAOA)
-CENTRE_METHODS = (APAOA, AOA_OURS, PSO, GA, ACO, DE, CMAES)
 
 
 # ---------------------------------------------------------------------------- settings
@@ -259,7 +271,11 @@ class Settings:
     """Everything that sizes the reproduction; :data:`FULL` and :data:`QUICK` are the two used.
 
     ``runs_by_method`` overrides ``runs`` for the Table 8 methods named
-    (by label): the slow mealpy peers.
+    (by label): the slow mealpy peers; ``runs_centre_by_method`` overrides
+    ``runs_centre`` in the centre-bias check the same way.  A method with
+    fewer than ``min_runs_friedman`` runs per function stays out of the
+    Friedman test (its mean over so few runs is not a location estimate);
+    its ranks are shown with bootstrap intervals over functions instead.
     """
 
     mode: str
@@ -280,21 +296,40 @@ class Settings:
     runs_crosscheck: int = 10
     mealpy_peers: tuple[str, ...] = tuple(PAPER_PEERS)
     runs_by_method: tuple[tuple[str, int], ...] = ()
+    runs_centre_by_method: tuple[tuple[str, int], ...] = ()
+    min_runs_friedman: int = 5
 
     def runs_of(self, method: Method) -> int:
+        """Runs per function of ``method`` in Table 8."""
         return dict(self.runs_by_method).get(method.label, self.runs)
+
+    def runs_centre_of(self, method: Method) -> int:
+        """Runs per function (and per shift) of ``method`` in the centre-bias check."""
+        return dict(self.runs_centre_by_method).get(method.label, self.runs_centre)
 
     @property
     def budget(self) -> int:
         return self.pop * (self.maxiter + 1)
 
 
-#: The full reproduction.  The slow mealpy peers make fewer runs at 100D so that
-#: the whole of it fits in 90 minutes on two cores; docs/results.md gives the
-#: measured seconds per run behind each number.
+#: The full reproduction.  The slow mealpy peers make fewer runs so that the
+#: whole of it fits in about 100 minutes on two free cores (seconds per run at
+#: 100D: ALO ~119, MVO ~27, SCA ~26, DA ~5.6, IMODE ~4; at 30D ALO ~41, MVO
+#: ~13, SCA ~9).  ALO's single run per function keeps it out of the Friedman
+#: test (``min_runs_friedman``); docs/results.md gives the measured seconds
+#: per run behind each number.
 FULL = Settings(
     mode="full",
-    runs_by_method=(("ALO", 1), ("SCA", 2), ("MVO", 2), ("DA", 5), ("MTDE (IMODE)", 10), ("CMA-ES", 15)),
+    runs_by_method=(("ALO", 1), ("SCA", 5), ("MVO", 5), ("DA", 5), ("MTDE (IMODE)", 10), ("CMA-ES", 15)),
+    runs_centre_by_method=(
+        ("ALO", 1),
+        ("SCA", 3),
+        ("MVO", 3),
+        ("DA", 5),
+        ("MTDE (IMODE)", 5),
+        ("SSA", 10),
+        ("MFO", 10),
+    ),
 )
 
 #: A few functions, few runs and 50 iterations, for the tests and for development.
@@ -302,8 +337,8 @@ QUICK = Settings(
     mode="quick",
     runs=3,
     maxiter=50,
-    functions_30d=("F1", "F9", "F15"),
-    functions_table8=("F1", "F9", "F10"),
+    functions_30d=("F1", "F7", "F9", "F15"),
+    functions_table8=("F1", "F7", "F9", "F10"),
     functions_ablation=("F1", "F9", "F10"),
     intervals=(1, 10, 50),
     migrants=(1, 2),
@@ -314,6 +349,8 @@ QUICK = Settings(
     runs_crosscheck=2,
     mealpy_peers=("SSA", "MFO"),
     runs_by_method=(("SSA", 2),),
+    runs_centre_by_method=(("SSA", 2),),
+    min_runs_friedman=3,
 )
 
 
@@ -390,10 +427,10 @@ def plan(settings: Settings, *, mealpy: bool, available: Mapping[str, bool]) -> 
     out["centre_bias"] = [
         c
         for f in s.functions_centre
-        for m in CENTRE_METHODS
+        for m in table8_methods(s, mealpy)
         if ok(m)
         for shift in (False, True)
-        for c in m.cells(f, s.dim, s.runs_centre, s, shift=shift)
+        for c in m.cells(f, s.dim, s.runs_centre_of(m), s, shift=shift)
     ]
     return out
 
@@ -401,8 +438,15 @@ def plan(settings: Settings, *, mealpy: bool, available: Mapping[str, bool]) -> 
 # -------------------------------------------------------------------------- statistics
 
 
-def summary(values: Sequence[float]) -> dict[str, float]:
-    """Mean, standard deviation (ddof = 1), best, median and worst of final values."""
+def summary(values: Sequence[float]) -> dict[str, Any]:
+    """Mean, standard deviation (ddof = 1), best, median, worst, and the values themselves.
+
+    ``values`` are the runs' final values in seed order, kept so that every
+    statistic of the pages can be recomputed from ``results.json``.
+
+    >>> summary([1.0, 3.0])["std"]
+    1.4142135623730951
+    """
     v = np.asarray(values, dtype=float)
     return {
         "n": int(v.size),
@@ -411,74 +455,85 @@ def summary(values: Sequence[float]) -> dict[str, float]:
         "best": float(np.min(v)),
         "median": float(np.median(v)),
         "worst": float(np.max(v)),
+        "values": [float(x) for x in v],
     }
 
 
-def rank_sum_p(a: Sequence[float], b: Sequence[float]) -> float:
-    """Two-sided Wilcoxon rank-sum p-value (``scipy.stats.mannwhitneyu``, asymptotic, tie-corrected).
+def final_value(cell: Cell, result: Mapping[str, Any]) -> float:
+    """The value a run is judged by: its final best, or on a noisy benchmark the noise-free value there.
 
-    All values equal in both samples gives 1.
-
-    >>> rank_sum_p([0.0] * 5, [0.0] * 5)
-    1.0
+    Raises
+    ------
+    KeyError
+        For a noisy cell whose result holds no noise-free value.
     """
-    from scipy.stats import mannwhitneyu
-
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    if a.size < 2 or b.size < 2:
-        return float("nan")
-    if np.all(np.concatenate([a, b]) == a[0]):
-        return 1.0
-    # +inf (a run that never saw a finite value) ranks last, as it should
-    return float(mannwhitneyu(a, b, alternative="two-sided", method="asymptotic").pvalue)
-
-
-def friedman(means: Mapping[str, Sequence[float]]) -> dict[str, Any]:
-    """Ranks per function, mean ranks and the Friedman test over functions (the blocks).
-
-    ``means[method]`` holds one value per function (lower is better; NaN
-    ranks last).  Ties share the average rank.  Returns ``ranks`` (method ->
-    per-function ranks), ``mean_rank``, ``final_rank`` (the rank of the mean
-    ranks), ``statistic`` and ``p`` of ``scipy.stats.friedmanchisquare``
-    (NaN with fewer than 3 methods or 2 functions).
-
-    >>> r = friedman({"a": [1, 1, 1], "b": [2, 2, 2], "c": [3, 3, 0]})
-    >>> r["mean_rank"]
-    {'a': 1.3333333333333333, 'b': 2.0, 'c': 2.6666666666666665}
-    """
-    from scipy.stats import friedmanchisquare, rankdata
-
-    names = list(means)
-    table = np.array([np.asarray(means[n], dtype=float) for n in names])  # (methods, functions)
-    table = np.where(np.isnan(table), np.inf, table)
-    ranks = np.column_stack([rankdata(table[:, j]) for j in range(table.shape[1])]) if table.size else table
-    mean_rank = ranks.mean(axis=1) if table.size else np.zeros(len(names))
-    final = rankdata(mean_rank, method="min")
-    stat = p = float("nan")
-    if len(names) >= 3 and table.shape[1] >= 2:
-        finite = np.where(np.isfinite(table), table, np.finfo(float).max)
-        try:
-            res = friedmanchisquare(*finite)
-            stat, p = float(res.statistic), float(res.pvalue)
-        except ValueError:
-            pass
-    return {
-        "methods": names,
-        "ranks": {n: ranks[i].tolist() for i, n in enumerate(names)},
-        "mean_rank": {n: float(mean_rank[i]) for i, n in enumerate(names)},
-        "final_rank": {n: int(final[i]) for i, n in enumerate(names)},
-        "statistic": stat,
-        "p": p,
-    }
+    if BENCHMARK_INFO[cell.function].noisy:
+        if "fun_noise_free" not in result:
+            raise KeyError(f"the result of the noisy cell {cell} holds no 'fun_noise_free'")
+        return float(result["fun_noise_free"])
+    return float(result["fun"])
 
 
 def _values(lookup: Callable[[Cell], dict], cells: Sequence[Cell]) -> np.ndarray:
-    return np.array([lookup(c)["fun"] for c in cells], dtype=float)
+    return np.array([final_value(c, lookup(c)) for c in cells], dtype=float)
 
 
 def _histories(lookup: Callable[[Cell], dict], cells: Sequence[Cell]) -> np.ndarray:
     return np.array([lookup(c)["history"] for c in cells], dtype=float)
+
+
+def compare_family(pairs: Sequence[tuple[Sequence[float], Sequence[float]]]) -> list[dict[str, Any]]:
+    """:func:`~benchmarks.stats.compare` for each (a, b), Holm-adjusted over the family, with the verdict.
+
+    >>> out = compare_family([([1, 2, 3, 4, 5], [6, 7, 8, 9, 10]), ([1, 2], [1, 2])])
+    >>> [(o["a12"], o["verdict"]) for o in out]
+    [(1.0, 'better'), (0.5, 'no difference')]
+    """
+    rows = [compare(a, b) for a, b in pairs]
+    adjusted = holm([r["p"] for r in rows])
+    for r, q in zip(rows, adjusted):
+        r["p_holm"] = q
+        r["verdict"] = verdict(r["a12"], q) if not math.isnan(r["p"]) else "not tested"
+    return rows
+
+
+def count_verdicts(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
+    """How many comparisons came out ``better``, ``worse``, ``no difference`` and ``not tested``."""
+    out = {"better": 0, "worse": 0, "no difference": 0, "not tested": 0}
+    for r in rows:
+        out[r["verdict"]] += 1
+    out["n"] = len(rows)
+    return out
+
+
+def ranking(
+    means: Mapping[str, Sequence[float]], runs: Mapping[str, int], min_runs: int, seed: int = 0
+) -> dict[str, Any]:
+    """Mean ranks over every method, the Friedman test over those with at least ``min_runs`` runs.
+
+    Adds ``intervals``: bootstrap percentile intervals (95 %, functions
+    resampled) of every method's mean rank, and ``untested``: the methods
+    left out of the test.
+    """
+    tested = [m for m in means if runs[m] >= min_runs]
+    out = friedman(means, tested=tested)
+    out["untested"] = [m for m in means if m not in tested]
+    out["intervals"] = bootstrap_rank_intervals(out["ranks"], seed=seed)
+    out["min_runs"] = min_runs
+    return out
+
+
+def paper_step_not_comparable(paper_row: Mapping[str, Sequence[str]]) -> bool:
+    """Whether the paper's printed F6 values cannot come from our floor step function.
+
+    ``sum floor(x + 0.5)^2`` takes integer values only, so a printed best that
+    is not an integer shows that the paper ran the smooth ``sum (x + 0.5)^2``.
+
+    >>> paper_step_not_comparable({"AOA": ("2.56e+00", "2.10e-01", "2.34e+00")})
+    True
+    """
+    bests = [paper_float(v[2]) for v in paper_row.values() if len(v) > 2]
+    return any(math.isfinite(b) and b != round(b) for b in bests)
 
 
 # ---------------------------------------------------------------------------- analysis
@@ -489,8 +544,11 @@ def analyse(
 ) -> dict[str, Any]:
     """Every table's numbers from the cells' results (``lookup(cell) -> result``).
 
-    The returned structure is plain JSON data (written as ``results.json``);
-    :mod:`benchmarks.report` renders it.
+    The returned structure is plain JSON data (written as ``results.json``),
+    with every run's final value beside the statistics computed from them;
+    :mod:`benchmarks.report` renders it.  Directions of differences come from
+    the ranks (:func:`~benchmarks.stats.prob_lower`), significance from the
+    rank-sum test after Holm's adjustment over each table's family.
     """
     s = settings
 
@@ -503,24 +561,42 @@ def analyse(
         "pop": s.pop,
         "maxiter": s.maxiter,
         "migration_interval": DEFAULT_MIGRATION_INTERVAL,
+        "level": LEVEL,
+        "noisy_functions": [f for f in BENCHMARK_INFO if BENCHMARK_INFO[f].noisy],
     }
 
     # Tables 4-6 ------------------------------------------------------------------
     rows = []
     for f in s.functions_30d:
-        vals = {m.label: _values(lookup, m.cells(f, s.dim, s.runs, s)) for m in METHODS_30D}
-        base = vals[AOA_OURS.label]
         d = METHODS_30D[0].cells(f, s.dim, 1, s)[0].dim
-        row = {"function": f, "dim": d, "f_min": make_problem(f, d).f_min, "methods": {}}
+        row: dict[str, Any] = {"function": f, "dim": d, "f_min": make_problem(f, d).f_min, "methods": {}}
         for m in METHODS_30D:
-            entry = summary(vals[m.label])
-            entry["nfev"] = int(lookup(m.cells(f, s.dim, 1, s)[0])["nfev"])
-            if m is not AOA_OURS:
-                entry["p_vs_aoa"] = rank_sum_p(vals[m.label], base)
+            cells = m.cells(f, s.dim, s.runs, s)
+            entry = summary(_values(lookup, cells))
+            entry["nfev"] = sorted({int(lookup(c)["nfev"]) for c in cells})
             row["methods"][m.label] = entry
         row["paper"] = {k: list(v) for k, v in PAPER_TABLES_4_6.get(f, {}).items()}
+        row["paper_comparable"] = not (f == "F6" and row["paper"] and paper_step_not_comparable(row["paper"]))
         rows.append(row)
-    out["tables_4_6"] = {"rows": rows, "seeds": _seed_note(s.runs), "runs": s.runs}
+    comparisons = {}
+    for m in METHODS_30D:
+        if m is AOA_OURS:
+            continue
+        family = compare_family(
+            [(r["methods"][m.label]["values"], r["methods"][AOA_OURS.label]["values"]) for r in rows]
+        )
+        for r, c in zip(rows, family):
+            c["function"] = r["function"]
+            c["mean_lower"] = r["methods"][m.label]["mean"] < r["methods"][AOA_OURS.label]["mean"]
+        comparisons[m.label] = family
+    out["tables_4_6"] = {
+        "rows": rows,
+        "seeds": _seed_note(s.runs),
+        "runs": s.runs,
+        "baseline": AOA_OURS.label,
+        "comparisons": comparisons,
+        "counts": {k: count_verdicts(v) for k, v in comparisons.items()},
+    }
 
     # Table 8 -----------------------------------------------------------------------
     methods = [m for m in table8_methods(s, mealpy) if ok(m)]
@@ -548,15 +624,49 @@ def analyse(
             "seconds_per_run": float(np.mean(seconds)),
             "seconds_total": float(np.sum(seconds)),
             "nfev": sorted(set(int(n) for n in nfev)),
-            "epochs": methods and m.cells(s.functions_table8[0], s.dim_table8, 1, s)[0].maxiter,
+            "epochs": m.cells(s.functions_table8[0], s.dim_table8, 1, s)[0].maxiter,
         }
     means = {
         m.label: [t8["methods"][m.label]["functions"][f]["mean"] for f in s.functions_table8] for m in methods
     }
-    t8["friedman_all"] = friedman(means)
-    paper_set = [APAOA.label] + [MEALPY_PEERS[p].label for p in PAPER_PEERS if mealpy and p in s.mealpy_peers]
+    runs = {m.label: s.runs_of(m) for m in methods}
+    t8["min_runs_friedman"] = s.min_runs_friedman
+    t8["friedman_all"] = ranking(means, runs, s.min_runs_friedman)
+    peers = [p for p in PAPER_PEERS if mealpy and p in s.mealpy_peers]
+    paper_set = [APAOA.label] + [MEALPY_PEERS[p].label for p in peers]
+    # the paper's MTDE is not in mealpy; IMODE stands in for it, so the paper's ranking is
+    # given with and without the stand-in
+    named = [APAOA.label] + [MEALPY_PEERS[p].label for p in peers if p == PAPER_PEERS[p]]
     t8["paper_set"] = paper_set
-    t8["friedman_paper_set"] = friedman({k: means[k] for k in paper_set if k in means})
+    t8["paper_named"] = named
+    t8["stand_ins"] = [MEALPY_PEERS[p].label for p in peers if p != PAPER_PEERS[p]]
+    t8["friedman_paper_set"] = ranking(
+        {k: means[k] for k in paper_set if k in means}, runs, s.min_runs_friedman
+    )
+    t8["friedman_paper_named"] = ranking(
+        {k: means[k] for k in named if k in means}, runs, s.min_runs_friedman
+    )
+    others = [m for m in methods if m is not APAOA]
+    family = compare_family(
+        [
+            (
+                t8["methods"][APAOA.label]["functions"][f]["values"],
+                t8["methods"][m.label]["functions"][f]["values"],
+            )
+            for m in others
+            for f in s.functions_table8
+        ]
+    )
+    h2h: dict[str, list[dict[str, Any]]] = {}
+    k = 0
+    for m in others:
+        h2h[m.label] = []
+        for f in s.functions_table8:
+            family[k]["function"] = f
+            h2h[m.label].append(family[k])
+            k += 1
+    t8["head_to_head"] = h2h
+    t8["head_to_head_counts"] = {label: count_verdicts(v) for label, v in h2h.items()}
     t8["paper"] = {k: {f: list(v) for f, v in d.items()} for k, d in PAPER_TABLE_8.items()}
     t8["paper_mean_rank"] = {k: list(v) for k, v in PAPER_TABLE_8_MEAN_RANK.items()}
     paper_means = {k: [paper_float(PAPER_TABLE_8[k][f][0]) for f in _fs(1, 13)] for k in PAPER_TABLE_8}
@@ -568,70 +678,111 @@ def analyse(
     ]
     out["table_8"] = t8
 
+    # evaluations actually spent, per method ------------------------------------------
+    budgets: dict[str, list[int]] = {}
+    for r in rows:
+        for label, e in r["methods"].items():
+            budgets.setdefault(label + " (30D)", [])
+            budgets[label + " (30D)"] = sorted(set(budgets[label + " (30D)"]) | set(e["nfev"]))
+    for label, m8 in t8["methods"].items():
+        budgets[label] = m8["nfev"]
+    out["evaluations"] = budgets
+
     # cross-check against mealpy's AOA --------------------------------------------------
     if mealpy:
-        rows = []
+        cc_rows = []
         for f in s.functions_crosscheck:
             ours = _values(lookup, AOA_OURS.cells(f, s.dim, s.runs_crosscheck, s))
             theirs = _values(lookup, AOA_MEALPY.cells(f, s.dim, s.runs_crosscheck, s))
-            rows.append(
-                {
-                    "function": f,
-                    "ours": summary(ours),
-                    "mealpy": summary(theirs),
-                    "p": rank_sum_p(ours, theirs),
-                }
-            )
+            cc_rows.append({"function": f, "ours": summary(ours), "mealpy": summary(theirs)})
+        for r, c in zip(
+            cc_rows, compare_family([(r["ours"]["values"], r["mealpy"]["values"]) for r in cc_rows])
+        ):
+            r.update(c)
         out["crosscheck"] = {
-            "rows": rows,
+            "rows": cc_rows,
             "runs": s.runs_crosscheck,
             "params": MEALPY_AOA_PARAMS,
             "dim": s.dim,
+            "counts": count_verdicts(cc_rows),
         }
     else:
         out["crosscheck"] = None
 
     # ablation and sensitivity ----------------------------------------------------------
-    def study(variants: Sequence[tuple[str, Method]], runs: int) -> dict[str, Any]:
+    def study(variants: Sequence[tuple[str, Method]], n_runs: int, base: str | None = None) -> dict[str, Any]:
         per = {
-            label: {f: summary(_values(lookup, m.cells(f, s.dim, runs, s))) for f in s.functions_ablation}
+            label: {f: summary(_values(lookup, m.cells(f, s.dim, n_runs, s))) for f in s.functions_ablation}
             for label, m in variants
         }
-        fr = friedman({label: [per[label][f]["mean"] for f in s.functions_ablation] for label, _ in variants})
-        return {
-            "variants": [label for label, _ in variants],
+        labels = [label for label, _ in variants]
+        fr = ranking(
+            {label: [per[label][f]["mean"] for f in s.functions_ablation] for label in labels},
+            {label: n_runs for label in labels},
+            s.min_runs_friedman,
+        )
+        result: dict[str, Any] = {
+            "variants": labels,
             "functions": list(s.functions_ablation),
             "summaries": per,
             "friedman": fr,
-            "runs": runs,
+            "runs": n_runs,
         }
+        if base is not None:
+            against = [v for v in labels if v != base]
+            fam = compare_family(
+                [(per[v][f]["values"], per[base][f]["values"]) for v in against for f in s.functions_ablation]
+            )
+            vs: dict[str, list[dict[str, Any]]] = {}
+            for i, v in enumerate(against):
+                vs[v] = fam[i * len(s.functions_ablation) : (i + 1) * len(s.functions_ablation)]
+                for c, f in zip(vs[v], s.functions_ablation):
+                    c["function"] = f
+            result["base"] = base
+            result["vs_base"] = vs
+            result["counts"] = {v: count_verdicts(c) for v, c in vs.items()}
+        return result
 
-    out["ablation"] = study([(m.label, m) for m in ABLATION], s.runs)
+    out["ablation"] = study([(m.label, m) for m in ABLATION], s.runs, base=AOA_OURS.label)
     out["sensitivity"] = {k: study(v, s.runs_sensitivity) for k, v in sensitivity_methods(s).items()}
 
     # centre bias ---------------------------------------------------------------------
-    cm = [m for m in CENTRE_METHODS if ok(m)]
+    cm = [m for m in table8_methods(s, mealpy) if ok(m)]
     cb_rows = []
+    pairs = []
     for f in s.functions_centre:
         row = {"function": f, "shift_seed": shift_seed_of(f), "methods": {}}
         for m in cm:
-            plain = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre, s)))
-            shifted = summary(_values(lookup, m.cells(f, s.dim, s.runs_centre, s, shift=True)))
+            n = s.runs_centre_of(m)
+            plain = summary(_values(lookup, m.cells(f, s.dim, n, s)))
+            shifted = summary(_values(lookup, m.cells(f, s.dim, n, s, shift=True)))
             row["methods"][m.label] = {
                 "unshifted": plain,
                 "shifted": shifted,
                 "ratio": _ratio(shifted["mean"], plain["mean"]),
+                "median_ratio": _ratio(shifted["median"], plain["median"]),
             }
+            pairs.append((row["methods"][m.label], shifted["values"], plain["values"]))
         cb_rows.append(row)
+    for (entry, _, _), c in zip(pairs, compare_family([(a, b) for _, a, b in pairs])):
+        entry.update(c)  # a12 > 0.5: the shifted runs tend to be lower (better)
+    labels = [m.label for m in cm]
+    centre_runs = {m.label: s.runs_centre_of(m) for m in cm}
     out["centre_bias"] = {
         "rows": cb_rows,
-        "methods": [m.label for m in cm],
-        "runs": s.runs_centre,
-        "friedman_unshifted": friedman(
-            {m.label: [r["methods"][m.label]["unshifted"]["mean"] for r in cb_rows] for m in cm}
+        "methods": labels,
+        "runs": centre_runs,
+        "geomean_ratio": {m: _geomean([r["methods"][m]["ratio"] for r in cb_rows]) for m in labels},
+        "counts": {m: count_verdicts([r["methods"][m] for r in cb_rows]) for m in labels},
+        "friedman_unshifted": ranking(
+            {m: [r["methods"][m]["unshifted"]["mean"] for r in cb_rows] for m in labels},
+            centre_runs,
+            s.min_runs_friedman,
         ),
-        "friedman_shifted": friedman(
-            {m.label: [r["methods"][m.label]["shifted"]["mean"] for r in cb_rows] for m in cm}
+        "friedman_shifted": ranking(
+            {m: [r["methods"][m]["shifted"]["mean"] for r in cb_rows] for m in labels},
+            centre_runs,
+            s.min_runs_friedman,
         ),
     }
     return out
@@ -642,6 +793,15 @@ def _ratio(a: float, b: float) -> float:
     if b == 0:
         return 1.0 if a == 0 else float("inf")
     return a / b
+
+
+def _geomean(values: Sequence[float]) -> float:
+    """The geometric mean of positive ratios; inf if any is inf (NaN and 0 left out)."""
+    v = np.asarray(values, dtype=float)
+    if np.any(np.isinf(v)):
+        return float("inf")
+    v = v[np.isfinite(v) & (v > 0)]
+    return float(np.exp(np.mean(np.log(v)))) if v.size else float("nan")
 
 
 def _seed_note(runs: int) -> str:
@@ -735,6 +895,7 @@ def reproduce(
     progress: bool = True,
     command: str = "python scripts/reproduce_tables.py",
     log: Callable[[str], None] = print,
+    readme: str | None = None,
 ) -> dict[str, Any]:
     """Run (or read from the cache) every cell, then write the tables, figures and results.md.
 
@@ -757,6 +918,9 @@ def reproduce(
         A Dask scheduler address (needs ``benchmarks.fanout``).
     command : str
         The command line shown in results.md.
+    readme : str, optional
+        A README whose results summary (between
+        :data:`~benchmarks.report.README_MARKERS`) is rewritten from the reading.
 
     Returns
     -------
@@ -771,7 +935,7 @@ def reproduce(
     from benchmarks.figures import convergence_figure
     from benchmarks.parallel import check_scheduler, run_cells
     from benchmarks.peers import available as lib_available
-    from benchmarks.report import render_results
+    from benchmarks.report import render_readme_summary, render_results, replace_marked
     from island_aoa.atomic import write_text
 
     start = time.perf_counter()
@@ -900,5 +1064,10 @@ def reproduce(
     json_path = os.path.join(out_dir, name.replace(".md", ".json"))
     write_text(md_path, render_results(results, meta, figures))
     write_json_atomic(json_path, {"results": results, "settings": asdict(settings)})
+    if readme is not None:
+        with open(readme) as fh:
+            old = fh.read()
+        write_text(readme, replace_marked(old, render_readme_summary(results), name=readme))
+        log(f"rewrote the results summary of {readme}")
     log(f"wrote {md_path}, {json_path} and {len(figures)} figures ({time.perf_counter() - start:.0f} s)")
     return {"results": results, "report": asdict(report), "paths": [md_path, json_path, *figures.values()]}
