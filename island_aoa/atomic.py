@@ -55,4 +55,5 @@ def write_text(path: str | os.PathLike, text: str) -> Path:
 
 
 def write_json(path: str | os.PathLike, data: Any, **kwargs: Any) -> Path:
+    """``data`` as JSON (``json.dumps`` options in ``kwargs``; indent 1 by default), written atomically as :func:`write_text` does."""
     return write_text(path, json.dumps(data, **{"indent": 1, **kwargs}))

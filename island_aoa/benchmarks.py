@@ -673,6 +673,7 @@ class ShiftedFunction:
         self.shift = _frozen(shift)
 
     def __call__(self, X: np.ndarray, *args: Any) -> np.ndarray:
+        """Values ``(n,)`` of the shifted function at the rows of ``X``."""
         # *args carries the generator of a noisy objective through unchanged.
         return self.function(X - self.shift, *args)
 

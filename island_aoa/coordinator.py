@@ -154,6 +154,7 @@ class Coordinator:
 
     @property
     def done(self) -> bool:
+        """Whether a stopping rule (or the callback) has ended the run."""
         return self.status is not None
 
     def begin(self, reports: list[IslandReport]) -> None:

@@ -94,6 +94,7 @@ class IslandStack:
 
     @property
     def size(self) -> int:
+        """Members per island."""
         return self.population.shape[1]
 
 

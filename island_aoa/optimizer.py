@@ -464,8 +464,10 @@ class IslandOptimizer:
         return self.result()
 
     def result(self) -> OptimizeResult:
-        """The :class:`~scipy.optimize.OptimizeResult` as of now (``x``, ``fun``, ``nfev``, ``nit``,
-        ``history``, ``success``, ``status``, ``message``)."""
+        """The :class:`~scipy.optimize.OptimizeResult` as of now.
+
+        With ``x``, ``fun``, ``nfev``, ``nit``, ``history``, ``success``, ``status`` and ``message``.
+        """
         if not self._coordinator.reports:
             raise RuntimeError("result() called before the initial population was evaluated")
         return self._coordinator.result()

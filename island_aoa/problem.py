@@ -109,14 +109,17 @@ class Problem:
 
     @property
     def dim(self) -> int:
+        """Number of decision variables."""
         return int(self.bounds[0].size)
 
     @property
     def lower(self) -> np.ndarray:
+        """Lower bounds, shape ``(d,)``."""
         return self.bounds[0]
 
     @property
     def upper(self) -> np.ndarray:
+        """Upper bounds, shape ``(d,)``."""
         return self.bounds[1]
 
     def evaluate(self, X: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:

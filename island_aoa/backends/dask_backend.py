@@ -322,6 +322,7 @@ class DaskBackend(Backend):
     # -- Backend interface -------------------------------------------------------------
 
     def start(self, spec: RunSpec) -> list[IslandReport]:
+        """Create every island of ``spec`` on the cluster (one task per island); their reports, in island order."""
         payload = dumps_run(spec.problem, spec.strategy, "the Dask workers")  # before any task
         self._release()
         self._run, self._epoch, self._spec, self._payload = f"island-aoa-{uuid.uuid4().hex}", 0, spec, payload
@@ -335,6 +336,7 @@ class DaskBackend(Backend):
         return self._round([None] * n, rebuild=True)
 
     def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
+        """Run every island ``iterations`` iterations where its state lives; ``immigrants`` by global island id."""
         if not self._run:
             raise RuntimeError("advance() called before start()")
         self._epoch += 1
@@ -365,6 +367,7 @@ class DaskBackend(Backend):
         self._last_checkpoint = time.monotonic()
 
     def close(self) -> None:
+        """Release the run's states on the workers, and the Client if this backend opened it."""
         self._release()
         if self._owns_client:
             self.client.close()

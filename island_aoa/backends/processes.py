@@ -432,6 +432,7 @@ class IslandPool(Backend):
     # -- the Backend interface ---------------------------------------------------
 
     def start(self, spec: RunSpec) -> list[IslandReport]:
+        """Pickle the run here, then create each worker's block of islands there; the reports, in island order."""
         self._check_open()
         payload = dumps_run(spec.problem, spec.strategy, "the worker processes")  # before any process exists
         self._start_workers()

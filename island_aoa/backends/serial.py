@@ -84,6 +84,7 @@ class MapEvaluator:
         self.problem = problem
 
     def __call__(self, X: np.ndarray, stack: IslandStack) -> np.ndarray:
+        """Values ``(I, m)`` of the islands' points ``X`` ``(I, m, d)`` (NaN as +inf), counted in ``stack.nfev``."""
         problem = self.problem
         if problem.noisy:
             return evaluate_islands(problem, X, stack)
@@ -137,6 +138,7 @@ class SerialBackend(Backend):
     # -- the Backend interface -------------------------------------------------
 
     def start(self, spec: RunSpec) -> list[IslandReport]:
+        """Create (or resume) every island of ``spec`` in this process and evaluate the initial population."""
         if spec.state is None and self.evaluate is None:
             self._set_spec(spec)
             self.stack = init_stack(
@@ -150,6 +152,7 @@ class SerialBackend(Backend):
         return self.reports()
 
     def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
+        """Apply ``immigrants``, then run every island ``iterations`` iterations; reports in island order."""
         if self.stack is None or self._initial:
             raise RuntimeError("advance() called before start()")
         if self.evaluate is None:
@@ -163,6 +166,7 @@ class SerialBackend(Backend):
         return island_reports(self.stack, history, self.migrants)
 
     def snapshot(self) -> list[IslandStack]:
+        """Copies of the islands' states, one single-island stack each, in island order."""
         if self.stack is None or self._initial:
             raise RuntimeError("snapshot() called before the initial population was evaluated")
         return split_stack(copy.deepcopy(self.stack))

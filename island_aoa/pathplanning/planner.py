@@ -617,7 +617,7 @@ def _plan(
 
 
 def _point_result(scene, cost, best_possible, method, seeding, t0) -> OptimizeResult:
-    """start == goal: the path is that point, length 0, ratio 1; nothing to optimise."""
+    """Start == goal: the path is that point, length 0, ratio 1; nothing to optimise."""
     points = np.repeat(scene.start[None, :], cost.samples, axis=0)
     clearance = float(geometry.scene_clearance(points, scene))
     return OptimizeResult(

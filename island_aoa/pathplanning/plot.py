@@ -39,7 +39,8 @@ def save_figure(fig, path: str | os.PathLike, **kwargs) -> Path:
 
 def draw_scene(ax, scene, robot_radius: float = 0.0) -> None:
     """Draw the scene's discs and polygons on ``ax`` and, when ``robot_radius > 0``, lightly, the
-    obstacles grown by it (discs of radius ``r + robot_radius``, polygons as rounded polygons)."""
+    obstacles grown by it (discs of radius ``r + robot_radius``, polygons as rounded polygons).
+    """
     from matplotlib.patches import Circle, Polygon
 
     polygons = [np.asarray(p, dtype=float) for p in getattr(scene, "polygons", ())]

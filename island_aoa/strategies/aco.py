@@ -168,6 +168,7 @@ class ACOR(Strategy):
             raise ValueError(f"xi must be > 0; got {self.xi!r}")
 
     def ask(self, stack: IslandStack, t: int) -> np.ndarray:
+        """Candidates ``(I, n, d)`` for iteration ``t``, each island drawing from its own generator."""
         islands = len(stack.rngs)
         k, d = stack.population.shape[1:]
         u = np.empty((islands, k, d) if self.per_dimension else (islands, k))

@@ -1,5 +1,7 @@
-"""AOA and APAOA as a :class:`~island_aoa.island.Strategy`: the equations of
-:mod:`island_aoa.aoa` applied to every island of a stack at once."""
+"""AOA and APAOA as a :class:`~island_aoa.island.Strategy`.
+
+The equations of :mod:`island_aoa.aoa` applied to every island of a stack at once.
+"""
 
 from __future__ import annotations
 
@@ -29,6 +31,7 @@ class AOA(Strategy):
     params: AOAParams = AOAParams()
 
     def ask(self, stack: IslandStack, t: int) -> np.ndarray:
+        """Candidates ``(I, n, d)`` for iteration ``t``, each island drawing from its own generator."""
         p = self.params
         islands, n, d = stack.population.shape
         # Per island, r1 (the phase) then one number that picks the operator

@@ -166,6 +166,7 @@ class GA(Strategy):
             raise ValueError(f"tournament_size must be an integer >= 1; got {self.tournament_size!r}")
 
     def ask(self, stack: IslandStack, t: int) -> np.ndarray:
+        """Candidates ``(I, n, d)`` for iteration ``t``, each island drawing from its own generator."""
         islands = len(stack.rngs)
         n, d = stack.population.shape[1:]
         pairs = (n + 1) // 2  # with n odd the last pair's second child is dropped

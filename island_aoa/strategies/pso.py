@@ -127,12 +127,14 @@ class PSO(Strategy):
             raise ValueError(f"velocity_fraction must be > 0; got {self.velocity_fraction!r}")
 
     def initialize(self, stack: IslandStack) -> None:
+        """Personal bests start as the initial population, velocities at zero."""
         # The initial population is both the particles and their personal bests;
         # particles start at rest, as in the Yarpiz code.
         stack.extra["position"] = stack.population.copy()
         stack.extra["velocity"] = np.zeros_like(stack.population)
 
     def ask(self, stack: IslandStack, t: int) -> np.ndarray:
+        """Candidates ``(I, n, d)`` for iteration ``t``: the particles moved by their new velocities."""
         n, d = stack.population.shape[1:]
         r = np.empty((len(stack.rngs), 2, n, d))
         for i, rng in enumerate(stack.rngs):
