@@ -38,8 +38,10 @@ def save_figure(fig, path: str | os.PathLike, **kwargs) -> Path:
 
 
 def draw_scene(ax, scene, robot_radius: float = 0.0) -> None:
-    """Draw the scene's discs and polygons on ``ax`` and, when ``robot_radius > 0``, lightly, the
-    obstacles grown by it (discs of radius ``r + robot_radius``, polygons as rounded polygons).
+    """Draw the scene's discs and polygons on ``ax``.
+
+    When ``robot_radius > 0``, the obstacles grown by it are drawn lightly behind them
+    (discs of radius ``r + robot_radius``, polygons as rounded polygons).
     """
     from matplotlib.patches import Circle, Polygon
 
@@ -76,8 +78,11 @@ def _offset_polygon(vertices: np.ndarray, distance: float) -> np.ndarray:
 
 
 def plot_plan(result, title: str | None = None):
-    """A figure with the scene, the planned path, its waypoints and the exact optimal path
-    (left), and the convergence curve of the cost (right). Returns the matplotlib figure.
+    """A figure of a plan: the scene, the path, its waypoints and the exact optimum; the cost's curve.
+
+    The left panel shows the scene, the planned path, its waypoints and the exact
+    optimal path; the right one the convergence curve of the cost.  Returns the
+    matplotlib figure.
 
     Polygons are drawn as well as discs and, when the plan kept a robot radius,
     the grown obstacles lightly behind them.  The scene name in the title is
