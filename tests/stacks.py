@@ -3,7 +3,15 @@
 import numpy as np
 
 from island_aoa import Problem
-from island_aoa.island import IslandStack, init_stack, split_stack, stack_islands  # noqa: F401 (re-exported for the tests)
+from island_aoa.backends import Backend
+from island_aoa.island import (  # noqa: F401 (re-exported for the tests)
+    IslandStack,
+    advance_stack,
+    init_stack,
+    island_reports,
+    split_stack,
+    stack_islands,
+)
 
 
 def sphere(X):
@@ -31,3 +39,21 @@ def assert_same_stack(a, b):
     assert a.ids == b.ids and a.extra.keys() == b.extra.keys()
     for k in a.extra:
         np.testing.assert_array_equal(a.extra[k], b.extra[k])
+
+
+class OneIslandAtATime(Backend):
+    """A test backend: each island in its own stack, as one process per island would hold it."""
+
+    def start(self, spec):
+        self.args = spec.problem, spec.strategy, spec.report_size
+        self.stacks = [
+            init_stack(
+                spec.problem, spec.strategy, [i], [s], spec.island_size, spec.maxiter, spec.initial_of([i])
+            )
+            for i, s in enumerate(spec.seeds)
+        ]
+        return [island_reports(s, np.empty((1, 0)), spec.report_size)[0] for s in self.stacks]
+
+    def advance(self, iterations, immigrants):
+        problem, strategy, migrants = self.args
+        return [advance_stack(s, problem, strategy, iterations, immigrants, migrants)[0] for s in self.stacks]

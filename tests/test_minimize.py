@@ -3,11 +3,10 @@
 import numpy as np
 import pytest
 from scipy.optimize import Bounds, OptimizeResult
+from stacks import OneIslandAtATime
 
 import island_aoa
 from island_aoa import METHODS, Problem, minimize
-from island_aoa.backends import Backend
-from island_aoa.island import advance_stack, init_stack, island_reports
 
 BOUNDS = [(-5.0, 5.0)] * 4
 
@@ -18,24 +17,6 @@ def sphere(x):
 
 def sphere_rows(X):
     return (X**2).sum(axis=1)
-
-
-class OneIslandAtATime(Backend):
-    """A test backend: each island in its own stack, as one process per island would hold it."""
-
-    def start(self, spec):
-        self.args = spec.problem, spec.strategy, spec.report_size
-        self.stacks = [
-            init_stack(
-                spec.problem, spec.strategy, [i], [s], spec.island_size, spec.maxiter, spec.initial_of([i])
-            )
-            for i, s in enumerate(spec.seeds)
-        ]
-        return [island_reports(s, np.empty((1, 0)), spec.report_size)[0] for s in self.stacks]
-
-    def advance(self, iterations, immigrants):
-        problem, strategy, migrants = self.args
-        return [advance_stack(s, problem, strategy, iterations, immigrants, migrants)[0] for s in self.stacks]
 
 
 def same_result(a, b):

@@ -8,10 +8,9 @@ import time
 import multiprocess
 import numpy as np
 import pytest
+from stacks import OneIslandAtATime
 
 from island_aoa import METHODS, IslandOptimizer, IslandPool, get_benchmark, minimize
-from island_aoa.backends import Backend
-from island_aoa.island import advance_stack, init_stack, island_reports
 
 BOUNDS = [(-5.0, 5.0)] * 4
 
@@ -30,24 +29,6 @@ def sphere_rows(X):
 
 def sphere_columns(X):
     return (X**2).sum(axis=0)
-
-
-class OneIslandAtATime(Backend):
-    """Each island in its own stack, as one process per island would hold it."""
-
-    def start(self, spec):
-        self.args = spec.problem, spec.strategy, spec.report_size
-        self.stacks = [
-            init_stack(
-                spec.problem, spec.strategy, [i], [s], spec.island_size, spec.maxiter, spec.initial_of([i])
-            )
-            for i, s in enumerate(spec.seeds)
-        ]
-        return [island_reports(s, np.empty((1, 0)), spec.report_size)[0] for s in self.stacks]
-
-    def advance(self, iterations, immigrants):
-        problem, strategy, migrants = self.args
-        return [advance_stack(s, problem, strategy, iterations, immigrants, migrants)[0] for s in self.stacks]
 
 
 def same_result(a, b):
