@@ -364,7 +364,10 @@ def test_cells_on_a_dask_scheduler_equal_local_runs(tmp_path):
     ]
     local = CellCache(tmp_path / "local")
     run_cells(cells, local, processes=1, progress=False)
-    with distributed.LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster:
+    # a scheduler given by address is reached over tcp:// (inproc:// addresses are refused)
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
         remote = CellCache(tmp_path / "dask")
         report = run_cells(cells, remote, processes=1, scheduler=cluster.scheduler_address, progress=False)
     assert report.computed == 3 and not report.failed
