@@ -49,7 +49,7 @@ def die_beside(item):
             time.sleep(0.01)
         os.kill(os.getpid(), signal.SIGKILL)
     if x == 0 and first:
-        time.sleep(10.0)  # ended early: the executor stops every worker when one dies
+        time.sleep(10.0)  # usually ended early: the executor stops every worker when one dies
     return x
 
 

@@ -68,7 +68,9 @@ def test_an_item_whose_worker_keeps_dying_is_retried_then_raises_worker_died(tmp
     assert isinstance(outcomes[1].error, WorkerDied)
     assert "died 2 times running item 1" in str(outcomes[1].error)
     assert attempts(tmp_path, 1) == 2  # beside item 0, then once alone
-    assert attempts(tmp_path, 0) == 2  # item 0 shared the death and ran again
+    # item 0 shared the death: the executor stops its worker and it runs again, or (its manager
+    # thread being slower than the run) it finishes first; either way its value is its own
+    assert attempts(tmp_path, 0) in (1, 2)
     assert no_children_left()
 
 
