@@ -526,3 +526,37 @@ class TestCost:
             PathCost(SCENES["paper4"], omega=-1)
         with pytest.raises(TypeError, match="Scene"):
             PathCost({"start": [0, 0]})
+
+
+def test_narrow_passages_between_discs_polygons_and_walls():
+    from island_aoa.pathplanning.geometry import narrow_passages
+
+    # A square and a disc 0.3 apart, a triangle 0.2 from the top wall.
+    scene = Scene(
+        start=(0, 0),
+        goal=(6, 0),
+        obstacles=[(3, -1.3, 1)],
+        polygons=[[(2, 0), (4, 0), (4, 2), (2, 2)], [(0, 2.6), (1, 2.8), (0.5, 2.3)]],
+        bounds=((-1, 7), (-3, 3)),
+    )
+    straight = [(0, -0.15), (6, -0.15)]  # between the square and the disc
+    assert narrow_passages(straight, scene, below=1.0) == (pytest.approx(0.3), math.inf)
+    assert narrow_passages(straight, scene, robot_radius=0.1, below=1.0) == (pytest.approx(0.1), math.inf)
+    assert narrow_passages(straight, scene, below=0.3) == (math.inf, math.inf)  # only narrower ones count
+    over = [(0, 0), (0.5, 2.9), (3, 2.5), (6, 0)]  # between the triangle and the wall y = 3
+    pair, wall = narrow_passages(over, scene, below=1.0)
+    assert pair == math.inf and wall == pytest.approx(0.2)
+    # Two squares 0.05 apart (vertex to edge).
+    squares = Scene(
+        start=(0, 0),
+        goal=(4, 0),
+        obstacles=[],
+        polygons=[[(1, 0.025), (3, 0.025), (3, 2), (1, 2)], [(2, -0.025), (3, -1), (2, -2), (1, -1)]],
+        bounds=((-1, 5), (-3, 3)),
+    )
+    assert narrow_passages([(0, 0), (4, 0)], squares, below=1.0)[0] == pytest.approx(0.05)
+    # Overlapping obstacles leave no passage.
+    sealed = Scene(
+        start=(0, 0), goal=(4, 0), obstacles=[(2, 0.9, 1), (2, -0.9, 1)], bounds=((-1, 5), (-3, 3))
+    )
+    assert narrow_passages([(0, 3), (4, 3)], sealed, below=1.0)[0] == math.inf

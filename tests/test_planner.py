@@ -282,3 +282,29 @@ def test_path_study_in_processes_equals_serial():
     ]
     for a, b in zip(serial, pooled):
         np.testing.assert_array_equal(a["points"], b["points"])
+
+
+@pytest.mark.parametrize(("gap", "radius"), [(0.004, 0.0), (0.0004, 0.0), (0.204, 0.1)])
+def test_a_passage_narrower_than_twice_the_margin_is_still_threaded(gap, radius):
+    # Two discs leave a passage of width gap - 2 * radius for the robot's centre,
+    # narrower than twice the default margin (0.0044 here): the default penalty
+    # would close it, and the best path would go round a disc (about 8% longer).
+    scene = Scene(
+        start=(0, 0.3),
+        goal=(4, -0.2),
+        obstacles=[(2, 1 + gap / 2, 1), (2, -1 - gap / 2, 1)],
+        bounds=((-1, 5), (-3, 3)),
+    )
+    width = gap - 2 * radius
+    best = homotopy_candidates(scene, radius)[0]
+    assert planner_module.class_margin(scene, best, radius, 0.0044) == pytest.approx(width / 4)
+    res = plan(scene, seed=0, robot_radius=radius)
+    assert res.ratio < 1.01
+    assert res.collision_free and res.min_clearance >= radius
+    assert 2 * res.margin > width  # the default margin, which would have closed the passage
+
+
+def test_a_wide_class_keeps_the_default_margin():
+    scene = SCENES["yarpiz3"]
+    for candidate in homotopy_candidates(scene, 0.0):
+        assert planner_module.class_margin(scene, candidate, 0.0, 0.006) == 0.006

@@ -34,6 +34,7 @@ __all__ = [
     "NoPathError",
     "ShortestPath",
     "homotopy_paths",
+    "narrow_passages",
     "overlapping_obstacles",
     "path_collides",
     "paths_collision_free",
@@ -531,6 +532,168 @@ def winding_signature(points, scene: Scene) -> tuple[int, ...]:
     chord_sweep = sweep(np.stack([start, goal]))
     # A chord through c sweeps +/- pi; arctan2 gives +pi for cross == 0, dot < 0 ("just right of c").
     return tuple(int(w) for w in np.rint((path_sweep - chord_sweep) / _TWO_PI))
+
+
+# --------------------------------------------------------------------------
+# Narrow passages: where obstacles come close to each other or to a wall
+# --------------------------------------------------------------------------
+
+
+def _closest_on_polygon(points: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For points ``(p, 2)``: the nearest boundary point of the ccw polygon ``V``, its distance, and inside."""
+    E = np.roll(V, -1, axis=0) - V
+    W = points[:, None, :] - V  # (p, v, 2)
+    t = np.clip(np.einsum("pvk,vk->pv", W, E) / np.einsum("vk,vk->v", E, E), 0.0, 1.0)
+    Q = V + t[..., None] * E  # (p, v, 2)
+    d = np.hypot(*(points[:, None, :] - Q).transpose(2, 0, 1))
+    k = np.argmin(d, axis=1)
+    rows = np.arange(len(points))
+    inside = (E[:, 0] * W[..., 1] - E[:, 1] * W[..., 0] > 0).all(axis=1)
+    return Q[rows, k], d[rows, k], inside
+
+
+def _shapes(scene: Scene) -> tuple[np.ndarray, np.ndarray, list]:
+    """Reference points, bounding radii and shapes (``("disc", c, r)`` or ``("polygon", V)``) of the obstacles."""
+    shapes: list = [("disc", np.array(o[:2], dtype=float), float(o[2])) for o in scene.obstacles]
+    shapes += [("polygon", _ccw_polygon(p)) for p in scene.polygons]
+    refs = _reference_points(scene)
+    radii = np.array(
+        [s[2] if s[0] == "disc" else float(np.max(np.hypot(*(s[1] - ref).T))) for s, ref in zip(shapes, refs)]
+    )
+    return refs, radii, shapes
+
+
+def _nearest_pair(a, b) -> tuple[float, np.ndarray, np.ndarray]:
+    """``(distance, p, q)``: the nearest points ``p`` of shape ``a`` and ``q`` of ``b``; distance 0 if they meet."""
+    if a[0] == "polygon" and b[0] == "disc":
+        d, q, p = _nearest_pair(b, a)
+        return d, p, q
+    if a[0] == "disc":
+        c, r = a[1], a[2]
+        if b[0] == "disc":
+            v = b[1] - c
+            dist = float(np.hypot(*v))
+            u = v / dist if dist > 0 else np.array([1.0, 0.0])
+            return max(dist - r - b[2], 0.0), c + r * u, b[1] - b[2] * u
+        near, far, inside = _closest_on_polygon(c[None, :], b[1])
+        if inside[0] or far[0] <= r:
+            return 0.0, c, c
+        return float(far[0] - r), c + r * (near[0] - c) / far[0], near[0]
+    A, B = a[1], b[1]
+    qa, da, ina = _closest_on_polygon(B, A)  # B's vertices to A
+    qb, db, inb = _closest_on_polygon(A, B)  # A's vertices to B
+    edges = segment_polygon_sq_distances(A, np.roll(A, -1, axis=0), B)
+    if ina.any() or inb.any() or float(edges.min()) == 0.0:
+        return 0.0, A[0], A[0]
+    i, j = int(np.argmin(da)), int(np.argmin(db))
+    if da[i] <= db[j]:
+        return float(da[i]), qa[i], B[i]
+    return float(db[j]), A[j], qb[j]
+
+
+def _segments_cross(P, Q, A, B) -> np.ndarray:
+    """``(s, w)``: whether segment ``P[s] -> Q[s]`` meets segment ``A[w] -> B[w]`` (touching counts)."""
+
+    def orient(o, p, q):
+        return np.sign(
+            (p[..., 0] - o[..., 0]) * (q[..., 1] - o[..., 1])
+            - (p[..., 1] - o[..., 1]) * (q[..., 0] - o[..., 0])
+        )
+
+    P, Q = P[:, None, :], Q[:, None, :]
+    A, B = A[None, :, :], B[None, :, :]
+    return (orient(P, Q, A) * orient(P, Q, B) <= 0) & (orient(A, B, P) * orient(A, B, Q) <= 0)
+
+
+def narrow_passages(
+    points, scene: Scene, robot_radius: float = 0.0, below: float = np.inf
+) -> tuple[float, float]:
+    """The narrowest passages a polyline goes through: between two obstacles, and between one and a wall.
+
+    A passage between two obstacles grown by ``robot_radius`` is as wide as
+    the distance between them, ``s`` (the room the robot's centre has); the
+    polyline goes through it when it crosses the bridge "reference point of
+    one -> its nearest point -> the other's nearest point -> the other's
+    reference point" (all of it inside the two obstacles except the
+    passage, since they are convex).  Passages between a grown obstacle and
+    a workspace wall are measured the same way.  Only passages narrower than
+    ``below`` are looked at (near pairs are found with a k-d tree).
+
+    Parameters
+    ----------
+    points : array_like, shape (m, 2)
+        The polyline, ``m >= 2``.
+    scene : Scene
+    robot_radius : float
+    below : float
+        Ignore passages at least this wide.
+
+    Returns
+    -------
+    (float, float)
+        The narrowest obstacle-obstacle and obstacle-wall passages crossed,
+        ``inf`` where none narrower than ``below`` is crossed.
+
+    Examples
+    --------
+    >>> from island_aoa.pathplanning import Scene
+    >>> sc = Scene(start=(0, 0), goal=(4, 0), obstacles=[(2, 1.05, 1), (2, -1.05, 1)],
+    ...            bounds=((-1, 5), (-3, 3)))
+    >>> [round(w, 6) for w in narrow_passages([(0, 0), (4, 0)], sc, below=1.0)]
+    [0.1, inf]
+    >>> [round(w, 6) for w in narrow_passages([(0, 0), (2, 2.5), (4, 0)], sc, below=1.0)]
+    [inf, 0.95]
+    """
+    from scipy.spatial import cKDTree
+
+    _check_scene(scene)
+    robot_radius = _check_robot_radius(robot_radius)
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
+        raise ValueError(f"points must have shape (m, 2) with m >= 2; got shape {pts.shape}")
+    refs, radii, shapes = _shapes(scene)
+    P, Q = pts[:-1], pts[1:]
+    bridges: list[tuple[str, float, np.ndarray]] = []
+    if len(shapes) > 1:
+        reach = 2.0 * float(radii.max()) + 2.0 * robot_radius + below
+        tree = cKDTree(refs)
+        pairs = tree.query_pairs(reach if np.isfinite(reach) else np.inf, output_type="ndarray")
+        if len(pairs):
+            centre_gap = np.hypot(*(refs[pairs[:, 0]] - refs[pairs[:, 1]]).T)
+            pairs = pairs[centre_gap - radii[pairs[:, 0]] - radii[pairs[:, 1]] - 2.0 * robot_radius < below]
+        for i, j in pairs:
+            d, p, q = _nearest_pair(shapes[i], shapes[j])
+            width = d - 2.0 * robot_radius
+            if d > 0 and 0.0 <= width < below:
+                bridges.append(("pair", width, np.array([refs[i], p, q, refs[j]])))
+    lower, upper = np.asarray(scene.lower, dtype=float), np.asarray(scene.upper, dtype=float)
+    for k, shape in enumerate(shapes):
+        extreme = (
+            np.array([shape[1] - shape[2], shape[1] + shape[2]])
+            if shape[0] == "disc"
+            else np.array([shape[1].min(axis=0), shape[1].max(axis=0)])
+        )
+        for axis in (0, 1):
+            for near, wall in ((extreme[0, axis], lower[axis]), (extreme[1, axis], upper[axis])):
+                width = abs(near - wall) - robot_radius
+                if not (0.0 <= width < below) or not lower[axis] <= near <= upper[axis]:
+                    continue
+                if shape[0] == "disc":
+                    touch = refs[k].copy()
+                else:
+                    index = (
+                        np.argmin(shape[1][:, axis]) if wall == lower[axis] else np.argmax(shape[1][:, axis])
+                    )
+                    touch = shape[1][index].copy()
+                touch[axis] = near
+                foot = touch.copy()
+                foot[axis] = wall
+                bridges.append(("wall", width, np.array([refs[k], touch, foot])))
+    narrowest = {"pair": np.inf, "wall": np.inf}
+    for kind, width, line in bridges:
+        if width < narrowest[kind] and _segments_cross(P, Q, line[:-1], line[1:]).any():
+            narrowest[kind] = float(width)
+    return narrowest["pair"], narrowest["wall"]
 
 
 # --------------------------------------------------------------------------

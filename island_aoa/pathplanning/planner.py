@@ -83,6 +83,43 @@ def homotopy_candidates(scene: Scene, robot_radius: float = 0.0, max_classes: in
     return list(geometry.homotopy_paths(scene, robot_radius=robot_radius, max_classes=max_classes))
 
 
+def class_margin(scene: Scene, candidate, robot_radius: float, margin: float) -> float:
+    """The penalty margin for one homotopy class: ``margin``, or less where the class threads a narrow passage.
+
+    The penalty grows every obstacle by ``margin`` beyond ``robot_radius``,
+    so it closes a passage narrower than twice that (or, beside a wall,
+    than ``margin``) and no path of the class could cost less than an
+    infeasible one.  Where the class's exact path goes through such a
+    passage (:func:`~island_aoa.pathplanning.geometry.narrow_passages`),
+    the margin is cut to a quarter of the passage's width (half of it
+    beside a wall), which leaves half the passage open.
+    """
+    if len(candidate.points) < 2 or margin == 0:
+        return margin
+    pair, wall = geometry.narrow_passages(candidate.points, scene, robot_radius, below=4.0 * margin)
+    return float(min(margin, 0.25 * pair, 0.5 * wall))
+
+
+def _with_margin(cost: PathCost, margin: float) -> PathCost:
+    """``cost`` with another penalty margin."""
+    return PathCost(
+        cost.scene,
+        waypoints=cost.n_waypoints,
+        samples=cost.samples,
+        omega=cost.omega,
+        robot_radius=cost.robot_radius,
+        margin=margin,
+        encoding=cost.encoding,
+        max_curvature=cost.max_curvature,
+        infeasible_factor=cost.infeasible_factor,
+    )
+
+
+def _rank(evaluation) -> tuple[int, float]:
+    """Order of paths: feasible ones by length, then infeasible ones by cost."""
+    return (0, evaluation.length) if evaluation.feasible else (1, evaluation.cost)
+
+
 # ---- seeds: fit the spline to a polyline, then make it feasible ---------------------
 
 
@@ -538,21 +575,24 @@ def _plan(
     else:
         candidates = homotopy_candidates(scene, robot_radius, classes)
         class_lengths = [float(c.length) for c in candidates]
+        default_margin = costs[ks[0]].margin
+        margins = [class_margin(scene, c, robot_radius, default_margin) for c in candidates]
         best_length = np.inf
         for k, child in zip(ks, seed_seq.spawn(len(ks))):
             cost = costs[k]
+            class_costs = [cost if m == cost.margin else _with_margin(cost, m) for m in margins]
             nfev = 0
             seeds = []
-            for cand in candidates:
-                z, spent = feasible_seed(cost, np.asarray(cand.points), cand.signature)
+            for cand, class_cost in zip(candidates, class_costs):
+                z, spent = feasible_seed(class_cost, np.asarray(cand.points), cand.signature)
                 seeds.append(z)
                 nfev += spent
-            starts = list(seeds)
+            starts, start_costs = list(seeds), list(class_costs)
             history = np.array([float(np.min(cost(np.array(seeds))))])
             nit, message = 0, "seeded from the homotopy classes and polished"
             if refine:
                 res = _refine(cost, seeds, method, child, workers, dict(minimize_options))
-                starts = [res.x] + starts
+                starts, start_costs = [res.x, *starts], [cost, *start_costs]
                 history, nfev, nit = res.history, nfev + res.nfev, res.nit
                 message = f"seeded from the homotopy classes, refined by {method} and polished"
             # A path of a class is never shorter than the class's exact optimum, so
@@ -560,23 +600,23 @@ def _plan(
             bounds_ = [0.0] * (len(starts) - len(seeds)) + class_lengths
             values = cost(np.array(starts))
             nfev += len(starts)
-            best_z, best_value = None, np.inf
+            best_z, best_rank = None, (2, np.inf)
             for i in np.argsort(values, kind="stable"):
                 if bounds_[i] >= best_length:
                     continue
-                polished, spent = polish(cost, starts[i])
+                polished, spent = polish(start_costs[i], starts[i])
                 nfev += spent + 2
                 for cand_z in (starts[i], polished):
                     evaluation = cost.path(cand_z)
-                    if evaluation.cost < best_value:
-                        best_z, best_value = cand_z, evaluation.cost
+                    if _rank(evaluation) < best_rank:
+                        best_z, best_rank = cand_z, _rank(evaluation)
                     if evaluation.feasible:
                         best_length = min(best_length, evaluation.length)
             runs.append((k, best_z, history, nfev, nit, message))
 
-    # The best over k by the full cost.
-    values = [float(costs[k](np.asarray(z)[None, :])[0]) for k, z, *_ in runs]
-    pick = int(np.argmin(values))
+    # The best over k: the shortest feasible path, else the least cost.
+    ranks = [_rank(costs[k].path(np.asarray(z))) for k, z, *_ in runs]
+    pick = min(range(len(runs)), key=ranks.__getitem__)
     k, x, history, _, nit, message = runs[pick]
     cost = costs[k]
     path = cost.path(x)
