@@ -224,6 +224,32 @@ class _Polygon:
         self.radius = float(np.hypot(*(vertices - self.centre).T).max())
 
 
+class _PolygonStack:
+    """Several convex polygons padded to one vertex count, for kernels that take one polygon per row.
+
+    A polygon with fewer vertices repeats its first vertex, edge, normal and
+    offset: a repeated edge changes no minimum or maximum over edges, so the
+    padded polygon gives the kernels exactly the numbers the polygon does.
+    """
+
+    def __init__(self, polygons: list[_Polygon]):
+        m = max((len(p.vertices) for p in polygons), default=3)
+
+        def padded(values: list[np.ndarray]) -> np.ndarray:
+            return np.stack([np.concatenate([v, np.repeat(v[:1], m - len(v), axis=0)]) for v in values])
+
+        if polygons:
+            self.vertices = padded([p.vertices for p in polygons])  # (P, m, 2)
+            self.edges = padded([p.edges for p in polygons])
+            self.normals = padded([p.normals for p in polygons])
+            self.offsets = padded([p.offsets for p in polygons])  # (P, m)
+        else:
+            self.vertices = self.edges = self.normals = np.zeros((0, m, 2))
+            self.offsets = np.zeros((0, m))
+        self.radius = np.array([p.radius for p in polygons])
+        self.count = len(polygons)
+
+
 def _segment_polygon_signed(px, py, dx, dy, poly: _Polygon) -> np.ndarray:
     """Signed distance from segments ``p + t d`` (flat arrays) to a convex polygon.
 
@@ -232,16 +258,28 @@ def _segment_polygon_signed(px, py, dx, dy, poly: _Polygon) -> np.ndarray:
     boundary), so the value falls continuously below 0 as the segment goes
     deeper.  A segment that only touches the boundary gets 0.
     """
-    V, E = poly.vertices, poly.edges
+    return _segment_polygons_signed(
+        px, py, dx, dy, poly.vertices[None], poly.edges[None], poly.normals[None], poly.offsets[None]
+    )
+
+
+def _segment_polygons_signed(px, py, dx, dy, V, E, N, C) -> np.ndarray:
+    """:func:`_segment_polygon_signed` with one polygon per segment.
+
+    ``V``, ``E``, ``N`` ``(c, m, 2)`` and ``C`` ``(c, m)`` are the vertices,
+    edges, outward unit normals and offsets of segment ``i``'s polygon
+    (``c`` is the number of segments, or 1 for one polygon for all).
+    """
     px, py, dx, dy = (np.asarray(a, dtype=float)[:, None] for a in (px, py, dx, dy))
+    vx, vy, ex, ey = V[..., 0], V[..., 1], E[..., 0], E[..., 1]
     d2 = np.minimum(
-        segment_sq_distances(V[:, 0], V[:, 1], E[:, 0], E[:, 1], px, py),
-        segment_sq_distances(V[:, 0], V[:, 1], E[:, 0], E[:, 1], px + dx, py + dy),
+        segment_sq_distances(vx, vy, ex, ey, px, py),
+        segment_sq_distances(vx, vy, ex, ey, px + dx, py + dy),
     ).min(axis=1)
-    d2 = np.minimum(d2, segment_sq_distances(px, py, dx, dy, V[:, 0], V[:, 1]).min(axis=1))
+    d2 = np.minimum(d2, segment_sq_distances(px, py, dx, dy, vx, vy).min(axis=1))
     # Cyrus-Beck clipping against the half-planes n.x <= c.
-    nx, ny = poly.normals[:, 0], poly.normals[:, 1]
-    num = poly.offsets - (nx * px + ny * py)  # (N, v): >= 0 where p is inside the half-plane
+    nx, ny = N[..., 0], N[..., 1]
+    num = C - (nx * px + ny * py)  # (N, v): >= 0 where p is inside the half-plane
     den = nx * dx + ny * dy
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = num / den
@@ -251,7 +289,7 @@ def _segment_polygon_signed(px, py, dx, dy, poly: _Polygon) -> np.ndarray:
     crosses = (t0 <= t1) & ~parallel_out
     tm = 0.5 * (t0 + t1)
     mx, my = px[:, 0] + tm * dx[:, 0], py[:, 0] + tm * dy[:, 0]
-    depth = np.maximum(-(nx * mx[:, None] + ny * my[:, None] - poly.offsets).max(axis=1), 0.0)
+    depth = np.maximum(-(nx * mx[:, None] + ny * my[:, None] - C).max(axis=1), 0.0)
     return np.where(crosses, -depth, np.sqrt(d2))
 
 
@@ -488,6 +526,7 @@ class PathCost:
         self._r2 = self._r * self._r
         self._r2_true = (obstacles[:, 2] + robot_radius) ** 2
         self._polygons = [_Polygon(v) for v in _scene_polygons(scene)]
+        self._polygon_stack = _PolygonStack(self._polygons)
         # Segment midpoints M are linear in z, and so is 2 M.c for every centre
         # c.  The culling test of _terms needs, for every path, obstacle and
         # segment, 2 M.c + r^2 - |c|^2 + 2 r h with h a per-path number: all of
@@ -670,27 +709,36 @@ class PathCost:
                     # culled pairs are a superset of the pairs that can touch them).
                     hit = d2 < self._r2_true.take(o)
                     collides |= np.bincount(r_[hit], minlength=n) > 0
-                grow = self.robot_radius + self.margin
-                for j, poly in enumerate(self._polygons):
-                    sel = np.flatnonzero(obstacle == b + j)
-                    if not sel.size:
-                        continue
+                sel = np.flatnonzero(~is_disc)
+                if sel.size:
                     # A segment whose two ends lie beyond one edge's line by grow or more
                     # is at least that far from the polygon (the half-plane holds it):
                     # it adds nothing, and the exact kernel need not see it.
-                    nx, ny, c = poly.normals[:, 0], poly.normals[:, 1], poly.offsets
-                    sx, sy = px[sel, None], py[sel, None]
-                    beyond_p = nx * sx + ny * sy - c
+                    grow = self.robot_radius + self.margin
+                    polys = self._polygon_stack
+                    j = obstacle[sel] - b
+                    N, c = polys.normals[j], polys.offsets[j]
+                    nx, ny = N[..., 0], N[..., 1]
+                    beyond_p = nx * px[sel, None] + ny * py[sel, None] - c
                     beyond_q = beyond_p + nx * dx[sel, None] + ny * dy[sel, None]
-                    sel = sel[np.minimum(beyond_p, beyond_q).max(axis=1) < grow]
-                    if not sel.size:
-                        continue
-                    r_ = row[sel]
-                    signed = _segment_polygon_signed(px[sel], py[sel], dx[sel], dy[sel], poly)
-                    depth = np.maximum(grow - signed, 0.0) * (2.0 / (poly.radius + grow))
-                    obstacle_penalty += np.bincount(r_, weights=depth, minlength=n) / s
-                    hit = signed < self.robot_radius
-                    collides |= np.bincount(r_[hit], minlength=n) > 0
+                    keep = np.minimum(beyond_p, beyond_q).max(axis=1) < grow
+                    if keep.any():
+                        sel, j = sel[keep], j[keep]
+                        r_ = row[sel]
+                        signed = _segment_polygons_signed(
+                            px[sel],
+                            py[sel],
+                            dx[sel],
+                            dy[sel],
+                            polys.vertices[j],
+                            polys.edges[j],
+                            N[keep],
+                            c[keep],
+                        )
+                        depth = np.maximum(grow - signed, 0.0) * (2.0 / (polys.radius[j] + grow))
+                        obstacle_penalty += np.bincount(r_, weights=depth, minlength=n) / s
+                        hit = signed < self.robot_radius
+                        collides |= np.bincount(r_[hit], minlength=n) > 0
 
         # At most one of (lower - p, p - upper) is positive; the weighted mean
         # over samples and axes is one matrix-vector product.

@@ -28,6 +28,7 @@ from __future__ import annotations
 import numbers
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -51,6 +52,8 @@ PAPER_WAYPOINTS = 3
 SEEDINGS = ("homotopy", "random")
 #: Homotopy classes seeded by default (at most).
 DEFAULT_CLASSES = 4
+#: Homotopy seeding skips the remaining waypoint counts once a path is within this ratio of the optimum.
+DEFAULT_TARGET_RATIO = 1.002
 #: Members per island of the homotopy refinement, and its iterations.
 REFINE_ISLAND_SIZE = 10
 REFINE_MAXITER = 60
@@ -397,6 +400,7 @@ def plan(
     margin: float | None = None,
     max_curvature: float | None = None,
     classes: int = DEFAULT_CLASSES,
+    target_ratio: float = DEFAULT_TARGET_RATIO,
     samples: int = 100,
     omega: float = 10.0,
     encoding: str = "hull",
@@ -436,6 +440,12 @@ def plan(
         Enforce a limit on the spline's curvature through the cost.
     classes : int
         Homotopy classes seeded (at most; default 4).
+    target_ratio : float
+        With homotopy seeding the waypoint counts are tried in order, and the
+        rest are skipped once a collision-free path is no longer than
+        ``target_ratio`` times the exact optimum (a lower bound on every
+        path's length, so the others could gain at most that much).  Default
+        1.002; 1 tries every count.
     samples, omega, encoding
         Points sampled along the spline, the penalty factor of eq. 11 and
         the box the waypoints are encoded over; see
@@ -490,6 +500,7 @@ def plan(
     max_curvature = _check_number("max_curvature", max_curvature, allow_none=True, positive=True)
     if isinstance(classes, bool) or not isinstance(classes, numbers.Integral) or classes < 1:
         raise ValueError(f"classes must be an integer >= 1; got {classes!r}")
+    target_ratio = _check_number("target_ratio", target_ratio, minimum=1.0)
     costs = {
         k: PathCost(
             scene,
@@ -521,41 +532,39 @@ def plan(
             pool = IslandPool(count)
             workers = pool
     try:
-        return _plan(
-            scene,
-            method,
-            ks,
-            seed_seq,
-            workers,
-            seeding,
-            refine,
-            robot_radius,
-            classes,
-            costs,
-            best_possible,
-            minimize_options,
-            t0,
+        settings = _Settings(
+            method=method,
+            ks=ks,
+            seeding=seeding,
+            refine=bool(refine),
+            robot_radius=robot_radius,
+            classes=int(classes),
+            target_ratio=target_ratio,
+            minimize_options=minimize_options,
         )
+        return _plan(scene, settings, costs, best_possible, seed_seq, workers, t0)
     finally:
         if pool is not None:
             pool.close()
 
 
-def _plan(
-    scene,
-    method,
-    ks,
-    seed_seq,
-    workers,
-    seeding,
-    refine,
-    robot_radius,
-    classes,
-    costs,
-    best_possible,
-    minimize_options,
-    t0,
-) -> OptimizeResult:
+@dataclass(frozen=True)
+class _Settings:
+    """The checked settings of one :func:`plan` call."""
+
+    method: str
+    ks: tuple[int, ...]
+    seeding: str
+    refine: bool
+    robot_radius: float
+    classes: int
+    target_ratio: float
+    minimize_options: dict
+
+
+def _plan(scene, settings: _Settings, costs, best_possible, seed_seq, workers, t0) -> OptimizeResult:
+    method, ks, seeding, refine = settings.method, settings.ks, settings.seeding, settings.refine
+    robot_radius, minimize_options = settings.robot_radius, settings.minimize_options
     runs = []
     class_lengths: list[float] = []
     if seeding == "random":
@@ -573,7 +582,7 @@ def _plan(
             )
             runs.append((k, res.x, res.history, res.nfev, res.nit, res.message))
     else:
-        candidates = homotopy_candidates(scene, robot_radius, classes)
+        candidates = homotopy_candidates(scene, robot_radius, settings.classes)
         class_lengths = [float(c.length) for c in candidates]
         default_margin = costs[ks[0]].margin
         margins = [class_margin(scene, c, robot_radius, default_margin) for c in candidates]
@@ -613,6 +622,8 @@ def _plan(
                     if evaluation.feasible:
                         best_length = min(best_length, evaluation.length)
             runs.append((k, best_z, history, nfev, nit, message))
+            if best_length <= settings.target_ratio * best_possible.length:
+                break  # no other waypoint count could gain more than target_ratio
 
     # The best over k: the shortest feasible path, else the least cost.
     ranks = [_rank(costs[k].path(np.asarray(z))) for k, z, *_ in runs]
