@@ -308,3 +308,24 @@ def test_a_wide_class_keeps_the_default_margin():
     scene = SCENES["yarpiz3"]
     for candidate in homotopy_candidates(scene, 0.0):
         assert planner_module.class_margin(scene, candidate, 0.0, 0.006) == 0.006
+
+
+def test_plan_runs_with_one_blas_thread_and_restores_the_limit(monkeypatch):
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    def blas_threads():
+        return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+
+    seen = []
+    inner = planner_module._plan
+
+    def spy(*args, **kwargs):
+        seen.append(blas_threads())
+        return inner(*args, **kwargs)
+
+    monkeypatch.setattr(planner_module, "_plan", spy)
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = blas_threads()
+        plan("paper4", seed=0, refine=False, waypoints=5)
+        assert blas_threads() == before
+    assert seen and all(n == 1 for n in seen[0])

@@ -692,3 +692,17 @@ def test_the_process_costs_script_quick(tmp_path):
     page = (tmp_path / "processes.md").read_text()
     assert "old" not in page and "first `minimize(workers=2)`" in page
     assert (tmp_path / "process-costs.json").stat().st_size > 0
+
+
+def blas_threads_rows(X):
+    from threadpoolctl import threadpool_info
+
+    threads = max(lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas")
+    return np.full(len(X), float(threads))
+
+
+def test_workers_share_the_cores_out_to_their_blas_libraries():
+    from island_aoa.threads import cores_per_worker
+
+    res = minimize(blas_threads_rows, BOUNDS, vectorized="rows", seed=0, workers=2, maxiter=2)
+    assert res.fun == cores_per_worker(2)

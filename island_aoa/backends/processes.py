@@ -31,6 +31,7 @@ from multiprocess.connection import wait
 
 from .. import island as isl
 from ..island import IslandReport, IslandStack, Migrants
+from ..threads import blas_threads_limited, cores_per_worker
 from .base import Backend, RunSpec
 from .pickling import dumps_run, exception_classes, loads_run
 
@@ -111,8 +112,12 @@ def _describe(exc: BaseException, iteration: int) -> dict:
     )
 
 
-def _worker_main(conn: Any) -> None:
-    """A worker: hold one stack of islands and answer the caller's requests until told to stop."""
+def _worker_main(conn: Any, blas_threads: int = 1) -> None:
+    """A worker: hold one stack of islands and answer the caller's requests until told to stop.
+
+    Its BLAS libraries use at most ``blas_threads`` threads (the cores shared
+    out over the workers), so that workers do not oversubscribe the cores.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller decides when workers stop
     _exit_with_parent()
     _send(conn, ("ready", os.getpid()))
@@ -133,6 +138,8 @@ def _worker_main(conn: Any) -> None:
                 stack = None
                 payload, ids, seeds, island_size, maxiter, k, initial, state = args
                 problem, strategy = loads_run(payload)
+                # After the run is loaded, so that the libraries it loaded are limited too.
+                blas_threads_limited(blas_threads)
                 if state is not None:
                     stack = isl.stack_islands(state)
                 else:
@@ -387,7 +394,10 @@ class IslandPool(Backend):
             for index in range(self.size):
                 parent_end, child_end = self._context.Pipe(duplex=True)
                 process = self._context.Process(
-                    target=_worker_main, args=(child_end,), name=f"island-aoa-worker-{index}", daemon=True
+                    target=_worker_main,
+                    args=(child_end, cores_per_worker(self.size)),
+                    name=f"island-aoa-worker-{index}",
+                    daemon=True,
                 )
                 try:
                     process.start()

@@ -38,6 +38,7 @@ from ..backends import IslandPool
 from ..backends.processes import resolve_workers
 from ..methods import METHODS
 from ..optimize import minimize, seed_sequence
+from ..threads import blas_threads_limited
 from . import geometry
 from .cost import PathCost
 from .geometry import NoPathError
@@ -542,7 +543,9 @@ def plan(
             target_ratio=target_ratio,
             minimize_options=minimize_options,
         )
-        return _plan(scene, settings, costs, best_possible, seed_seq, workers, t0)
+        # Thousands of small products: one BLAS thread (see island_aoa.threads).
+        with blas_threads_limited(1):
+            return _plan(scene, settings, costs, best_possible, seed_seq, workers, t0)
     finally:
         if pool is not None:
             pool.close()
