@@ -329,3 +329,19 @@ def test_plan_runs_with_one_blas_thread_and_restores_the_limit(monkeypatch):
         plan("paper4", seed=0, refine=False, waypoints=5)
         assert blas_threads() == before
     assert seen and all(n == 1 for n in seen[0])
+
+
+@pytest.mark.parametrize("gap", [0.003, 0.0005])
+def test_a_passage_along_a_wall_narrower_than_the_margin_is_still_threaded(gap):
+    # A disc leaves a passage of width gap under the top wall, narrower than the
+    # default margin (0.0066 here); the only other way round is much longer.
+    scene = Scene(
+        start=(0, 2.5),
+        goal=(6, 2.5),
+        obstacles=[(3, 1 - gap, 2), (3, -1.5, 1.6)],
+        bounds=((-1, 7), (-3, 3)),
+    )
+    best = homotopy_candidates(scene, 0.0)[0]
+    assert planner_module.class_margin(scene, best, 0.0, 0.0066) == pytest.approx(gap / 2)
+    res = plan(scene, seed=0)
+    assert res.ratio < 1.01 and res.collision_free and res.inside_workspace

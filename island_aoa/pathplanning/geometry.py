@@ -616,7 +616,8 @@ def narrow_passages(
     one -> its nearest point -> the other's nearest point -> the other's
     reference point" (all of it inside the two obstacles except the
     passage, since they are convex).  Passages between a grown obstacle and
-    a workspace wall are measured the same way.  Only passages narrower than
+    a workspace wall are measured the same way, the bridge going on through
+    the wall.  Only passages narrower than
     ``below`` are looked at (near pairs are found with a k-d tree).
 
     Parameters
@@ -667,6 +668,7 @@ def narrow_passages(
             if d > 0 and 0.0 <= width < below:
                 bridges.append(("pair", width, np.array([refs[i], p, q, refs[j]])))
     lower, upper = np.asarray(scene.lower, dtype=float), np.asarray(scene.upper, dtype=float)
+    span = float(np.max(upper - lower))
     for k, shape in enumerate(shapes):
         extreme = (
             np.array([shape[1] - shape[2], shape[1] + shape[2]])
@@ -687,7 +689,8 @@ def narrow_passages(
                     touch = shape[1][index].copy()
                 touch[axis] = near
                 foot = touch.copy()
-                foot[axis] = wall
+                # On through the wall: the drawn path may poke past it by a hair where it runs along it.
+                foot[axis] = wall + (span if wall == upper[axis] else -span)
                 bridges.append(("wall", width, np.array([refs[k], touch, foot])))
     narrowest = {"pair": np.inf, "wall": np.inf}
     for kind, width, line in bridges:
