@@ -85,7 +85,12 @@ def mop(t: int, maxiter: int, alpha: float | np.ndarray) -> float | np.ndarray:
     ``alpha`` may be an array (one value per individual, eqs. 5-6); the result
     has its shape.
     """
-    return 1.0 - (t / maxiter) ** (1.0 / np.asarray(alpha, dtype=float))  # eq. 2
+    if not isinstance(alpha, np.ndarray) or alpha.ndim == 0:
+        return 1.0 - (t / maxiter) ** (1.0 / np.asarray(alpha, dtype=float))  # eq. 2
+    # the same operations, each into one buffer (alpha is a few dozen numbers per call)
+    value = np.divide(1.0, alpha, dtype=float)
+    np.power(t / maxiter, value, out=value)
+    return np.subtract(1.0, value, out=value)
 
 
 def adaptive_alpha(
@@ -112,8 +117,35 @@ def adaptive_alpha(
       An island with no finite value gives alpha' = alpha_min everywhere.
     """
     f = np.asarray(fitness, dtype=float)
-    # The ufunc reductions are those of all/min/max/mean without their
-    # Python wrappers (this runs once per iteration on a few dozen numbers).
+    # The ufunc reductions are those of min/max/mean without their Python
+    # wrappers (this runs once per iteration on a few dozen numbers).
+    f_min = np.minimum.reduce(f, axis=-1, keepdims=True)
+    f_max = np.maximum.reduce(f, axis=-1, keepdims=True)
+    ratio = None
+    # every value finite (a NaN propagates through min and max, and fails both tests)
+    if -np.inf < np.minimum.reduce(f_min, axis=None) and np.maximum.reduce(f_max, axis=None) < np.inf:
+        f_avg = np.add.reduce(f, axis=-1, keepdims=True) / f.shape[-1]
+        # The usual case, f_avg > f_min in every island: below f_avg the ratio
+        # is (f - f_min) / (f_avg - f_min), above it (f_max - f) / (f_max - f_avg),
+        # which is (f - f_max) / (f_avg - f_max) bit for bit (negating both
+        # operands of a division is exact).  So one reference per member, f_min
+        # or f_max, gives both branches, and no denominator is zero (f > f_avg
+        # implies f_max > f_avg).
+        if np.minimum.reduce(f_avg - f_min, axis=None) > 0:
+            ref = np.where(f <= f_avg, f_min, f_max)
+            ratio = np.subtract(f, ref)
+            np.divide(ratio, np.subtract(f_avg, ref, out=ref), out=ratio)
+    if ratio is None:
+        ratio = _ratio_general(f)
+    # alpha' = alpha_min + (alpha_max - alpha_min) * ratio       eq. 5
+    # alpha  = 1 - alpha' + epsilon                               eq. 6
+    # (a ratio of -0.0, from 0 over a negative denominator, gives the alpha of +0.0)
+    np.multiply(ratio, alpha_max - alpha_min, out=ratio)
+    return np.subtract(1.0 - alpha_min + epsilon, ratio, out=ratio)
+
+
+def _ratio_general(f: np.ndarray) -> np.ndarray:
+    """The ratio of eq. 5 in [0, 1] for any values, non-finite ones and f_avg == f_min included."""
     if np.logical_and.reduce(np.isfinite(f), axis=None):
         f_min = np.minimum.reduce(f, axis=-1, keepdims=True)
         f_max = np.maximum.reduce(f, axis=-1, keepdims=True)
@@ -133,11 +165,7 @@ def adaptive_alpha(
     den = np.where(below, f_avg - f_min, f_max - f_avg)
     # Rounding is monotone, so 0 <= num <= den wherever den > 0: the ratio is
     # in [0, 1] without clipping, even where f_avg is rounded.
-    ratio = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
-    # alpha' = alpha_min + (alpha_max - alpha_min) * ratio       eq. 5
-    # alpha  = 1 - alpha' + epsilon                               eq. 6
-    np.multiply(ratio, alpha_max - alpha_min, out=ratio)
-    return np.subtract(1.0 - alpha_min + epsilon, ratio, out=ratio)
+    return np.divide(num, den, out=np.zeros_like(num), where=den > 0)
 
 
 #: step scales of read-only bounds, by identity: (lower, upper, mu) -> (lower, upper, scale)
@@ -218,10 +246,36 @@ def aoa_candidates(
     array([[ 0., -2.]])
     """
     scale = step_scale(lower, upper, mu)
-    step = mop_value * scale
-    low2 = r2 < 0.5
-    low3 = low2 if r3 is r2 else r3 < 0.5  # one operator draw serves both phases
-    explore = best * np.where(low2, scale / (mop_value + epsilon), step)  # eq. 3
-    exploit = best + np.where(low3, -step, step)  # eq. 4
-    out = np.where(r1 > moa_value, explore, exploit)
+    step = np.multiply(mop_value, scale, dtype=np.float64)
+    div = np.divide(scale, mop_value + epsilon, dtype=np.float64)
+    # np.where on random masks costs a mispredicted branch every other
+    # coordinate; the selections below work on the bits (int64 views) with
+    # masks of all ones or zeros instead, and give np.where's result bit for bit.
+    low2 = _mask(np.less(r2, 0.5))
+    low3 = low2 if r3 is r2 else _mask(np.less(r3, 0.5))  # one operator draw serves both phases
+    explore = np.multiply(best, _select(low2, div, step).view(np.float64))  # eq. 3
+    # eq. 4: best - step is best + (-step), and -step is step with its sign bit flipped
+    exploit = np.add(best, np.bitwise_xor(step.view(np.int64), low3 & _SIGN_BIT).view(np.float64))
+    out = _select(_mask(np.greater(r1, moa_value)), explore, exploit, out=explore).view(np.float64)
     return np.minimum(np.maximum(out, lower, out=out), upper, out=out)
+
+
+#: the sign bit of a float64, as an int64
+_SIGN_BIT = np.int64(np.iinfo(np.int64).min)
+
+
+def _mask(condition: np.ndarray) -> np.ndarray:
+    """``condition`` as int64 masks: -1 (every bit set) where True, 0 where False."""
+    return np.negative(condition, dtype=np.int64)
+
+
+def _select(mask: np.ndarray, a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """The bits of float64 ``a`` where ``mask`` is -1 and of ``b`` where it is 0 (int64 result).
+
+    ``np.where(mask, a, b)`` without a branch per element: ``b ^ ((a ^ b) & mask)``.
+    ``out``, if given, is an array of the result's shape that may be ``a`` or ``b``.
+    """
+    a_bits, b_bits = a.view(np.int64), b.view(np.int64)
+    bits = np.bitwise_xor(a_bits, b_bits, out=None if out is None else out.view(np.int64))
+    bits = np.bitwise_and(bits, mask, out=bits if bits.shape == mask.shape else None)
+    return np.bitwise_xor(bits, b_bits, out=bits)  # bits has the shape of the result by now

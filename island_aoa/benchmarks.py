@@ -107,7 +107,7 @@ def _points(X: Any, dim: int | None = None, name: str = "") -> np.ndarray:
 def sphere(X: np.ndarray) -> np.ndarray:
     r"""F1, sphere: :math:`\sum_{i=1}^{d} x_i^2`."""
     X = _points(X)
-    return np.sum(X**2, axis=1)
+    return np.add.reduce(X**2, axis=1)  # np.sum's reduction, without its Python wrapper
 
 
 def schwefel_2_22(X: np.ndarray) -> np.ndarray:
@@ -786,7 +786,8 @@ def get_benchmark(name: str, dim: int | None = None, shift: Any = None) -> Probl
     -------
     Problem
         With ``name``, ``bounds``, ``f_min``, ``x_min`` and, for F7,
-        ``noisy=True``.  It pickles with the standard :mod:`pickle` module.
+        ``noisy=True``; every other problem is ``rowwise`` (its islands are
+        evaluated in one call).  It pickles with the standard :mod:`pickle` module.
 
     Raises
     ------
@@ -819,7 +820,15 @@ def get_benchmark(name: str, dim: int | None = None, shift: Any = None) -> Probl
     if shift is not None:
         shift = _check_shift(info, dim, shift)
         function, label, x_min = ShiftedFunction(function, shift), f"{info.name} shifted", x_min + shift
-    return Problem(function, bounds=(lower, upper), name=label, f_min=f_min, x_min=x_min, noisy=info.noisy)
+    return Problem(
+        function,
+        bounds=(lower, upper),
+        name=label,
+        f_min=f_min,
+        x_min=x_min,
+        noisy=info.noisy,
+        rowwise=not info.noisy,  # each function reduces along the rows only (see the module docstring)
+    )
 
 
 def random_shift(name: str, dim: int | None, rng: Any, fraction: float = 0.8) -> np.ndarray:

@@ -136,9 +136,24 @@ def evaluate_islands(problem: Problem, X: np.ndarray, stack: IslandStack) -> np.
     never becomes the best).  An exception from the objective propagates
     unchanged in type, with the island id attached as ``exc.island`` (and as
     a note where Python supports notes).
+
+    A :attr:`~island_aoa.problem.Problem.rowwise` problem is called once on
+    every island's points (its values do not depend on which rows share a
+    call, so they are those of one call per island).  If that call raises or
+    returns the wrong shape, the islands are evaluated again one by one, so
+    that the error names its island as it would without ``rowwise``.
     """
-    m = X.shape[1]
-    out = np.empty(X.shape[:2])
+    islands, m = X.shape[:2]
+    if problem.rowwise and islands > 1:
+        try:
+            f = np.asarray(problem.evaluate(X.reshape(islands * m, X.shape[2])), dtype=float)
+        except Exception:
+            f = None  # evaluated again island by island below, to name the island that fails
+        if f is not None and f.shape == (islands * m,):
+            stack.nfev += m
+            # fmin returns the other operand where one is NaN: NaN becomes +inf, anything else stays.
+            return np.fmin(f.reshape(islands, m), np.inf)
+    out = np.empty((islands, m))
     for i, island in enumerate(stack.ids):
         try:
             f = np.asarray(problem.evaluate(X[i], rng=stack.rngs[i]), dtype=float)
@@ -259,12 +274,12 @@ def tell_stack(stack: IslandStack, strategy: Strategy, candidates: np.ndarray, f
 def _update_best(stack: IslandStack) -> None:
     """Keep each island's best ever member (strictly better only, so the first found stays)."""
     fitness = stack.fitness
-    rows = fitness.argmin(axis=1)
-    islands = np.arange(fitness.shape[0])
-    f = fitness[islands, rows]
-    better = f < stack.best_ever_f
+    # the islands' current bests; most iterations improve none, and then nothing else is needed
+    better = np.minimum.reduce(fitness, axis=1) < stack.best_ever_f
     if np.logical_or.reduce(better):
-        np.copyto(stack.best_ever_f, f, where=better)
+        rows = fitness.argmin(axis=1)  # the first of equal bests, whose value is the minimum
+        islands = np.arange(fitness.shape[0])
+        np.copyto(stack.best_ever_f, fitness[islands, rows], where=better)
         np.copyto(stack.best_ever_x, stack.population[islands, rows], where=better[:, None])
 
 

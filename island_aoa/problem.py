@@ -81,6 +81,14 @@ class Problem:
     noisy : bool
         The objective draws random numbers; they come from the generator passed
         to :meth:`evaluate`, or from the problem's own default generator.
+    rowwise : bool
+        Each row's value depends on that row alone, bit for bit, whatever the
+        other rows and however many there are (a reduction along the last axis
+        of a C-ordered array has this property; every built-in benchmark but the
+        noisy F7 declares it).  The islands' blocks are then evaluated in one
+        call instead of one call per island, with the same values.  False by
+        default; a noisy problem cannot be rowwise, since each island's noise
+        comes from that island's own generator.
 
     Examples
     --------
@@ -97,9 +105,17 @@ class Problem:
     x_min: np.ndarray | None = None
     noisy: bool = False
     default_seed: int = 0
+    rowwise: bool = False
     _default_rng: np.random.Generator = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.rowwise, bool):
+            raise TypeError(f"rowwise must be True or False; got {self.rowwise!r}")
+        if self.rowwise and self.noisy:
+            raise ValueError(
+                "rowwise=True needs a noise-free objective: a noisy problem draws its noise from each "
+                "island's own generator, so its islands are evaluated one by one (use rowwise=False)"
+            )
         object.__setattr__(self, "bounds", check_lower_upper(*self.bounds))
         if self.x_min is not None:
             x_min = np.asarray(self.x_min, dtype=float)
@@ -275,6 +291,7 @@ def as_problem(fun: Any, bounds: Any = None, *, vectorized: bool | str = False, 
             x_min=fun.x_min,
             noisy=fun.noisy,
             default_seed=fun.default_seed,
+            rowwise=fun.rowwise,
         )
     if not callable(fun):
         raise TypeError(f"fun must be callable or a Problem; got {type(fun).__name__}")
