@@ -121,21 +121,20 @@ def adaptive_alpha(
     # wrappers (this runs once per iteration on a few dozen numbers).
     f_min = np.minimum.reduce(f, axis=-1, keepdims=True)
     f_max = np.maximum.reduce(f, axis=-1, keepdims=True)
-    ratio = None
     # every value finite (a NaN propagates through min and max, and fails both tests)
     if -np.inf < np.minimum.reduce(f_min, axis=None) and np.maximum.reduce(f_max, axis=None) < np.inf:
         f_avg = np.add.reduce(f, axis=-1, keepdims=True) / f.shape[-1]
-        # The usual case, f_avg > f_min in every island: below f_avg the ratio
-        # is (f - f_min) / (f_avg - f_min), above it (f_max - f) / (f_max - f_avg),
-        # which is (f - f_max) / (f_avg - f_max) bit for bit (negating both
-        # operands of a division is exact).  So one reference per member, f_min
-        # or f_max, gives both branches, and no denominator is zero (f > f_avg
-        # implies f_max > f_avg).
-        if np.minimum.reduce(f_avg - f_min, axis=None) > 0:
-            ref = np.where(f <= f_avg, f_min, f_max)
-            ratio = np.subtract(f, ref)
-            np.divide(ratio, np.subtract(f_avg, ref, out=ref), out=ratio)
-    if ratio is None:
+        # Below f_avg the ratio is (f - f_min) / (f_avg - f_min), above it
+        # (f_max - f) / (f_max - f_avg), which is (f - f_max) / (f_avg - f_max)
+        # bit for bit (negating both operands of a division is exact).  So one
+        # reference per member, f_min or f_max, gives both branches.  A
+        # denominator is 0 only below f_avg in an island where f_avg == f_min;
+        # there f == f_min, and the numerator, +0.0, is kept as the ratio.
+        ref = np.where(f <= f_avg, f_min, f_max)
+        ratio = np.subtract(f, ref)
+        den = np.subtract(f_avg, ref, out=ref)
+        np.divide(ratio, den, out=ratio, where=den != 0)
+    else:
         ratio = _ratio_general(f)
     # alpha' = alpha_min + (alpha_max - alpha_min) * ratio       eq. 5
     # alpha  = 1 - alpha' + epsilon                               eq. 6

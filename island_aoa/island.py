@@ -382,7 +382,10 @@ def stack_islands(stacks: Sequence[IslandStack]) -> IslandStack:
 
 def island_reports(stack: IslandStack, history: np.ndarray, migrants: int) -> list[IslandReport]:
     """One :class:`IslandReport` per island: its ``migrants`` best members (copies) and ``history[i]``."""
-    order = np.argsort(stack.fitness, axis=1, kind="stable")[:, :migrants]
+    if migrants == 1:  # the first of equal bests, as the stable sort puts first
+        order = stack.fitness.argmin(axis=1)[:, None]
+    else:
+        order = np.argsort(stack.fitness, axis=1, kind="stable")[:, :migrants]
     islands = np.arange(len(stack.ids))[:, None]
     # Fancy indexing copies: the reports share nothing with the stack.
     best_x = stack.population[islands, order]

@@ -419,6 +419,10 @@ class IslandOptimizer:
 
     def step(self) -> OptimizeResult:
         """Run one step (an epoch, or one iteration if a rule needs it); the run so far."""
+        self._step()
+        return self._coordinator.intermediate()
+
+    def _step(self) -> None:
         if self._asked is not None:
             raise RuntimeError("step() called between ask() and tell(): tell() the values first")
         self._ensure_started()
@@ -433,7 +437,6 @@ class IslandOptimizer:
             raise
         self._pending = coordinator.observe(reports)
         self._after_step()
-        return coordinator.intermediate()
 
     def _fail(self) -> None:
         # the islands may be part-way through a step: nothing consistent can follow
@@ -458,7 +461,7 @@ class IslandOptimizer:
         try:
             self._ensure_started()
             while not self.done:
-                self.step()
+                self._step()  # without the intermediate result step() returns
         finally:
             self._close_bar()
         return self.result()
