@@ -11,6 +11,7 @@ The choices made where the sources disagree are in ``docs/algorithm.md``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,8 +122,11 @@ def adaptive_alpha(
     # wrappers (this runs once per iteration on a few dozen numbers).
     f_min = np.minimum.reduce(f, axis=-1, keepdims=True)
     f_max = np.maximum.reduce(f, axis=-1, keepdims=True)
-    # every value finite (a NaN propagates through min and max, and fails both tests)
-    if -np.inf < np.minimum.reduce(f_min, axis=None) and np.maximum.reduce(f_max, axis=None) < np.inf:
+    # Every value is finite if the sum of the islands' minima and maxima is (a NaN
+    # propagates through min, max and the sum, an infinity makes it infinite or
+    # NaN; a finite sum that overflows only sends the run to the general case,
+    # which gives the same values).  Python's sum: a few numbers, and no warning.
+    if math.isfinite(sum(f_min.ravel().tolist()) + sum(f_max.ravel().tolist())):
         f_avg = np.add.reduce(f, axis=-1, keepdims=True) / f.shape[-1]
         # Below f_avg the ratio is (f - f_min) / (f_avg - f_min), above it
         # (f_max - f) / (f_max - f_avg), which is (f - f_max) / (f_avg - f_max)
