@@ -420,8 +420,8 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
         "",
         "CPU time of this thread per call (`time.thread_time`), the calls of the four rows interleaved; "
         "`ask` draws the islands' random numbers, computes the adaptive alpha (APAOA) and MOP and "
-        "returns the candidates; an iteration adds the evaluation of F1 (once per island), the greedy "
-        "tell and the best-ever update.",
+        "returns the candidates; an iteration adds the evaluation of F1 (one call for every island: "
+        "F1 is rowwise), the greedy tell and the best-ever update.",
         "",
         "| | median | best |",
         "| --- | --- | --- |",
@@ -450,12 +450,13 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
         "",
         f"Reading: APAOA's step is {s['apaoa ask']['median'] / lim['candidates']['median']:.2f}× the candidates "
         "formula alone; the rest is the four islands' draws (one generator call each), the adaptive alpha and MOP "
-        "(about twenty numpy calls on 40 numbers, each costing its call overhead rather than its arithmetic), "
+        "(some fifteen numpy calls on 40 numbers, each costing its call overhead rather than its arithmetic), "
         "and the formula costs more between the other calls of a step than repeated in a loop of its own. "
-        f"Its iteration is {fig['iteration_ratio']:.2f}× AOA's: beyond alpha, APAOA makes four draws and four "
-        "objective calls per iteration where AOA's single island makes one of each, since each island draws from "
-        "its own generator and is evaluated on its own block (what keeps an island's results the same alone, "
-        "stacked, or in another process).",
+        f"Its ask is {fig['step_ratio']:.2f}× AOA's and its iteration {fig['iteration_ratio']:.2f}× AOA's: "
+        "AOA has no alpha to compute, a single MOP whose step and divisor are `d` numbers instead of one per "
+        "coordinate, and one draw where APAOA's four islands make four, since each island draws from its own "
+        "generator (what keeps an island's results the same alone, stacked, or in another process). Both "
+        "evaluate F1 in one call per iteration.",
         "",
         "## Import",
         "",

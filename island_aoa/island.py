@@ -2,15 +2,17 @@
 
 An :class:`IslandStack` holds any number of islands of equal size as stacked
 ``(islands, n, d)`` arrays, so that one numpy call advances them all.  Each
-island still draws every random number from its own generator and is
-evaluated on its own ``(n, d)`` block, and nothing in an update mixes islands,
-so an island gives bit-identical results whether it is advanced alone or in a
-stack with others: that is what lets one process host all islands, or one
-island per process, with the same results.
+island still draws every random number from its own generator and gets the
+values of its own ``(n, d)`` block (a rowwise problem evaluates all blocks in
+one call, with the same values), and nothing in an update mixes islands, so an
+island gives bit-identical results whether it is advanced alone or in a stack
+with others: that is what lets one process host all islands, or one island per
+process, with the same results.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -36,6 +38,10 @@ __all__ = [
     "start_stack",
     "tell_stack",
 ]
+
+
+#: the most uniform numbers per island that advance_stack draws ahead in one call
+PREFETCH_NUMBERS = 1 << 15
 
 
 @dataclass(frozen=True)
@@ -117,6 +123,21 @@ class Strategy:
         """Candidates ``(I, n_candidates, d)`` for iteration ``t`` (1-based)."""
         raise NotImplementedError
 
+    def uniforms(self, stack: IslandStack) -> tuple[int, ...] | None:
+        """The shape of the uniform numbers an island draws per :meth:`ask`, or None.
+
+        A strategy whose ``ask`` draws nothing from ``stack.rngs[i]`` but one
+        ``rng.random(shape)`` per island gives that shape and implements
+        :meth:`ask_with`; :func:`advance_stack` may then draw the numbers of
+        several iterations in one call per island (the same numbers, since a
+        generator gives the same doubles in one call as in consecutive ones).
+        """
+        return None
+
+    def ask_with(self, stack: IslandStack, t: int, uniforms: np.ndarray) -> np.ndarray:
+        """:meth:`ask` with each island's numbers given, ``uniforms[i]`` of shape :meth:`uniforms`."""
+        raise NotImplementedError
+
     def tell(self, stack: IslandStack, candidates: np.ndarray, fitness: np.ndarray) -> None:
         """Greedy replacement: a candidate replaces its parent only when strictly better."""
         better = fitness < stack.fitness
@@ -130,7 +151,7 @@ class Strategy:
 
 
 def evaluate_islands(problem: Problem, X: np.ndarray, stack: IslandStack) -> np.ndarray:
-    """Evaluate each island's block ``X[i]`` on its own, with its own generator.
+    """The values of each island's block ``X[i]``, a noisy objective drawing from the island's generator.
 
     Returns fitness ``(I, m)`` with NaN mapped to +inf (NaN ranks worst and
     never becomes the best).  An exception from the objective propagates
@@ -277,7 +298,7 @@ def _update_best(stack: IslandStack) -> None:
     # the islands' current bests; most iterations improve none, and then nothing else is needed
     better = np.minimum.reduce(fitness, axis=1) < stack.best_ever_f
     if np.logical_or.reduce(better):
-        rows = fitness.argmin(axis=1)  # the first of equal bests, whose value is the minimum
+        rows = fitness.argmin(axis=1)  # the first of equal bests (its value, -0.0 or +0.0, is kept)
         islands = np.arange(fitness.shape[0])
         np.copyto(stack.best_ever_f, fitness[islands, rows], where=better)
         np.copyto(stack.best_ever_x, stack.population[islands, rows], where=better[:, None])
@@ -333,10 +354,24 @@ def advance_stack(
     if immigrants:
         apply_migrants(stack, strategy, immigrants)
     history = np.empty((len(stack.ids), iterations))
-    for k in range(iterations):
-        candidates = strategy.ask(stack, stack.iteration + 1)
-        tell_stack(stack, strategy, candidates, evaluate_islands(problem, candidates, stack))
-        history[:, k] = stack.best_ever_f
+    # A noise-free problem leaves the islands' generators to the strategy: its
+    # uniform numbers for up to PREFETCH_NUMBERS per island are drawn in one
+    # call per island (the same numbers as one call per iteration, and the
+    # generators end the call where they would have).
+    shape = None if problem.noisy or iterations < 2 else strategy.uniforms(stack)
+    chunk = 1 if shape is None else max(1, min(iterations, PREFETCH_NUMBERS // max(1, math.prod(shape))))
+    for start in range(0, iterations, chunk):
+        if shape is not None and chunk > 1:
+            drawn = np.empty((len(stack.ids), min(chunk, iterations - start), *shape))
+            for i, rng in enumerate(stack.rngs):
+                rng.random(out=drawn[i])
+        for k in range(start, min(start + chunk, iterations)):
+            t = stack.iteration + 1
+            candidates = (
+                strategy.ask(stack, t) if chunk == 1 else strategy.ask_with(stack, t, drawn[:, k - start])
+            )
+            tell_stack(stack, strategy, candidates, evaluate_islands(problem, candidates, stack))
+            history[:, k] = stack.best_ever_f
     return island_reports(stack, history, migrants)
 
 

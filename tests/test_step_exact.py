@@ -198,3 +198,58 @@ def test_candidates_equal_the_np_where_formula_bit_for_bit():
                              r1[0], r2[0], r3[0], lower, upper)  # fmt: skip
         assert_same_bits(one, aoa_candidates(best, mop_value, moa_value, r1, r2, r3, lower, upper)[0])
     assert step_scale(lower, upper, 0.5).shape == (d,)
+
+
+# ---------------------------------------------------------------------------
+# the uniform numbers of an epoch drawn in one call per island
+# ---------------------------------------------------------------------------
+
+
+def _state(stack):
+    return (
+        stack.population.tobytes(),
+        stack.fitness.tobytes(),
+        stack.best_ever_x.tobytes(),
+        stack.best_ever_f.tobytes(),
+        stack.nfev.tolist(),
+        stack.iteration,
+        [r.bit_generator.state for r in stack.rngs],
+    )
+
+
+@pytest.mark.parametrize("method", ["apaoa", "aoa"])
+@pytest.mark.parametrize("name", ["F1", "F7"])  # F7 is noisy: its islands draw per iteration
+def test_an_epoch_drawn_at_once_equals_one_iteration_at_a_time(method, name, monkeypatch):
+    from island_aoa import island
+
+    problem, strategy = get_benchmark(name, 6), METHODS[method].strategy
+    spec = METHODS[method]
+    seeds = np.random.SeedSequence(9).spawn(spec.islands)
+    epoch = init_stack(problem, strategy, range(spec.islands), seeds, 40 // spec.islands, 60)
+    single = init_stack(problem, strategy, range(spec.islands), seeds, 40 // spec.islands, 60)
+    # apaoa: all 7 iterations in one call per island; aoa (one island of 40): chunks of 3, 3 and 1
+    monkeypatch.setattr(island, "PREFETCH_NUMBERS", 3 * 2 * 40 * 6)
+    reports = island.advance_stack(epoch, problem, strategy, 7)
+    for _ in range(7):
+        island.advance_stack(single, problem, strategy, 1)
+    assert _state(epoch) == _state(single)  # the generators end where one call per iteration leaves them
+    assert [r.history.size for r in reports] == [7] * spec.islands
+    assert strategy.uniforms(epoch) == (2, 40 // spec.islands, 6)
+
+
+def test_a_subclass_that_draws_otherwise_is_asked():
+    from island_aoa.island import advance_stack
+    from island_aoa.strategies import AOA
+
+    class Counted(AOA):
+        asked = 0
+
+        def ask(self, stack, t):
+            Counted.asked += 1
+            return super().ask(stack, t)
+
+    strategy = Counted(METHODS["apaoa"].strategy.params)
+    assert strategy.uniforms(_stack(BENCHMARKS["F1"])) is None
+    stack = init_stack(BENCHMARKS["F1"], strategy, range(2), np.random.SeedSequence(2).spawn(2), 10, 20)
+    advance_stack(stack, BENCHMARKS["F1"], strategy, 5)
+    assert Counted.asked == 5

@@ -32,7 +32,6 @@ class AOA(Strategy):
 
     def ask(self, stack: IslandStack, t: int) -> np.ndarray:
         """Candidates ``(I, n, d)`` for iteration ``t``, each island drawing from its own generator."""
-        p = self.params
         islands, n, d = stack.population.shape
         # Per island, r1 (the phase) then one number that picks the operator
         # within the phase (r2 when exploring, r3 when exploiting: never both
@@ -40,6 +39,19 @@ class AOA(Strategy):
         r = np.empty((islands, 2, n, d))
         for i, rng in enumerate(stack.rngs):
             rng.random(out=r[i])
+        return self.ask_with(stack, t, r)
+
+    def uniforms(self, stack: IslandStack) -> tuple[int, ...] | None:
+        """``(2, n, d)``: r1, then the operator number, for every coordinate of every member.
+
+        None for a subclass that overrides :meth:`ask` (its ask may draw otherwise).
+        """
+        return (2, *stack.population.shape[1:]) if type(self).ask is AOA.ask else None
+
+    def ask_with(self, stack: IslandStack, t: int, uniforms: np.ndarray) -> np.ndarray:
+        """The candidates of :meth:`ask` from the islands' numbers ``uniforms`` ``(I, 2, n, d)``."""
+        p = self.params
+        r = uniforms
         if p.adaptive_alpha:
             alpha = adaptive_alpha(stack.fitness, p.alpha_min, p.alpha_max, p.epsilon)[..., None]
             mop_value: float | np.ndarray = mop(t, stack.maxiter, alpha)
