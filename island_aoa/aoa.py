@@ -249,36 +249,10 @@ def aoa_candidates(
     array([[ 0., -2.]])
     """
     scale = step_scale(lower, upper, mu)
-    step = np.multiply(mop_value, scale, dtype=np.float64)
-    div = np.divide(scale, mop_value + epsilon, dtype=np.float64)
-    # np.where on random masks costs a mispredicted branch every other
-    # coordinate; the selections below work on the bits (int64 views) with
-    # masks of all ones or zeros instead, and give np.where's result bit for bit.
-    low2 = _mask(np.less(r2, 0.5))
-    low3 = low2 if r3 is r2 else _mask(np.less(r3, 0.5))  # one operator draw serves both phases
-    explore = np.multiply(best, _select(low2, div, step).view(np.float64))  # eq. 3
-    # eq. 4: best - step is best + (-step), and -step is step with its sign bit flipped
-    exploit = np.add(best, np.bitwise_xor(step.view(np.int64), low3 & _SIGN_BIT).view(np.float64))
-    out = _select(_mask(np.greater(r1, moa_value)), explore, exploit, out=explore).view(np.float64)
+    step = mop_value * scale
+    low2 = r2 < 0.5
+    low3 = low2 if r3 is r2 else r3 < 0.5  # one operator draw serves both phases
+    explore = best * np.where(low2, scale / (mop_value + epsilon), step)  # eq. 3
+    exploit = best + np.where(low3, -step, step)  # eq. 4
+    out = np.where(r1 > moa_value, explore, exploit)
     return np.minimum(np.maximum(out, lower, out=out), upper, out=out)
-
-
-#: the sign bit of a float64, as an int64
-_SIGN_BIT = np.int64(np.iinfo(np.int64).min)
-
-
-def _mask(condition: np.ndarray) -> np.ndarray:
-    """``condition`` as int64 masks: -1 (every bit set) where True, 0 where False."""
-    return np.negative(condition, dtype=np.int64)
-
-
-def _select(mask: np.ndarray, a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """The bits of float64 ``a`` where ``mask`` is -1 and of ``b`` where it is 0 (int64 result).
-
-    ``np.where(mask, a, b)`` without a branch per element: ``b ^ ((a ^ b) & mask)``.
-    ``out``, if given, is an array of the result's shape that may be ``a`` or ``b``.
-    """
-    a_bits, b_bits = a.view(np.int64), b.view(np.int64)
-    bits = np.bitwise_xor(a_bits, b_bits, out=None if out is None else out.view(np.int64))
-    bits = np.bitwise_and(bits, mask, out=bits if bits.shape == mask.shape else None)
-    return np.bitwise_xor(bits, b_bits, out=bits)  # bits has the shape of the result by now
