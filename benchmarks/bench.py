@@ -21,6 +21,7 @@ imports are wall times, as mealpy's ``solve_time`` is.
 
 from __future__ import annotations
 
+import itertools
 import os
 import platform
 import statistics
@@ -56,6 +57,9 @@ ROOT = Path(__file__).resolve().parents[1]
 #: mealpy's OriginalAOA at the paper's settings, as near as mealpy allows
 #: (it rejects moa_max = 1.0 and takes alpha as an integer).
 MEALPY_AOA_PARAMS = {"alpha": 5, "miu": 0.499, "moa_min": 0.2, "moa_max": 0.999999}
+
+#: sets of random numbers the numpy bound cycles through (see :func:`time_limit`)
+RANDOM_SETS = 64
 
 #: the targets the figures are read against: (key, what, bound, direction)
 TARGETS = (
@@ -163,18 +167,24 @@ def time_limit(
     arithmetic of eqs. 3-4 with clipping, on precomputed uniform numbers and
     one MOP per individual; ``"one pass"``: a single ``np.multiply`` into a
     preallocated array, the cheapest numpy expression over that many numbers.
+    The candidates cycle through ``RANDOM_SETS`` sets of numbers: on one set
+    repeated, the processor learns the branches of ``np.where`` on its random
+    masks, which a run, drawing fresh numbers every step, never allows.
     """
     rng = np.random.default_rng(seed)
     n = pop_size // islands
     lower, upper = np.full(dim, -100.0), np.full(dim, 100.0)
     best = rng.uniform(-100.0, 100.0, (islands, 1, dim))
-    r1, r_op = rng.random((islands, n, dim)), rng.random((islands, n, dim))
+    sets = [(rng.random((islands, n, dim)), rng.random((islands, n, dim))) for _ in range(RANDOM_SETS)]
     mop_value = mop(100, 500, rng.uniform(0.1, 0.9, (islands, n, 1)))
     a, b, out = rng.random((islands, n, dim)), rng.random((islands, n, dim)), np.empty((islands, n, dim))
-    fns = {
-        "candidates": lambda: aoa_candidates(best, mop_value, 0.6, r1, r_op, r_op, lower, upper),
-        "one pass": lambda: np.multiply(a, b, out=out),
-    }
+    turn = itertools.cycle(sets)
+
+    def candidates() -> np.ndarray:
+        r1, r_op = next(turn)
+        return aoa_candidates(best, mop_value, 0.6, r1, r_op, r_op, lower, upper)
+
+    fns = {"candidates": candidates, "one pass": lambda: np.multiply(a, b, out=out)}
     return {name: StepTiming(name, t).as_dict() for name, t in _interleaved(fns, rounds, number).items()}
 
 
@@ -316,7 +326,14 @@ def run_bench(
     maxiter = 50 if quick else 500
     rounds = 3 if quick else 40
     data: dict[str, Any] = {
-        "settings": {"function": "F1", "dim": 30, "pop_size": 40, "maxiter": maxiter, "quick": quick},
+        "settings": {
+            "function": "F1",
+            "dim": 30,
+            "pop_size": 40,
+            "maxiter": maxiter,
+            "quick": quick,
+            "random_sets": RANDOM_SETS,
+        },
         "machine": {
             "python": platform.python_version(),
             "numpy": np.__version__,
@@ -435,8 +452,14 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
         "",
         f"Per coordinate ({coords} coordinates a step): the APAOA step against what numpy can do on arrays "
         "of the same size. The bound is the candidates formula alone (eqs. 3-4 with clipping, "
-        "`aoa_candidates`) on precomputed random numbers and one MOP per individual; the floor is a "
-        "single `np.multiply` into a preallocated array.",
+        "`aoa_candidates`) on precomputed random numbers and one MOP per individual"
+        + (
+            f", cycling through {settings['random_sets']} sets of numbers (on one set repeated, the processor "
+            "learns the branches of `np.where` on the random masks, which fresh numbers every step never allow)"
+            if settings.get("random_sets")
+            else ""
+        )
+        + "; the floor is a single `np.multiply` into a preallocated array.",
         "",
         "| | per coordinate (median) | per step (median) | × the bound |",
         "| --- | --- | --- | --- |",
@@ -450,8 +473,7 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
         "",
         f"Reading: APAOA's step is {s['apaoa ask']['median'] / lim['candidates']['median']:.2f}× the candidates "
         "formula alone; the rest is the four islands' draws (one generator call each), the adaptive alpha and MOP "
-        "(some fifteen numpy calls on 40 numbers, each costing its call overhead rather than its arithmetic), "
-        "and the formula costs more between the other calls of a step than repeated in a loop of its own. "
+        "(some fifteen numpy calls on 40 numbers, each costing its call overhead rather than its arithmetic). "
         f"Its ask is {fig['step_ratio']:.2f}× AOA's and its iteration {fig['iteration_ratio']:.2f}× AOA's: "
         "AOA has no alpha to compute, a single MOP whose step and divisor are `d` numbers instead of one per "
         "coordinate, and one draw where APAOA's four islands make four, since each island draws from its own "
