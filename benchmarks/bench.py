@@ -477,8 +477,9 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
         f"Its ask is {fig['step_ratio']:.2f}× AOA's and its iteration {fig['iteration_ratio']:.2f}× AOA's: "
         "AOA has no alpha to compute, a single MOP whose step and divisor are `d` numbers instead of one per "
         "coordinate, and one draw where APAOA's four islands make four, since each island draws from its own "
-        "generator (what keeps an island's results the same alone, stacked, or in another process). Both "
-        "evaluate F1 in one call per iteration.",
+        "generator (what keeps an island's results the same alone, stacked, or in another process); an "
+        "iteration inside `advance_stack` takes its numbers from one call per island for all the iterations "
+        "it runs (10 here, an epoch in a run). Both evaluate F1 in one call per iteration.",
         "",
         "## Import",
         "",
