@@ -11,6 +11,7 @@ The choices made where the sources disagree are in ``docs/algorithm.md``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,7 +86,12 @@ def mop(t: int, maxiter: int, alpha: float | np.ndarray) -> float | np.ndarray:
     ``alpha`` may be an array (one value per individual, eqs. 5-6); the result
     has its shape.
     """
-    return 1.0 - (t / maxiter) ** (1.0 / np.asarray(alpha, dtype=float))  # eq. 2
+    if not isinstance(alpha, np.ndarray) or alpha.ndim == 0:
+        return 1.0 - (t / maxiter) ** (1.0 / np.asarray(alpha, dtype=float))  # eq. 2
+    # the same operations, each into one buffer (alpha is a few dozen numbers per call)
+    value = np.divide(1.0, alpha, dtype=float)
+    np.power(t / maxiter, value, out=value)
+    return np.subtract(1.0, value, out=value)
 
 
 def adaptive_alpha(
@@ -112,8 +118,37 @@ def adaptive_alpha(
       An island with no finite value gives alpha' = alpha_min everywhere.
     """
     f = np.asarray(fitness, dtype=float)
-    # The ufunc reductions are those of all/min/max/mean without their
-    # Python wrappers (this runs once per iteration on a few dozen numbers).
+    # The ufunc reductions are those of min/max/mean without their Python
+    # wrappers (this runs once per iteration on a few dozen numbers).
+    f_min = np.minimum.reduce(f, axis=-1, keepdims=True)
+    f_max = np.maximum.reduce(f, axis=-1, keepdims=True)
+    # Every value is finite if the sum of the islands' minima and maxima is (a NaN
+    # propagates through min, max and the sum, an infinity makes it infinite or
+    # NaN; a finite sum that overflows only sends the run to the general case,
+    # which gives the same values).  Python's sum: a few numbers, and no warning.
+    if math.isfinite(sum(f_min.ravel().tolist()) + sum(f_max.ravel().tolist())):
+        f_avg = np.add.reduce(f, axis=-1, keepdims=True) / f.shape[-1]
+        # Below f_avg the ratio is (f - f_min) / (f_avg - f_min), above it
+        # (f_max - f) / (f_max - f_avg), which is (f - f_max) / (f_avg - f_max)
+        # bit for bit (negating both operands of a division is exact).  So one
+        # reference per member, f_min or f_max, gives both branches.  A
+        # denominator is 0 only below f_avg in an island where f_avg == f_min;
+        # there f == f_min, and the numerator, +0.0, is kept as the ratio.
+        ref = np.where(f <= f_avg, f_min, f_max)
+        ratio = np.subtract(f, ref)
+        den = np.subtract(f_avg, ref, out=ref)
+        np.divide(ratio, den, out=ratio, where=den != 0)
+    else:
+        ratio = _ratio_general(f)
+    # alpha' = alpha_min + (alpha_max - alpha_min) * ratio       eq. 5
+    # alpha  = 1 - alpha' + epsilon                               eq. 6
+    # (a ratio of -0.0, from 0 over a negative denominator, gives the alpha of +0.0)
+    np.multiply(ratio, alpha_max - alpha_min, out=ratio)
+    return np.subtract(1.0 - alpha_min + epsilon, ratio, out=ratio)
+
+
+def _ratio_general(f: np.ndarray) -> np.ndarray:
+    """The ratio of eq. 5 in [0, 1] for any values, non-finite ones and f_avg == f_min included."""
     if np.logical_and.reduce(np.isfinite(f), axis=None):
         f_min = np.minimum.reduce(f, axis=-1, keepdims=True)
         f_max = np.maximum.reduce(f, axis=-1, keepdims=True)
@@ -133,11 +168,7 @@ def adaptive_alpha(
     den = np.where(below, f_avg - f_min, f_max - f_avg)
     # Rounding is monotone, so 0 <= num <= den wherever den > 0: the ratio is
     # in [0, 1] without clipping, even where f_avg is rounded.
-    ratio = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
-    # alpha' = alpha_min + (alpha_max - alpha_min) * ratio       eq. 5
-    # alpha  = 1 - alpha' + epsilon                               eq. 6
-    np.multiply(ratio, alpha_max - alpha_min, out=ratio)
-    return np.subtract(1.0 - alpha_min + epsilon, ratio, out=ratio)
+    return np.divide(num, den, out=np.zeros_like(num), where=den > 0)
 
 
 #: step scales of read-only bounds, by identity: (lower, upper, mu) -> (lower, upper, scale)
