@@ -32,6 +32,7 @@ import importlib.util
 import math
 import os
 import platform
+import re
 import signal
 import sys
 import threading
@@ -1006,6 +1007,29 @@ def plot_speedup(result: dict, path: Path) -> None:
     write_bytes(path, buf.getvalue())
 
 
+_MARKED = re.compile(r"<!-- (?P<name>[\w-]+):begin -->\n(?P<body>.*?)\n<!-- (?P=name):end -->", re.S)
+
+
+def keep_marked_blocks(page: str, old: str) -> str:
+    r"""``page`` with each ``<!-- name:begin -->`` ... ``<!-- name:end -->`` block taken from ``old`` where it has one.
+
+    Examples
+    --------
+    >>> new = "a\n<!-- x:begin -->\nnot measured\n<!-- x:end -->\nb"
+    >>> keep_marked_blocks(new, "<!-- x:begin -->\n12 ms\n<!-- x:end -->")
+    'a\n<!-- x:begin -->\n12 ms\n<!-- x:end -->\nb'
+    """
+    kept = {m["name"]: m["body"] for m in _MARKED.finditer(old)}
+
+    def swap(match: re.Match) -> str:
+        name = match["name"]
+        if name not in kept:
+            return match.group(0)
+        return f"<!-- {name}:begin -->\n{kept[name]}\n<!-- {name}:end -->"
+
+    return _MARKED.sub(swap, page)
+
+
 def write_report(result: dict | None, out: str | os.PathLike, data_path: str | os.PathLike | None = None):
     """Add ``result`` to the page data and write the page, its plot and its data, each atomically.
 
@@ -1024,7 +1048,10 @@ def write_report(result: dict | None, out: str | os.PathLike, data_path: str | o
         raise ValueError(f"{data_path}: no measurement to render; run the timing first")
     png = out.with_name(f"{out.stem}-speedup.png")
     plot_speedup(data["measurements"][-1], png)
-    write_bytes(out, render_page(data, png.name).encode())
+    page = render_page(data, png.name)
+    if out.exists():  # blocks that other scripts write into the page stay
+        page = keep_marked_blocks(page, out.read_text(encoding="utf-8"))
+    write_bytes(out, page.encode())
     if result is not None:
         write_bytes(data_path, (json.dumps(data, indent=1) + "\n").encode())
     return out, png, data_path
