@@ -402,6 +402,52 @@ def _met(value: float | None, bound: float, direction: str) -> str:
     return "yes" if ok else "**no**"
 
 
+def _targets_table(fig: dict) -> list[str]:
+    lines = ["| what | target | measured | met |", "| --- | --- | --- | --- |"]
+    for key, what, bound, direction in TARGETS:
+        value = fig.get(key)
+        shown = "—" if value is None else f"{value:.2f}×"
+        sign = "≥" if direction == ">=" else "≤"
+        lines.append(f"| {what} | {sign} {bound:g}× | {shown} | {_met(value, bound, direction)} |")
+    return lines
+
+
+def _limit_table(data: dict) -> list[str]:
+    """The limit rows: the APAOA step per coordinate against numpy's bound and floor."""
+    s, lim, settings = data["step"], data["limit"], data["settings"]
+    coords = settings["pop_size"] * settings["dim"]
+    bound = lim["candidates"]["median"]
+    return [
+        "| | per coordinate (median) | per step (median) | × the bound |",
+        "| --- | --- | --- | --- |",
+        f"| APAOA step (`ask`) | {_ns(s['apaoa ask']['median'] / coords)} | {_us(s['apaoa ask']['median'])} | "
+        f"{s['apaoa ask']['median'] / bound:.2f}× |",
+        f"| numpy bound: the candidates formula | {_ns(bound / coords)} | {_us(bound)} | 1.00× |",
+        f"| numpy floor: one pass | {_ns(lim['one pass']['median'] / coords)} | {_us(lim['one pass']['median'])} | "
+        f"{lim['one pass']['median'] / bound:.2f}× |",
+    ]
+
+
+def performance_section(data: dict, json_name: str = "performance-step.json") -> str:
+    """The serial step's targets and its limit rows, for the marked block of ``docs/performance.md``."""
+    settings = data["settings"]
+    return "\n".join(
+        [
+            f"Measured by `python scripts/bench_step.py --write` (load average {data['load_before']} before, "
+            f"{data['load_after']} after; {settings['function']}, {settings['dim']}-D, population "
+            f"{settings['pop_size']}); the data is [{json_name}]({json_name}), the whole page "
+            "[performance-step.md](performance-step.md).",
+            "",
+            *_targets_table(data["figures"]),
+            "",
+            "The limit: one APAOA step per coordinate against numpy's bound for the same arithmetic (one "
+            "vectorised candidates formula over arrays of the same size) and a single numpy pass.",
+            "",
+            *_limit_table(data),
+        ]
+    )
+
+
 def render_markdown(data: dict, json_name: str = "performance-step.json") -> str:
     """``docs/performance-step.md`` from the measured data (every number comes from ``data``)."""
     s, lim, imp, fig = data["step"], data["limit"], data["imports"], data["figures"]
@@ -423,15 +469,7 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
         "",
         "## Targets",
         "",
-        "| what | target | measured | met |",
-        "| --- | --- | --- | --- |",
-    ]
-    for key, what, bound, direction in TARGETS:
-        value = fig.get(key)
-        shown = "—" if value is None else f"{value:.2f}×"
-        sign = "≥" if direction == ">=" else "≤"
-        lines.append(f"| {what} | {sign} {bound:g}× | {shown} | {_met(value, bound, direction)} |")
-    lines += [
+        *_targets_table(fig),
         "",
         "## The step",
         "",
@@ -445,7 +483,6 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
     ]
     for name in ("apaoa ask", "aoa ask", "apaoa iteration", "aoa iteration"):
         lines.append(f"| {name} | {_us(s[name]['median'])} | {_us(s[name]['best'])} |")
-    per = s["apaoa ask"]["median"] / coords
     lines += [
         "",
         "## The limit",
@@ -461,14 +498,7 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
         )
         + "; the floor is a single `np.multiply` into a preallocated array.",
         "",
-        "| | per coordinate (median) | per step (median) | × the bound |",
-        "| --- | --- | --- | --- |",
-        f"| APAOA step (`ask`) | {_ns(per)} | {_us(s['apaoa ask']['median'])} | "
-        f"{s['apaoa ask']['median'] / lim['candidates']['median']:.2f}× |",
-        f"| numpy bound: the candidates formula | {_ns(lim['candidates']['median'] / coords)} | "
-        f"{_us(lim['candidates']['median'])} | 1.00× |",
-        f"| numpy floor: one pass | {_ns(lim['one pass']['median'] / coords)} | {_us(lim['one pass']['median'])} | "
-        f"{lim['one pass']['median'] / lim['candidates']['median']:.2f}× |",
+        *_limit_table(data),
         "",
         "",
         f"Reading: APAOA's step is {s['apaoa ask']['median'] / lim['candidates']['median']:.2f}× the candidates "

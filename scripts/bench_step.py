@@ -23,7 +23,7 @@ import argparse
 import json
 from pathlib import Path
 
-from benchmarks.bench import render_markdown, run_bench
+from benchmarks.bench import performance_section, render_markdown, run_bench
 from island_aoa.atomic import write_json, write_text
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -110,6 +110,11 @@ def main(argv: list[str] | None = None) -> None:
             md_path, render_markdown(data, json_name=Path(json_path).name if json_path else "the JSON")
         )
         print(f"wrote {md_path}")
+    if args.write or args.render:  # the step's block on the process backend's page
+        from benchmarks.cluster_scaling import update_marked
+
+        if update_marked(DOCS / "performance.md", "serial-step", performance_section(data)):
+            print(f"wrote {DOCS / 'performance.md'} (the serial-step block)")
 
 
 if __name__ == "__main__":
