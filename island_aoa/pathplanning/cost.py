@@ -583,6 +583,34 @@ class PathCost:
             offset[[m - 1, 2 * m - 1]] = self.scene.goal
         return matrix, offset
 
+    def replace(self, **changes) -> PathCost:
+        """A cost of the same scene with the same settings but ``changes`` (keyword arguments of the class).
+
+        Examples
+        --------
+        >>> from island_aoa.pathplanning import SCENES
+        >>> cost = PathCost(SCENES["paper4"], waypoints=5)
+        >>> other = cost.replace(margin=0.0, omega=100.0)
+        >>> other.n_waypoints, other.margin, other.omega
+        (5, 0.0, 100.0)
+        """
+        settings = {
+            "waypoints": self.n_waypoints,
+            "samples": self.samples,
+            "omega": self.omega,
+            "robot_radius": self.robot_radius,
+            "margin": self.margin,
+            "encoding": self.encoding,
+            "max_curvature": self.max_curvature,
+            "infeasible_factor": self.infeasible_factor,
+        }
+        unknown = sorted(set(changes) - set(settings))
+        if unknown:
+            raise TypeError(
+                f"PathCost.replace() got unknown settings {unknown}; known: {', '.join(settings)}"
+            )
+        return PathCost(self.scene, **{**settings, **changes})
+
     @property
     def dim(self) -> int:
         """Length ``2k`` of a decision vector."""

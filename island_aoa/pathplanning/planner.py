@@ -104,21 +104,6 @@ def class_margin(scene: Scene, candidate, robot_radius: float, margin: float) ->
     return float(min(margin, 0.25 * pair, 0.5 * wall))
 
 
-def _with_margin(cost: PathCost, margin: float) -> PathCost:
-    """``cost`` with another penalty margin."""
-    return PathCost(
-        cost.scene,
-        waypoints=cost.n_waypoints,
-        samples=cost.samples,
-        omega=cost.omega,
-        robot_radius=cost.robot_radius,
-        margin=margin,
-        encoding=cost.encoding,
-        max_curvature=cost.max_curvature,
-        infeasible_factor=cost.infeasible_factor,
-    )
-
-
 def _rank(evaluation) -> tuple[int, float]:
     """Order of paths: feasible ones by length, then infeasible ones by cost."""
     return (0, evaluation.length) if evaluation.feasible else (1, evaluation.cost)
@@ -343,17 +328,7 @@ def polish(cost: PathCost, z: np.ndarray, maxiter: int = POLISH_MAXITER) -> tupl
     best, best_value = np.asarray(z, dtype=float), float(cost(np.asarray(z, dtype=float)[None, :])[0])
     current = best
     for factor in (1.0, 10.0, 100.0):
-        smooth = PathCost(
-            cost.scene,
-            waypoints=cost.n_waypoints,
-            samples=cost.samples,
-            omega=cost.omega * factor,
-            robot_radius=cost.robot_radius,
-            margin=cost.margin,
-            encoding=cost.encoding,
-            max_curvature=cost.max_curvature,
-            infeasible_factor=1.0,
-        )
+        smooth = cost.replace(omega=cost.omega * factor, infeasible_factor=1.0)
         current, spent = _box_lbfgs(smooth, current, maxiter)
         evaluation = cost.path(current)
         nfev += spent + 1
@@ -568,7 +543,8 @@ class _Settings:
 def _plan(scene, settings: _Settings, costs, best_possible, seed_seq, workers, t0) -> OptimizeResult:
     method, ks, seeding, refine = settings.method, settings.ks, settings.seeding, settings.refine
     robot_radius, minimize_options = settings.robot_radius, settings.minimize_options
-    runs = []
+    runs = []  # (k, z, its evaluation, history, nit, message) per waypoint count
+    total_nfev = 0
     class_lengths: list[float] = []
     if seeding == "random":
         for k, child in zip(ks, seed_seq.spawn(len(ks))):
@@ -583,7 +559,8 @@ def _plan(scene, settings: _Settings, costs, best_possible, seed_seq, workers, t
                 workers=workers,
                 **options,
             )
-            runs.append((k, res.x, res.history, res.nfev, res.nit, res.message))
+            runs.append((k, res.x, cost.path(res.x), res.history, res.nit, res.message))
+            total_nfev += res.nfev
     else:
         candidates = homotopy_candidates(scene, robot_radius, settings.classes)
         class_lengths = [float(c.length) for c in candidates]
@@ -592,7 +569,7 @@ def _plan(scene, settings: _Settings, costs, best_possible, seed_seq, workers, t
         best_length = np.inf
         for k, child in zip(ks, seed_seq.spawn(len(ks))):
             cost = costs[k]
-            class_costs = [cost if m == cost.margin else _with_margin(cost, m) for m in margins]
+            class_costs = [cost if m == cost.margin else cost.replace(margin=m) for m in margins]
             nfev = 0
             seeds = []
             for cand, class_cost in zip(candidates, class_costs):
@@ -612,7 +589,7 @@ def _plan(scene, settings: _Settings, costs, best_possible, seed_seq, workers, t
             bounds_ = [0.0] * (len(starts) - len(seeds)) + class_lengths
             values = cost(np.array(starts))
             nfev += len(starts)
-            best_z, best_rank = None, (2, np.inf)
+            best: tuple | None = None  # (z, its evaluation)
             for i in np.argsort(values, kind="stable"):
                 if bounds_[i] >= best_length:
                     continue
@@ -620,20 +597,19 @@ def _plan(scene, settings: _Settings, costs, best_possible, seed_seq, workers, t
                 nfev += spent + 2
                 for cand_z in (starts[i], polished):
                     evaluation = cost.path(cand_z)
-                    if _rank(evaluation) < best_rank:
-                        best_z, best_rank = cand_z, _rank(evaluation)
+                    if best is None or _rank(evaluation) < _rank(best[1]):
+                        best = (cand_z, evaluation)
                     if evaluation.feasible:
                         best_length = min(best_length, evaluation.length)
-            runs.append((k, best_z, history, nfev, nit, message))
+            total_nfev += nfev
+            if best is not None:  # None: every class was skipped, none could beat the paths found
+                runs.append((k, *best, history, nit, message))
             if best_length <= settings.target_ratio * best_possible.length:
                 break  # no other waypoint count could gain more than target_ratio
 
     # The best over k: the shortest feasible path, else the least cost.
-    ranks = [_rank(costs[k].path(np.asarray(z))) for k, z, *_ in runs]
-    pick = min(range(len(runs)), key=ranks.__getitem__)
-    k, x, history, _, nit, message = runs[pick]
+    k, x, path, history, nit, message = min(runs, key=lambda run: _rank(run[2]))
     cost = costs[k]
-    path = cost.path(x)
     clearance = float(geometry.scene_clearance(path.points, scene))
     collision_free = not geometry.path_collides(path.points, scene, robot_radius)
     feasible = collision_free and path.inside_workspace and path.curvature_ok
@@ -656,7 +632,7 @@ def _plan(scene, settings: _Settings, costs, best_possible, seed_seq, workers, t
         cost=path.cost,
         fun=path.cost,
         history=np.asarray(history),
-        nfev=int(sum(r[3] for r in runs)),
+        nfev=int(total_nfev),
         nit=int(nit),
         success=bool(feasible),
         message=message,
