@@ -669,29 +669,26 @@ def narrow_passages(
                 bridges.append(("pair", width, np.array([refs[i], p, q, refs[j]])))
     lower, upper = np.asarray(scene.lower, dtype=float), np.asarray(scene.upper, dtype=float)
     span = float(np.max(upper - lower))
-    for k, shape in enumerate(shapes):
-        extreme = (
-            np.array([shape[1] - shape[2], shape[1] + shape[2]])
-            if shape[0] == "disc"
-            else np.array([shape[1].min(axis=0), shape[1].max(axis=0)])
-        )
-        for axis in (0, 1):
-            for near, wall in ((extreme[0, axis], lower[axis]), (extreme[1, axis], upper[axis])):
-                width = abs(near - wall) - robot_radius
-                if not (0.0 <= width < below) or not lower[axis] <= near <= upper[axis]:
-                    continue
-                if shape[0] == "disc":
-                    touch = refs[k].copy()
-                else:
-                    index = (
-                        np.argmin(shape[1][:, axis]) if wall == lower[axis] else np.argmax(shape[1][:, axis])
-                    )
-                    touch = shape[1][index].copy()
-                touch[axis] = near
-                foot = touch.copy()
-                # On through the wall: the drawn path may poke past it by a hair where it runs along it.
-                foot[axis] = wall + (span if wall == upper[axis] else -span)
-                bridges.append(("wall", width, np.array([refs[k], touch, foot])))
+    # Each true shape's extent (b, 2): its least and greatest x and y.
+    discs = np.asarray(scene.obstacles, dtype=float).reshape(-1, 3)
+    polygons = [shape[1] for shape in shapes if shape[0] == "polygon"]
+    least = np.vstack([discs[:, :2] - discs[:, 2:], *(V.min(axis=0) for V in polygons)])
+    most = np.vstack([discs[:, :2] + discs[:, 2:], *(V.max(axis=0) for V in polygons)])
+    for extent, wall, gap in ((least, lower, least - lower), (most, upper, upper - most)):
+        width = gap - robot_radius
+        inside = (extent >= lower) & (extent <= upper)
+        for k, axis in np.argwhere(inside & (width >= 0.0) & (width < below)):
+            shape = shapes[k]
+            if shape[0] == "disc":
+                touch = refs[k].copy()
+            else:
+                column = shape[1][:, axis]
+                touch = shape[1][np.argmin(column) if wall is lower else np.argmax(column)].copy()
+            touch[axis] = extent[k, axis]
+            foot = touch.copy()
+            # On through the wall: the drawn path may poke past it by a hair where it runs along it.
+            foot[axis] = wall[axis] + (span if wall is upper else -span)
+            bridges.append(("wall", float(width[k, axis]), np.array([refs[k], touch, foot])))
     narrowest = {"pair": np.inf, "wall": np.inf}
     for kind, width, line in bridges:
         if width < narrowest[kind] and _segments_cross(P, Q, line[:-1], line[1:]).any():
