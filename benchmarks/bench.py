@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.pages import load_average
 from island_aoa.aoa import aoa_candidates, mop
 from island_aoa.benchmarks import get_benchmark
 from island_aoa.island import advance_stack, init_stack
@@ -304,13 +305,6 @@ def time_imports(repeats: int = 9, modules: Sequence[str] = ("numpy", "island_ao
     }
 
 
-def _load() -> list[float] | None:
-    try:
-        return [round(x, 2) for x in os.getloadavg()]
-    except OSError:
-        return None
-
-
 def run_bench(
     quick: bool = False,
     mealpy_env: str | os.PathLike | None = None,
@@ -341,7 +335,7 @@ def run_bench(
             "platform": platform.platform(),
             "niceness": os.nice(0) if hasattr(os, "nice") else None,
         },
-        "load_before": _load(),
+        "load_before": load_average(),
     }
     say("step")
     data["step"] = time_steps(rounds=rounds, number=5 if quick else 20)
@@ -365,7 +359,7 @@ def run_bench(
             "ours": {m: {**t.as_dict(), "seconds": t.seconds} for m, t in cmp["ours"].items()},
             "finals": cmp["finals"],
         }
-    data["load_after"] = _load()
+    data["load_after"] = load_average()
     data["figures"] = figures(data)
     return data
 

@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.pages import update_marked
 from island_aoa.atomic import write_bytes
 from island_aoa.backends import RunSpec
 from island_aoa.backends.dask_backend import DaskBackend
@@ -447,20 +448,6 @@ def cluster_page_section(study: dict) -> str:
     ]
     lines += [f"| {I} | {_ms(break_even(m, I))} | {_range(study, I)} |" for I in study["break_even_islands"]]
     return "\n".join(lines)
-
-
-def update_marked(path: Path, name: str, text: str) -> bool:
-    """Replace what lies between ``<!-- name:begin -->`` and ``<!-- name:end -->`` in ``path``; False if absent."""
-    begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
-    if not path.exists():
-        return False
-    page = path.read_text()
-    if begin not in page or end not in page:
-        return False
-    head, rest = page.split(begin, 1)
-    tail = rest.split(end, 1)[1]
-    write_bytes(path, f"{head}{begin}\n{text}\n{end}{tail}".encode())
-    return True
 
 
 def plot_scaling(study: dict) -> bytes:

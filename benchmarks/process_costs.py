@@ -225,7 +225,7 @@ def page_section(costs: dict) -> str:
 
 def save(costs: dict, docs: Path) -> list[Path]:
     """Write ``docs/process-costs.json`` and the generated block of ``docs/processes.md``."""
-    from benchmarks.cluster_scaling import update_marked
+    from benchmarks.pages import update_marked
 
     paths = [docs / "process-costs.json"]
     write_bytes(paths[0], json.dumps(costs, indent=1).encode())

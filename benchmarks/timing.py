@@ -32,7 +32,6 @@ import importlib.util
 import math
 import os
 import platform
-import re
 import signal
 import sys
 import threading
@@ -44,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.pages import keep_marked_blocks, load_average
 from island_aoa.atomic import write_bytes
 from island_aoa.backends import IslandPool, WorkerDied
 from island_aoa.optimize import minimize
@@ -623,13 +623,6 @@ def _cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
-def _load() -> list[float] | None:
-    try:
-        return [round(x, 2) for x in os.getloadavg()]
-    except OSError:
-        return None
-
-
 def run_timing(
     quick: bool = False,
     repeats: int | None = None,
@@ -652,7 +645,7 @@ def run_timing(
         "quick": quick,
         "repeats": repeats,
         "versions": versions(),
-        "load_before": _load(),
+        "load_before": load_average(),
     }
     say("calibrating the busy loop")
     rate = calibrate()
@@ -697,7 +690,7 @@ def run_timing(
             if not pygmo_available()
             else "pygmo was not run (disabled)"
         )
-    result["load_after"] = _load()
+    result["load_after"] = load_average()
     result["seconds"] = time.perf_counter() - started
     return result
 
@@ -1005,29 +998,6 @@ def plot_speedup(result: dict, path: Path) -> None:
     fig.savefig(buf, format="png")
     plt.close(fig)
     write_bytes(path, buf.getvalue())
-
-
-_MARKED = re.compile(r"<!-- (?P<name>[\w-]+):begin -->\n(?P<body>.*?)\n<!-- (?P=name):end -->", re.S)
-
-
-def keep_marked_blocks(page: str, old: str) -> str:
-    r"""``page`` with each ``<!-- name:begin -->`` ... ``<!-- name:end -->`` block taken from ``old`` where it has one.
-
-    Examples
-    --------
-    >>> new = "a\n<!-- x:begin -->\nnot measured\n<!-- x:end -->\nb"
-    >>> keep_marked_blocks(new, "<!-- x:begin -->\n12 ms\n<!-- x:end -->")
-    'a\n<!-- x:begin -->\n12 ms\n<!-- x:end -->\nb'
-    """
-    kept = {m["name"]: m["body"] for m in _MARKED.finditer(old)}
-
-    def swap(match: re.Match) -> str:
-        name = match["name"]
-        if name not in kept:
-            return match.group(0)
-        return f"<!-- {name}:begin -->\n{kept[name]}\n<!-- {name}:end -->"
-
-    return _MARKED.sub(swap, page)
 
 
 def write_report(result: dict | None, out: str | os.PathLike, data_path: str | os.PathLike | None = None):

@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> None:
         )
         print(f"wrote {md_path}")
     if args.write or args.render:  # the step's block on the process backend's page
-        from benchmarks.cluster_scaling import update_marked
+        from benchmarks.pages import update_marked
 
         if update_marked(DOCS / "performance.md", "serial-step", performance_section(data)):
             print(f"wrote {DOCS / 'performance.md'} (the serial-step block)")

@@ -26,18 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.pages import load_average
 from benchmarks.paths_page import STUDY_JSON, write_page
 from benchmarks.planner_study import CONFIGS, SETS, format_summary, run_study, scene_set, summarise
 from island_aoa.atomic import write_json
 
 DEFAULT_CONFIGS = ("homotopy", "homotopy-norefine", "random")
-
-
-def _load() -> list[float]:
-    try:
-        return [round(x, 2) for x in os.getloadavg()]
-    except OSError:  # not on every platform
-        return []
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -84,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     options = {"maxiter": 10} if args.quick else {}
     total_scenes = sum(len(s) for s in sets.values())
     print(f"{total_scenes} scenes ({', '.join(f'{k}: {len(v)}' for k, v in sets.items())})", flush=True)
-    load_before = _load()
+    load_before = load_average()
     start = time.perf_counter()
     done = [0]
 
@@ -129,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
             "completed": len(results),
             "wall_seconds": wall,
             "machine": f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}",
-            "load_average": [load_before, _load()],
+            "load_average": [load_before, load_average()],
             "processes": args.processes,
             "seeds": seeds,
             "set_seeds": set_seeds,

@@ -1,0 +1,61 @@
+"""What the generated pages share: blocks that one script writes into another's page, and the load.
+
+A block is the text between ``<!-- name:begin -->`` and ``<!-- name:end -->``
+lines.  :func:`update_marked` rewrites one block of a page file (the script
+that owns the block); :func:`keep_marked_blocks` carries the blocks of the old
+page into a freshly rendered one (the script that owns the page).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+from island_aoa.atomic import write_bytes
+
+__all__ = ["keep_marked_blocks", "load_average", "update_marked"]
+
+_MARKED = re.compile(r"<!-- (?P<name>[\w-]+):begin -->\n(?P<body>.*?)\n<!-- (?P=name):end -->", re.S)
+
+
+def update_marked(path: Path, name: str, text: str) -> bool:
+    """Replace what lies between ``<!-- name:begin -->`` and ``<!-- name:end -->`` in ``path``; False if absent."""
+    begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+    if not path.exists():
+        return False
+    page = path.read_text()
+    if begin not in page or end not in page:
+        return False
+    head, rest = page.split(begin, 1)
+    tail = rest.split(end, 1)[1]
+    write_bytes(path, f"{head}{begin}\n{text}\n{end}{tail}".encode())
+    return True
+
+
+def keep_marked_blocks(page: str, old: str) -> str:
+    r"""``page`` with each ``<!-- name:begin -->`` ... ``<!-- name:end -->`` block taken from ``old`` where it has one.
+
+    Examples
+    --------
+    >>> new = "a\n<!-- x:begin -->\nnot measured\n<!-- x:end -->\nb"
+    >>> keep_marked_blocks(new, "<!-- x:begin -->\n12 ms\n<!-- x:end -->")
+    'a\n<!-- x:begin -->\n12 ms\n<!-- x:end -->\nb'
+    """
+    kept = {m["name"]: m["body"] for m in _MARKED.finditer(old)}
+
+    def swap(match: re.Match) -> str:
+        name = match["name"]
+        if name not in kept:
+            return match.group(0)
+        return f"<!-- {name}:begin -->\n{kept[name]}\n<!-- {name}:end -->"
+
+    return _MARKED.sub(swap, page)
+
+
+def load_average() -> list[float] | None:
+    """The 1, 5 and 15-minute load averages, rounded to 0.01; None where the platform has none."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        return None
