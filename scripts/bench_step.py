@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> None:
             md_path, render_markdown(data, json_name=Path(json_path).name if json_path else "the JSON")
         )
         print(f"wrote {md_path}")
-    if args.write or args.render:  # the step's block on the process backend's page
+    if md_path == DOCS / "performance-step.md":  # the docs' own figures: the step's block on performance.md
         from benchmarks.pages import update_marked
 
         if update_marked(DOCS / "performance.md", "serial-step", performance_section(data)):

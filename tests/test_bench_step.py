@@ -50,3 +50,11 @@ def test_committed_page_is_the_rendering_of_the_committed_json():
     data = json.loads((ROOT / "docs" / "performance-step.json").read_text())
     assert (ROOT / "docs" / "performance-step.md").read_text() == render_markdown(data)
     assert not data["settings"]["quick"]
+
+
+def test_performance_page_shows_the_committed_step_figures():
+    sys.path.insert(0, str(ROOT))
+    from benchmarks.bench import performance_section
+
+    data = json.loads((ROOT / "docs" / "performance-step.json").read_text())
+    assert performance_section(data) in (ROOT / "docs" / "performance.md").read_text()
