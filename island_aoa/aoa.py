@@ -250,9 +250,11 @@ def aoa_candidates(
     """
     scale = step_scale(lower, upper, mu)
     step = mop_value * scale
-    low2 = r2 < 0.5
-    low3 = low2 if r3 is r2 else r3 < 0.5  # one operator draw serves both phases
-    explore = best * np.where(low2, scale / (mop_value + epsilon), step)  # eq. 3
-    exploit = best + np.where(low3, -step, step)  # eq. 4
+    explore = best * np.where(r2 < 0.5, scale / (mop_value + epsilon), step)  # eq. 3
+    # eq. 4, best - step where r3 < 0.5 and best + step elsewhere, with the sign
+    # as a factor: r3 - 0.5 is negative exactly where r3 < 0.5 (+0.0 at 0.5), and
+    # a product with +-1 is exact, so the bits are those of a select on r3 < 0.5,
+    # without a select's branch on a random mask (the dearest call of the step).
+    exploit = best + step * np.copysign(1.0, r3 - 0.5)
     out = np.where(r1 > moa_value, explore, exploit)
     return np.minimum(np.maximum(out, lower, out=out), upper, out=out)
