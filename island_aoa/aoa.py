@@ -126,18 +126,25 @@ def adaptive_alpha(
     # propagates through min, max and the sum, an infinity makes it infinite or
     # NaN; a finite sum that overflows only sends the run to the general case,
     # which gives the same values).  Python's sum: a few numbers, and no warning.
-    if math.isfinite(sum(f_min.ravel().tolist()) + sum(f_max.ravel().tolist())):
-        f_avg = np.add.reduce(f, axis=-1, keepdims=True) / f.shape[-1]
+    mins = f_min.ravel().tolist()
+    if math.isfinite(sum(mins) + sum(f_max.ravel().tolist())):
+        f_avg = np.add.reduce(f, axis=-1, keepdims=True)
+        np.divide(f_avg, f.shape[-1], out=f_avg)
         # Below f_avg the ratio is (f - f_min) / (f_avg - f_min), above it
         # (f_max - f) / (f_max - f_avg), which is (f - f_max) / (f_avg - f_max)
         # bit for bit (negating both operands of a division is exact).  So one
         # reference per member, f_min or f_max, gives both branches.  A
         # denominator is 0 only below f_avg in an island where f_avg == f_min;
-        # there f == f_min, and the numerator, +0.0, is kept as the ratio.
+        # there f == f_min, and the numerator, +0.0, is kept as the ratio.  (The
+        # difference of two unequal doubles is never 0, so no other island has
+        # one, and most calls divide without a mask.)
         ref = np.where(f <= f_avg, f_min, f_max)
         ratio = np.subtract(f, ref)
         den = np.subtract(f_avg, ref, out=ref)
-        np.divide(ratio, den, out=ratio, where=den != 0)
+        if any(map(float.__eq__, f_avg.ravel().tolist(), mins)):
+            np.divide(ratio, den, out=ratio, where=den != 0)
+        else:
+            np.divide(ratio, den, out=ratio)
     else:
         ratio = _ratio_general(f)
     # alpha' = alpha_min + (alpha_max - alpha_min) * ratio       eq. 5
