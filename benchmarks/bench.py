@@ -38,7 +38,7 @@ import numpy as np
 from benchmarks.pages import load_average
 from island_aoa.aoa import aoa_candidates, mop
 from island_aoa.benchmarks import get_benchmark
-from island_aoa.island import advance_stack, init_stack
+from island_aoa.island import advance_stack, evaluate_islands, init_stack, tell_stack
 from island_aoa.methods import METHODS
 
 __all__ = [
@@ -49,6 +49,7 @@ __all__ = [
     "time_full_run",
     "time_imports",
     "time_limit",
+    "time_parts",
     "time_step",
     "time_steps",
 ]
@@ -157,6 +158,62 @@ def time_steps(
     per_call = {f"{m} iteration": 10 for m in methods}
     times = _interleaved(fns, rounds, number, per_call)
     return {name: StepTiming(name, t).as_dict() for name, t in times.items()}
+
+
+#: the parts of a step that :func:`time_parts` times, in the order of a step
+STEP_PARTS = ("draws", "alpha and MOP", "candidates", "evaluation", "tell and best")
+
+
+def time_parts(
+    function: str = "F1",
+    dim: int = 30,
+    pop_size: int = 40,
+    rounds: int = 30,
+    number: int = 20,
+    methods: Sequence[str] = ("apaoa", "aoa"),
+    seed: int = 0,
+) -> dict[str, dict[str, dict]]:
+    """Each part of one step of each method, interleaved (CPU seconds per call).
+
+    From a stack advanced 50 iterations as in :func:`time_steps`: the draws
+    of ``ask`` (one generator call per island), MOP (with the adaptive
+    alpha for APAOA), the candidates (cycling through ``RANDOM_SETS`` sets
+    of numbers, as the limit does), the evaluation, and the greedy tell with
+    the best-ever update.  The tell is given the same candidates every call,
+    so after the first nothing is replaced: it times the comparison and the
+    masked copies, and the best-ever check that most iterations end with.
+    """
+    fns: dict[str, Callable[[], Any]] = {}
+    for method in methods:
+        problem, strategy, stack = _stack(method, function, dim, pop_size, 10**9, seed)
+        advance_stack(stack, problem, strategy, 50)
+        t = stack.iteration + 1
+        numbers = np.empty((len(stack.ids), *strategy.uniforms(stack)))
+        turn = itertools.cycle(np.random.default_rng(seed).random((RANDOM_SETS, *numbers.shape)))
+        mop_value = strategy.mop_values(stack, t)
+        candidates = strategy.candidates(stack, t, numbers, mop_value)
+        fitness = evaluate_islands(problem, candidates, stack)
+
+        def draws(st=stack, out=numbers) -> None:
+            for i, rng in enumerate(st.rngs):
+                rng.random(out=out[i])
+
+        def tell(st=stack, s=strategy, x=candidates, f=fitness) -> None:
+            tell_stack(st, s, x, f)
+            st.iteration -= 1  # the same iteration again: the schedules stay where they were
+
+        fns[f"{method} draws"] = draws
+        fns[f"{method} alpha and MOP"] = lambda s=strategy, st=stack, t=t: s.mop_values(st, t)
+        fns[f"{method} candidates"] = lambda s=strategy, st=stack, t=t, m=mop_value, u=turn: s.candidates(
+            st, t, next(u), m
+        )
+        fns[f"{method} evaluation"] = lambda p=problem, x=candidates, st=stack: evaluate_islands(p, x, st)
+        fns[f"{method} tell and best"] = tell
+    times = _interleaved(fns, rounds, number)
+    return {
+        method: {part: StepTiming(part, times[f"{method} {part}"]).as_dict() for part in STEP_PARTS}
+        for method in methods
+    }
 
 
 def time_limit(
@@ -339,6 +396,8 @@ def run_bench(
     }
     say("step")
     data["step"] = time_steps(rounds=rounds, number=5 if quick else 20)
+    say("parts of the step")
+    data["parts"] = time_parts(rounds=rounds, number=5 if quick else 20)
     say("limit")
     data["limit"] = time_limit(rounds=rounds, number=10 if quick else 50)
     say("imports")
@@ -422,6 +481,20 @@ def _limit_table(data: dict) -> list[str]:
     ]
 
 
+def _parts_table(data: dict) -> list[str]:
+    """Each part of a step for APAOA and AOA, and what APAOA adds (medians)."""
+    parts = data["parts"]
+    lines = ["| part | APAOA | AOA | APAOA − AOA |", "| --- | --- | --- | --- |"]
+    for part in STEP_PARTS:
+        a, b = parts["apaoa"][part]["median"], parts["aoa"][part]["median"]
+        lines.append(f"| {part} | {_us(a)} | {_us(b)} | {(a - b) * 1e6:+.1f} µs |")
+    total = {m: sum(parts[m][part]["median"] for part in STEP_PARTS) for m in ("apaoa", "aoa")}
+    lines.append(
+        f"| sum | {_us(total['apaoa'])} | {_us(total['aoa'])} | {(total['apaoa'] - total['aoa']) * 1e6:+.1f} µs |"
+    )
+    return lines
+
+
 def performance_section(data: dict, json_name: str = "performance-step.json") -> str:
     """The serial step's targets and its limit rows, for the marked block of ``docs/performance.md``."""
     settings = data["settings"]
@@ -438,8 +511,48 @@ def performance_section(data: dict, json_name: str = "performance-step.json") ->
             "vectorised candidates formula over arrays of the same size) and a single numpy pass.",
             "",
             *_limit_table(data),
+            *(
+                ["", "Where the step's time goes (each part timed alone, medians):", "", *_parts_table(data)]
+                if "parts" in data
+                else []
+            ),
         ]
     )
+
+
+def _parts_reading(data: dict) -> list[str]:
+    """The section on where the step's time goes (empty for data measured before the parts were)."""
+    if "parts" not in data:
+        return []
+    parts = data["parts"]
+
+    def extra(part: str) -> float:
+        return (parts["apaoa"][part]["median"] - parts["aoa"][part]["median"]) * 1e6
+
+    return [
+        "## Where the step's time goes",
+        "",
+        "Each part of one step timed on its own (CPU time per call, interleaved, the stacks of the table "
+        "above): the draws of `ask` (one generator call per island), MOP (with the adaptive alpha for "
+        "APAOA: `AOA.mop_values`), the candidates (`AOA.candidates`, cycling through random sets as the "
+        "bound does), the evaluation of F1 (one call for every island), and the greedy tell with the "
+        "best-ever update (given the same candidates each call, so nothing is replaced after the first).",
+        "",
+        *_parts_table(data),
+        "",
+        f"What APAOA adds is mostly its MOP ({extra('alpha and MOP'):+.1f} µs: the adaptive alpha and a MOP "
+        "per member are some fifteen numpy calls on 40 numbers, each costing its call overhead rather than "
+        f"its arithmetic), its candidates ({extra('candidates'):+.1f} µs: a MOP per member makes the step and "
+        "the divisor of eqs. 3-4 one number per coordinate, where AOA's are `d` numbers) and its draws "
+        f"({extra('draws'):+.1f} µs: four generator calls, one per island, where AOA makes one; each island "
+        "draws from its own generator, which is what keeps its results the same alone, stacked or in another "
+        "process). Inside `advance_stack` an island draws its numbers for a whole epoch in one call, so a "
+        "run's iteration pays the draws' call overhead once per epoch, not once per step. The shared parts "
+        "(the selects and clipping of the candidates, the evaluation, the tell) cost AOA and APAOA alike, so "
+        "making them faster makes the ratio larger, not smaller: the ratio falls to 1.3× only if what APAOA "
+        "adds shrinks to 0.3× the whole of AOA's step, which in numpy calls of about a microsecond each it "
+        "does not.",
+    ]
 
 
 def render_markdown(data: dict, json_name: str = "performance-step.json") -> str:
@@ -496,14 +609,10 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
         "",
         "",
         f"Reading: APAOA's step is {s['apaoa ask']['median'] / lim['candidates']['median']:.2f}× the candidates "
-        "formula alone; the rest is the four islands' draws (one generator call each), the adaptive alpha and MOP "
-        "(some fifteen numpy calls on 40 numbers, each costing its call overhead rather than its arithmetic). "
-        f"Its ask is {fig['step_ratio']:.2f}× AOA's and its iteration {fig['iteration_ratio']:.2f}× AOA's: "
-        "AOA has no alpha to compute, a single MOP whose step and divisor are `d` numbers instead of one per "
-        "coordinate, and one draw where APAOA's four islands make four, since each island draws from its own "
-        "generator (what keeps an island's results the same alone, stacked, or in another process); an "
-        "iteration inside `advance_stack` takes its numbers from one call per island for all the iterations "
-        "it runs (10 here, an epoch in a run). Both evaluate F1 in one call per iteration.",
+        f"formula alone. Its ask is {fig['step_ratio']:.2f}× AOA's and its iteration "
+        f"{fig['iteration_ratio']:.2f}× AOA's.",
+        "",
+        *_parts_reading(data),
         "",
         "## Import",
         "",

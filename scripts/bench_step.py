@@ -44,6 +44,12 @@ def _print(data: dict) -> None:
         print(
             f"one {m:5s} ask      : best {t['best'] * 1e6:7.1f} us, median {t['median'] * 1e6:7.1f} us (CPU)"
         )
+    parts = data["parts"]
+    for part in parts["apaoa"]:
+        a, b = parts["apaoa"][part]["median"] * 1e6, parts["aoa"][part]["median"] * 1e6
+        print(
+            f"part {part:14s}: APAOA {a:6.1f} us, AOA {b:6.1f} us, APAOA adds {a - b:+6.1f} us (median CPU)"
+        )
     for m in ("apaoa", "aoa"):
         t = data["full_run"][m]
         print(f"full {m:5s} run     : best {t['best'] * 1e3:7.1f} ms, median {t['median'] * 1e3:7.1f} ms")

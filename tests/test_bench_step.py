@@ -29,11 +29,21 @@ def test_bench_step_quick_writes_json_and_a_page_rendered_from_it(tmp_path):
     for key in ("apaoa ask", "aoa ask", "apaoa iteration", "aoa iteration"):
         assert data["step"][key]["median"] > 0
     assert data["limit"]["candidates"]["median"] > data["limit"]["one pass"]["median"] > 0
+    for method in ("apaoa", "aoa"):
+        assert list(data["parts"][method]) == [
+            "draws",
+            "alpha and MOP",
+            "candidates",
+            "evaluation",
+            "tell and best",
+        ]
+        assert all(t["median"] > 0 and t["runs"] == 3 for t in data["parts"][method].values())
     assert data["imports"]["island_aoa"]["import"]["median"] > 0
     assert data["figures"]["import_ratio"] > 0 and data["figures"]["mealpy_ratio"] is None
     assert len(data["load_before"]) == 3
     page = out_md.read_text()
     assert "quick mode" in page and "| APAOA step (`ask`) |" in page
+    assert "## Where the step's time goes" in page and "| alpha and MOP |" in page
     assert f"{data['figures']['step_ratio']:.2f}×" in page
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # written atomically
 

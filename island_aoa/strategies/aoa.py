@@ -50,14 +50,22 @@ class AOA(Strategy):
 
     def ask_with(self, stack: IslandStack, t: int, uniforms: np.ndarray) -> np.ndarray:
         """The candidates of :meth:`ask` from the islands' numbers ``uniforms`` ``(I, 2, n, d)``."""
+        return self.candidates(stack, t, uniforms, self.mop_values(stack, t))
+
+    def mop_values(self, stack: IslandStack, t: int) -> float | np.ndarray:
+        """MOP (eq. 2) at iteration ``t``: one number, or ``(I, n, 1)`` from the adaptive alpha (eqs. 5-6)."""
         p = self.params
-        r = uniforms
         if p.adaptive_alpha:
             alpha = adaptive_alpha(stack.fitness, p.alpha_min, p.alpha_max, p.epsilon)[..., None]
-            mop_value: float | np.ndarray = mop(t, stack.maxiter, alpha)
-        else:
-            mop_value = mop(t, stack.maxiter, p.alpha)
-        r1, r_op = r[:, 0], r[:, 1]
+            return mop(t, stack.maxiter, alpha)
+        return mop(t, stack.maxiter, p.alpha)
+
+    def candidates(
+        self, stack: IslandStack, t: int, uniforms: np.ndarray, mop_value: float | np.ndarray
+    ) -> np.ndarray:
+        """The candidates (eqs. 3-4) at iteration ``t`` from ``uniforms`` ``(I, 2, n, d)`` and ``mop_value``."""
+        p = self.params
+        r1, r_op = uniforms[:, 0], uniforms[:, 1]
         return aoa_candidates(
             stack.best_ever_x[:, None, :],
             mop_value,
