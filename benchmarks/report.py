@@ -197,7 +197,13 @@ def reading(res: Mapping[str, Any]) -> dict[str, Any]:
     top8 = out["table_8"]["all"]["first"] if out["table_8"] else None
     out["centre_bias"] = {
         "biased": [
-            {"method": m, "factor": gm[m], "from": fu["mean_rank"][m], "to": fs["mean_rank"][m]}
+            {
+                "method": m,
+                "factor": gm[m],
+                "finite": math.isfinite(gm[m]),
+                "from": fu["mean_rank"][m],
+                "to": fs["mean_rank"][m],
+            }
             for m in sorted(biased, key=lambda m: -gm[m])
         ],
         "unbiased_max": max(
