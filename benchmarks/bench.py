@@ -459,7 +459,7 @@ def _targets_table(fig: dict) -> list[str]:
     lines = ["| what | target | measured | met |", "| --- | --- | --- | --- |"]
     for key, what, bound, direction in TARGETS:
         value = fig.get(key)
-        shown = "—" if value is None else f"{value:.2f}×"
+        shown = "—" if value is None else f"{value:.3f}×" if value < 10 else f"{value:.1f}×"
         sign = "≥" if direction == ">=" else "≤"
         lines.append(f"| {what} | {sign} {bound:g}× | {shown} | {_met(value, bound, direction)} |")
     return lines
@@ -529,6 +529,10 @@ def _parts_reading(data: dict) -> list[str]:
     def extra(part: str) -> float:
         return (parts["apaoa"][part]["median"] - parts["aoa"][part]["median"]) * 1e6
 
+    step = {name: t["median"] * 1e6 for name, t in data["step"].items()}
+    aoa_ask, aoa_iteration = step["aoa ask"], step["aoa iteration"]
+    added_ask, added_iteration = step["apaoa ask"] - aoa_ask, step["apaoa iteration"] - aoa_iteration
+
     return [
         "## Where the step's time goes",
         "",
@@ -549,9 +553,10 @@ def _parts_reading(data: dict) -> list[str]:
         "process). Inside `advance_stack` an island draws its numbers for a whole epoch in one call, so a "
         "run's iteration pays the draws' call overhead once per epoch, not once per step. The shared parts "
         "(the selects and clipping of the candidates, the evaluation, the tell) cost AOA and APAOA alike, so "
-        "making them faster makes the ratio larger, not smaller: the ratio falls to 1.3× only if what APAOA "
-        "adds shrinks to 0.3× the whole of AOA's step, which in numpy calls of about a microsecond each it "
-        "does not.",
+        "making them faster raises the ratio: for a ratio of 1.3, what APAOA adds to an ask "
+        f"({added_ask:+.1f} µs here) would have to be at most 0.3× AOA's ask ({0.3 * aoa_ask:.1f} µs), "
+        f"and what it adds to an iteration ({added_iteration:+.1f} µs) at most 0.3× AOA's iteration "
+        f"({0.3 * aoa_iteration:.1f} µs).",
     ]
 
 
