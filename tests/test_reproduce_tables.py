@@ -687,3 +687,28 @@ def test_doctests_of_the_reproduction_modules():
     for module in (stats, tables, report, cells):
         failed, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
         assert attempted > 0 and failed == 0, module.__name__
+
+
+def test_an_infinite_centre_bias_factor_reads_without_bound():
+    from benchmarks.report import _environment
+
+    template = (ROOT / "benchmarks" / "templates" / "results.md.j2").read_text()
+    line = next(
+        x for x in template.splitlines() if x.startswith("- Moving the optimum off the centre multiplies the")
+    )
+    centre = {
+        "biased": [
+            {"method": "M1", "factor": math.inf, "finite": False, "from": 1.0, "to": 5.0},
+            {"method": "M2", "factor": 200.0, "finite": True, "from": 2.0, "to": 4.0},
+        ],
+        "n_methods": 3,
+        "unbiased_max": 2.0,
+        "table_8_first_biased": False,
+        "first_shifted": "M3",
+        "first_unshifted": "M1",
+    }
+    text = _environment().from_string(line).render(c=centre)
+    assert "of M1 without bound (on some function every unshifted run reached exactly 0" in text
+    assert "M2 by 2.00e+02 (mean rank 2.0 → 4.0 of 3)" in text and "inf" not in text
+    committed = (ROOT / "docs" / "results.md").read_text()
+    assert "by inf" not in committed
