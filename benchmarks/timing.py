@@ -802,6 +802,11 @@ def _measurement_context(result: dict) -> dict:
         "cost_rows": _cost_rows(result),
         "identical": all(r["identical"] for r in result["costs"]),
         "break_even": _break_even(result),
+        "above_ceiling": [
+            f"{r['name']} ({r['workers'][2]['speedup']:.2f}×)"
+            for r in result["costs"]
+            if r["workers"][2]["speedup"] > result["ceiling"]["speedup"]
+        ],
     }
 
 

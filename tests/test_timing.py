@@ -132,6 +132,27 @@ def test_a_measurement_of_some_costs_keeps_its_own_header(tmp_path, quick_result
     assert len(data["measurements"]) == 1
 
 
+@pytest.mark.slow
+def test_speedups_above_the_measured_ceiling_are_called_noise(quick_result):
+    import copy
+
+    result = copy.deepcopy(quick_result)
+    ceiling = result["ceiling"]["speedup"]
+    for k, row in enumerate(result["costs"]):
+        row["workers"][2]["speedup"] = ceiling + 0.25 if k == 0 else min(ceiling, 1.0) * 0.5
+    data = timing.add_measurement({"format": timing.PAGE_FORMAT, "measurements": []}, result)
+    text = timing.render_page(data)
+    first = result["costs"][0]["name"]
+    assert f"The 2-worker speedups of {first} ({ceiling + 0.25:.2f}×) came out above the ceiling" in text
+    assert "bounds every 2-worker speedup" not in text
+    for row in result["costs"]:
+        row["workers"][2]["speedup"] = ceiling
+    text = timing.render_page(
+        timing.add_measurement({"format": timing.PAGE_FORMAT, "measurements": []}, result)
+    )
+    assert "The ceiling above bounds every 2-worker speedup of this measurement." in text
+
+
 def test_a_malformed_page_data_file_is_named(tmp_path):
     bad = tmp_path / "performance.json"
     bad.write_text("{not json")
