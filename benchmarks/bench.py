@@ -191,7 +191,7 @@ def time_parts(
         numbers = np.empty((len(stack.ids), *strategy.uniforms(stack)))
         turn = itertools.cycle(np.random.default_rng(seed).random((RANDOM_SETS, *numbers.shape)))
         mop_value = strategy.mop_values(stack, t)
-        candidates = strategy.candidates(stack, t, numbers, mop_value)
+        candidates = strategy.candidates(stack, t, next(turn), mop_value)  # what the step would evaluate
         fitness = evaluate_islands(problem, candidates, stack)
 
         def draws(st=stack, out=numbers) -> None:
