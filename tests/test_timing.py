@@ -65,7 +65,9 @@ def test_quick_figures_are_consistent(quick_result):
     assert o["per_epoch"]["best"] == pytest.approx(min(diffs) / o["epochs"])
     assert 0 < o["round_trip"]["best"] < o["processes"]["best"]
     assert set(result["startup"]) == {"forkserver"}
-    assert result["startup"]["forkserver"]["first"] >= result["startup"]["forkserver"]["best"] > 0
+    # "first" includes starting the fork server only when none runs yet; in a test session an
+    # earlier test has started it, so the first start is no slower than the others by design
+    assert result["startup"]["forkserver"]["first"] > 0 and result["startup"]["forkserver"]["best"] > 0
     faults = result["faults"]
     assert faults["processes_left_after_death"] == 0 and faults["processes_left_after_interrupt"] == 0
     assert max(faults["death_to_error"]["times"]) < timing.TARGETS["death_to_error_s"]
