@@ -97,6 +97,13 @@ def _stack(method: str, function: str, dim: int, pop_size: int, maxiter: int, se
     return problem, spec.strategy, stack
 
 
+def _warm_stack(method: str, function: str, dim: int, pop_size: int, seed: int = 0):
+    """``_stack`` advanced 50 iterations with a budget far beyond what is timed (schedules stay mid-run)."""
+    problem, strategy, stack = _stack(method, function, dim, pop_size, 10**9, seed)
+    advance_stack(stack, problem, strategy, 50)
+    return problem, strategy, stack
+
+
 def time_step(
     method: str = "apaoa",
     function: str = "F1",
@@ -151,8 +158,7 @@ def time_steps(
     """
     fns: dict[str, Callable[[], Any]] = {}
     for method in methods:
-        problem, strategy, stack = _stack(method, function, dim, pop_size, 10**9, 0)
-        advance_stack(stack, problem, strategy, 50)
+        problem, strategy, stack = _warm_stack(method, function, dim, pop_size)
         fns[f"{method} ask"] = lambda s=strategy, st=stack: s.ask(st, 100)
         fns[f"{method} iteration"] = lambda s=strategy, st=stack, p=problem: advance_stack(st, p, s, 10)
     per_call = {f"{m} iteration": 10 for m in methods}
@@ -185,8 +191,7 @@ def time_parts(
     """
     fns: dict[str, Callable[[], Any]] = {}
     for method in methods:
-        problem, strategy, stack = _stack(method, function, dim, pop_size, 10**9, seed)
-        advance_stack(stack, problem, strategy, 50)
+        problem, strategy, stack = _warm_stack(method, function, dim, pop_size, seed)
         t = stack.iteration + 1
         numbers = np.empty((len(stack.ids), *strategy.uniforms(stack)))
         turn = itertools.cycle(np.random.default_rng(seed).random((RANDOM_SETS, *numbers.shape)))
