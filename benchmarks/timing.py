@@ -756,24 +756,22 @@ def check_targets(result: dict) -> list[tuple[str, str, str, bool]]:
     return out
 
 
+def _worker_cells(w: dict) -> list[str]:
+    """The times with 1, 2 and 4 workers (or pool processes), then the speedups of 2 and 4."""
+    return [
+        _fmt_time(w[1]),
+        _fmt_time(w[2]),
+        _fmt_time(w[4]),
+        f"{w[2]['speedup']:.2f}×",
+        f"{w[4]['speedup']:.2f}×",
+    ]
+
+
 def _cost_rows(result: dict) -> list[list[str]]:
-    rows = []
-    for r in result["costs"]:
-        w = r["workers"]
-        rows.append(
-            [
-                r["name"],
-                _ms(r["per_eval"]),
-                str(r["maxiter"]),
-                str(r["nfev"]),
-                _fmt_time(w[1]),
-                _fmt_time(w[2]),
-                _fmt_time(w[4]),
-                f"{w[2]['speedup']:.2f}×",
-                f"{w[4]['speedup']:.2f}×",
-            ]
-        )
-    return rows
+    return [
+        [r["name"], _ms(r["per_eval"]), str(r["maxiter"]), str(r["nfev"]), *_worker_cells(r["workers"])]
+        for r in result["costs"]
+    ]
 
 
 def _break_even(result: dict) -> dict | None:
@@ -870,17 +868,12 @@ def _pygmo_context(result: dict) -> dict | None:
         return None
     rows = []
     for r in p["rows"]:
-        w = r["workers"]
         ours = _row_for(result, r["name"])
         rows.append(
             [
                 r["name"],
                 str(r["generations"]),
-                _fmt_time(w[1]),
-                _fmt_time(w[2]),
-                _fmt_time(w[4]),
-                f"{w[2]['speedup']:.2f}×",
-                f"{w[4]['speedup']:.2f}×",
+                *_worker_cells(r["workers"]),
                 _fmt_time(ours["workers"][2]) if ours else "-",
             ]
         )
