@@ -53,30 +53,24 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--repeats must be at least 1")
     if (args.render or args.json) and not args.out:
         parser.error("--render and --json need --out (the page)")
-    if args.render:
-        try:
-            md, png, data = write_report(None, args.out, args.json)
-        except ValueError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 1
-        print(f"wrote {md} and {png} from {data}")
-        return 0
-    result = run_timing(
-        quick=args.quick,
-        repeats=args.repeats,
-        pygmo=args.pygmo,
-        costs=args.costs,
-        progress=lambda message: print(f"... {message}", file=sys.stderr, flush=True),
-    )
-    result["command"] = " ".join(["python scripts/timing.py", *map(shlex.quote, argv or sys.argv[1:])])
-    print(summary(result))
+    result = None  # --render: the page from its data alone
+    if not args.render:
+        result = run_timing(
+            quick=args.quick,
+            repeats=args.repeats,
+            pygmo=args.pygmo,
+            costs=args.costs,
+            progress=lambda message: print(f"... {message}", file=sys.stderr, flush=True),
+        )
+        result["command"] = " ".join(["python scripts/timing.py", *map(shlex.quote, argv or sys.argv[1:])])
+        print(summary(result))
     if args.out:
         try:
             md, png, data = write_report(result, args.out, args.json)
         except ValueError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 1
-        print(f"wrote {md}, {png} and {data}")
+        print(f"wrote {md} and {png} from {data}" if result is None else f"wrote {md}, {png} and {data}")
     return 0
 
 
