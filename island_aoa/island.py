@@ -13,7 +13,7 @@ process, with the same results.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -336,10 +336,13 @@ def advance_stack(
     iterations: int,
     immigrants: dict[int, Sequence[Migrants]] | None = None,
     migrants: int = 1,
+    evaluate: Callable[[np.ndarray, IslandStack], np.ndarray] | None = None,
 ) -> list[IslandReport]:
     """Take in ``immigrants``, then run ``iterations`` of ask -> evaluate -> tell.
 
     Returns one :class:`IslandReport` per island, with its ``migrants`` best.
+    ``evaluate(X, stack)`` gives the values of the candidates in place of
+    :func:`evaluate_islands` (counted and with NaN as +inf as that does).
 
     Examples
     --------
@@ -370,7 +373,12 @@ def advance_stack(
             candidates = (
                 strategy.ask(stack, t) if chunk == 1 else strategy.ask_with(stack, t, drawn[:, k - start])
             )
-            tell_stack(stack, strategy, candidates, evaluate_islands(problem, candidates, stack))
+            fitness = (
+                evaluate_islands(problem, candidates, stack)
+                if evaluate is None
+                else evaluate(candidates, stack)
+            )
+            tell_stack(stack, strategy, candidates, fitness)
             history[:, k] = stack.best_ever_f
     return island_reports(stack, history, migrants)
 

@@ -24,7 +24,6 @@ from ..island import (
     apply_migrants,
     draw_stack,
     evaluate_islands,
-    init_stack,
     island_reports,
     split_stack,
     stack_islands,
@@ -55,16 +54,6 @@ class _RawPoint:
 
     def __call__(self, x: np.ndarray) -> Any:
         return self.fun(x, *self.args)
-
-
-class _Block:
-    """A vectorised objective on one island's ``(n, d)`` block (noise-free problems only)."""
-
-    def __init__(self, problem: Problem):
-        self.function = problem.function
-
-    def __call__(self, X: np.ndarray) -> Any:
-        return self.function(X)
 
 
 class MapEvaluator:
@@ -101,7 +90,7 @@ class MapEvaluator:
                     island, row = divmod(k, m)
                     raise TypeError(f"{exc} (island {stack.ids[island]}, point {row})") from None
         else:
-            blocks = list(self.workers(_Block(problem), list(X)))
+            blocks = list(self.workers(problem.function, list(X)))
             for i, value in enumerate(blocks):
                 try:
                     f = real_values(value, f"the objective {problem.name!r}")
@@ -139,13 +128,6 @@ class SerialBackend(Backend):
 
     def start(self, spec: RunSpec) -> list[IslandReport]:
         """Create (or resume) every island of ``spec`` in this process and evaluate the initial population."""
-        if spec.state is None and self.evaluate is None:
-            self._set_spec(spec)
-            self.stack = init_stack(
-                spec.problem, spec.strategy, range(spec.islands), spec.seeds, spec.island_size, spec.maxiter,
-                spec.initial,
-            )  # fmt: skip
-            return island_reports(self.stack, np.empty((spec.islands, 0)), spec.report_size)
         self.prepare(spec)
         if self._initial:
             return self.tell(self._evaluate(self.ask()))
@@ -155,15 +137,10 @@ class SerialBackend(Backend):
         """Apply ``immigrants``, then run every island ``iterations`` iterations; reports in island order."""
         if self.stack is None or self._initial:
             raise RuntimeError("advance() called before start()")
-        if self.evaluate is None:
-            incoming: dict[int, Sequence[Migrants]] = dict(immigrants)
-            return advance_stack(self.stack, self.problem, self.strategy, iterations, incoming, self.migrants)
-        self.receive(immigrants)
-        history = np.empty((len(self.stack.ids), iterations))
-        for k in range(iterations):
-            self._tell(self._evaluate(self.ask()))
-            history[:, k] = self.stack.best_ever_f
-        return island_reports(self.stack, history, self.migrants)
+        incoming: dict[int, Sequence[Migrants]] = dict(immigrants)
+        return advance_stack(
+            self.stack, self.problem, self.strategy, iterations, incoming, self.migrants, self.evaluate
+        )
 
     def snapshot(self) -> list[IslandStack]:
         """Copies of the islands' states, one single-island stack each, in island order."""
