@@ -49,7 +49,8 @@ class CheckpointError(ValueError):
 
 
 def write_checkpoint(path: str | os.PathLike, header: dict, arrays: dict[str, np.ndarray]) -> Path:
-    """Write ``header`` and ``arrays`` to ``path`` atomically (an ``.npz`` archive)."""
+    """Write ``header`` (after the format and version) and ``arrays`` to ``path`` atomically (an ``.npz`` archive)."""
+    header = {"format": FORMAT, "version": VERSION, **header}
     payload = {"header": np.frombuffer(json.dumps(header).encode("utf-8"), dtype=np.uint8)}
     for name, value in arrays.items():
         value = np.asarray(value)

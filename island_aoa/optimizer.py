@@ -27,7 +27,7 @@ from .checkpoint import (
     stack_from_arrays,
     write_checkpoint,
 )
-from .coordinator import Coordinator, StoppingRules
+from .coordinator import MESSAGES, Coordinator, StoppingRules
 from .island import IslandStack, Migrants, Strategy, apply_migrants, split_stack, stack_islands
 from .methods import METHODS
 from .migration import MigrationPolicy
@@ -332,13 +332,7 @@ class IslandOptimizer:
     def _seed_copy(self) -> np.random.SeedSequence:
         # spawn() from a copy: the children do not depend on how often this runs, and a
         # SeedSequence passed as seed is left as it was
-        seed = self._seed
-        return np.random.SeedSequence(
-            seed.entropy,
-            spawn_key=seed.spawn_key,
-            pool_size=seed.pool_size,
-            n_children_spawned=seed.n_children_spawned,
-        )
+        return copy.deepcopy(self._seed)
 
     def _spec(self) -> RunSpec:
         _, *island_seeds = self._seed_copy().spawn(self.islands + 1)
@@ -571,8 +565,6 @@ class IslandOptimizer:
         coordinator = self._coordinator
         islands_header, arrays = stack_arrays(stack)
         header = {
-            "format": "island_aoa.checkpoint",
-            "version": 1,
             "settings": self.settings(),
             "vectorized": self.vectorized,
             "coordinator": {
@@ -616,7 +608,7 @@ class IslandOptimizer:
         nit, status = state.get("nit"), state.get("status")
         if not isinstance(nit, int) or not 0 <= nit <= self.rules.maxiter:
             raise CheckpointError(f"{path}: the saved iteration count {nit!r} is malformed")
-        if status is not None and status not in range(7):
+        if status is not None and status not in range(len(MESSAGES)):
             raise CheckpointError(f"{path}: the saved status {status!r} is malformed")
         history = arrays.get("history")
         if history is None or history.shape != (nit,) or history.dtype.kind != "f":

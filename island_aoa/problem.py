@@ -258,10 +258,6 @@ class _VectorAdapter:
         self.probed = self.probed or X.shape[0] == X.shape[1]
         return out
 
-    def one(self, x: np.ndarray) -> float:
-        """The value at one point ``x`` (shape ``(d,)``), as a one-point block."""
-        return float(self._call(x[None, :])[0])
-
 
 def as_problem(fun: Any, bounds: Any = None, *, vectorized: bool | str = False, args: tuple = ()) -> Problem:
     """Adapt what a user passes to ``minimize`` into a :class:`Problem`.
