@@ -31,7 +31,7 @@ from .coordinator import MESSAGES, Coordinator, StoppingRules
 from .island import IslandStack, Migrants, Strategy, apply_migrants, split_stack, stack_islands
 from .methods import METHODS
 from .migration import MigrationPolicy
-from .problem import Problem, as_problem, check_lower_upper, real_values
+from .problem import Problem, as_problem, check_lower_upper, objective_name, real_values
 
 if TYPE_CHECKING:
     from scipy.optimize import OptimizeResult
@@ -690,10 +690,10 @@ class IslandOptimizer:
         if (
             fun is not None
             and not isinstance(fun, Problem)
-            and saved["objective"] not in ("", getattr(fun, "__name__", ""))
+            and saved["objective"] not in ("", objective_name(fun))
         ):
             raise CheckpointError(
-                f"{path} was written for the objective {saved['objective']!r}; got {getattr(fun, '__name__', fun)!r}"
+                f"{path} was written for the objective {saved['objective']!r}; got {objective_name(fun)!r}"
             )
         checkpoint = kwargs.pop("checkpoint", None)
         opt = cls(fun, list(zip(lower.tolist(), upper.tolist())), seed=seed, **kwargs)

@@ -13,7 +13,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["LAYOUTS", "Problem", "as_problem", "check_bounds", "check_lower_upper", "real_values"]
+__all__ = [
+    "LAYOUTS",
+    "Problem",
+    "as_problem",
+    "check_bounds",
+    "check_lower_upper",
+    "objective_name",
+    "real_values",
+]
 
 
 def check_bounds(bounds: Any, name: str = "bounds") -> tuple[np.ndarray, np.ndarray]:
@@ -259,6 +267,18 @@ class _VectorAdapter:
         return out
 
 
+def objective_name(fun: Any) -> str:
+    """The name a function given to ``minimize`` goes by: its ``__name__``, else its type's.
+
+    Examples
+    --------
+    >>> import functools
+    >>> objective_name(sum), objective_name(functools.partial(sum))
+    ('sum', 'partial')
+    """
+    return str(getattr(fun, "__name__", type(fun).__name__))
+
+
 def as_problem(fun: Any, bounds: Any = None, *, vectorized: bool | str = False, args: tuple = ()) -> Problem:
     """Adapt what a user passes to ``minimize`` into a :class:`Problem`.
 
@@ -293,7 +313,7 @@ def as_problem(fun: Any, bounds: Any = None, *, vectorized: bool | str = False, 
         raise TypeError(f"fun must be callable or a Problem; got {type(fun).__name__}")
     if bounds is None:
         raise ValueError("bounds is required when fun is a function (it is optional only for a Problem)")
-    name = str(getattr(fun, "__name__", type(fun).__name__))
+    name = objective_name(fun)
     adapter: Callable[..., np.ndarray] = (
         _VectorAdapter(fun, args, LAYOUTS[vectorized], name)
         if vectorized

@@ -268,6 +268,22 @@ def test_load_refuses_another_objective(tmp_path):
         IslandOptimizer.load(path, sphere, seed=3)
 
 
+def test_load_takes_back_an_objective_without_a_name_of_its_own(tmp_path):
+    import functools
+
+    def scaled(x, factor):
+        return factor * float(np.sum(x**2))
+
+    objective = functools.partial(scaled, factor=2.0)  # no __name__: it goes by its type's
+    path = tmp_path / "p.ckpt"
+    with IslandOptimizer(objective, BOUNDS, maxiter=20, seed=2) as opt:
+        next(opt)
+        opt.save(path)
+        saved_at = opt.nit
+    with IslandOptimizer.load(path, objective) as again:
+        assert again.nit == saved_at > 0
+
+
 def test_load_a_run_that_started_from_x0(tmp_path):
     kw = dict(maxiter=12, seed=5, x0=[1.0, 1.0, 1.0, 1.0])
     expected = minimize(sphere, BOUNDS, **kw)
