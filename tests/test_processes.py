@@ -277,6 +277,22 @@ def test_exception_in_the_initial_population():
     assert info.value.island == 0
 
 
+def test_a_failed_start_on_a_pool_that_ran_before_is_reported_as_a_start():
+    def bad(X):
+        raise ZeroDivisionError("at once")
+
+    kw = dict(vectorized="rows", seed=0, pop_size=16, maxiter=20, migration_interval=5)
+    with pytest.raises(ZeroDivisionError) as serial:
+        minimize(bad, BOUNDS, islands=4, **kw)
+    with IslandPool(2, timeout=EPOCH_TIMEOUT) as pool:
+        minimize(sphere, BOUNDS, workers=pool, islands=1, **{**kw, "vectorized": False})
+        with pytest.raises(ZeroDivisionError) as remote:
+            minimize(bad, BOUNDS, workers=pool, islands=4, **kw)
+    assert remote.value.island == serial.value.island == 0
+    notes = "\n".join(getattr(remote.value, "__notes__", []))
+    assert "while starting the run" in notes and "at iteration" not in notes
+
+
 def test_exception_that_cannot_be_rebuilt_becomes_worker_error():
     class Picky(Exception):
         def __init__(self, a, b):  # unpickling calls Picky(message) and fails

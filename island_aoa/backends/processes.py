@@ -132,7 +132,6 @@ def _worker_main(conn: Any, blas_threads: int = 1) -> None:
             return
         if kind == "stop":
             return
-        iteration = 0 if stack is None else stack.iteration + 1
         try:
             if kind == "start":
                 stack = None
@@ -153,8 +152,8 @@ def _worker_main(conn: Any, blas_threads: int = 1) -> None:
                 reply = isl.split_stack(stack)
             message = ("ok", reply)
         except BaseException as exc:
-            if stack is not None:
-                iteration = stack.iteration + 1  # the iteration that failed
+            # the iteration that failed (0: the start, whose stack is None until it is built)
+            iteration = 0 if stack is None else stack.iteration + 1
             stack = None
             message = ("error", _describe(exc, iteration))
         try:
