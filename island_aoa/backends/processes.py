@@ -275,7 +275,6 @@ class _Worker:
     index: int
     process: Any
     conn: Any
-    pid: int | None = None
     ids: tuple[int, ...] = ()
 
 
@@ -370,7 +369,7 @@ class IslandPool(Backend):
     @property
     def pids(self) -> list[int]:
         """Process ids of the running workers (empty before they start)."""
-        return [w.pid for w in self._workers if w.pid is not None]
+        return [w.process.pid for w in self._workers]
 
     def __enter__(self) -> IslandPool:
         self._start_workers()
@@ -406,8 +405,7 @@ class IslandPool(Backend):
                 finally:
                     child_end.close()  # the worker holds its own end now
                 workers.append(_Worker(index, process, parent_end))
-            for w, reply in zip(workers, self._collect(workers, START_TIMEOUT, starting=True)):
-                w.pid = reply[1]
+            self._collect(workers, START_TIMEOUT, starting=True)  # every worker's "ready"
         except BaseException as exc:
             self._closed_because = "its worker processes failed to start"
             # the server's death shows as EOF here, or as workers "ended with exit code 255"
@@ -540,7 +538,7 @@ class IslandPool(Backend):
             w.process.join(KILL_TIMEOUT)  # it has exited or is exiting: learn its exit code
         hosting = lambda w: f", hosting islands {_ids(w.ids)}," if w.ids else ""  # noqa: E731
         parts = [
-            f"worker process {w.index} (pid {w.pid or w.process.pid}){hosting(w)} ended with "
+            f"worker process {w.index} (pid {w.process.pid}){hosting(w)} ended with "
             f"{_exit_text(w.process.exitcode)}"
             for w in dead
         ]
@@ -555,7 +553,7 @@ class IslandPool(Backend):
             f"{'; '.join(parts)}: {what}; the other workers were shut down and the pool is closed",
             islands=[i for w in dead for i in w.ids],
             exitcode=dead[0].process.exitcode,
-            pid=dead[0].pid or dead[0].process.pid,
+            pid=dead[0].process.pid,
         )
 
     def __repr__(self) -> str:
