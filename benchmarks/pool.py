@@ -436,11 +436,11 @@ def _outcomes(
                 done, _ = wait(running)  # the executor is unusable: every call in flight ends now
             for future in sorted(done, key=running.__getitem__):
                 index = running.pop(future)
-                queue.finished(index)
                 error = future.exception()
                 if isinstance(error, BrokenProcessPool):
-                    broken.append((index, error))
+                    broken.append((index, error))  # still running, as far as its lane is concerned
                     continue
+                queue.finished(index)
                 if error is not None:  # from the executor itself, not from func
                     outcome = Outcome(
                         index, error=error, traceback="".join(traceback.format_exception(error))
@@ -462,6 +462,7 @@ def _outcomes(
                     # imported here: a worker needs nothing of the package to start
                     from island_aoa import WorkerDied
 
+                    queue.finished(index)
                     left -= 1
                     cause = error.__cause__ or error
                     yield Outcome(
