@@ -50,7 +50,6 @@ __all__ = [
     "time_imports",
     "time_limit",
     "time_parts",
-    "time_step",
     "time_steps",
 ]
 
@@ -102,25 +101,6 @@ def _warm_stack(method: str, function: str, dim: int, pop_size: int, seed: int =
     problem, strategy, stack = _stack(method, function, dim, pop_size, 10**9, seed)
     advance_stack(stack, problem, strategy, 50)
     return problem, strategy, stack
-
-
-def time_step(
-    method: str = "apaoa",
-    function: str = "F1",
-    dim: int = 30,
-    pop_size: int = 40,
-    iterations: int = 500,
-    repeats: int = 5,
-    seed: int = 0,
-) -> StepTiming:
-    """Wall seconds per iteration of ``method`` (islands as in ``METHODS``), stepped in-process."""
-    timing = StepTiming(method)
-    for r in range(repeats):
-        problem, strategy, stack = _stack(method, function, dim, pop_size, iterations, seed + r)
-        start = time.perf_counter()
-        advance_stack(stack, problem, strategy, iterations)
-        timing.seconds.append((time.perf_counter() - start) / iterations)
-    return timing
 
 
 def _interleaved(

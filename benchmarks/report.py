@@ -26,6 +26,7 @@ __all__ = [
     "reading",
     "render_readme_summary",
     "render_results",
+    "render_template",
     "replace_marked",
 ]
 
@@ -574,8 +575,13 @@ def render_results(res: Mapping[str, Any], meta: Mapping[str, Any], figures: Map
     figures : mapping
         Section title -> relative path of its PNG.
     """
-    text = _environment().get_template("results.md.j2").render(**context(res, meta, figures))
-    # one blank line between blocks, whatever the template's conditionals left
+    return render_template("results.md.j2", **context(res, meta, figures))
+
+
+def render_template(name: str, **context: Any) -> str:
+    """Template ``name`` of ``benchmarks/templates`` rendered, one blank line between blocks
+    whatever its conditionals left."""
+    text = _environment().get_template(name).render(**context)
     while "\n\n\n" in text:
         text = text.replace("\n\n\n", "\n\n")
     return text

@@ -58,7 +58,6 @@ __all__ = [
     "calibrate",
     "read_page_data",
     "register_cost",
-    "render_markdown",
     "render_page",
     "run_timing",
     "write_report",
@@ -889,17 +888,9 @@ def _pygmo_context(result: dict) -> dict | None:
 
 def render_page(data: dict, plot_name: str | None = None) -> str:
     """``performance.md`` from the page data (:func:`add_measurement`), through ``templates/performance.md.j2``."""
-    from benchmarks.report import _environment
+    from benchmarks.report import render_template
 
-    text = _environment().get_template("performance.md.j2").render(**page_context(data, plot_name))
-    while "\n\n\n" in text:
-        text = text.replace("\n\n\n", "\n\n")
-    return text
-
-
-def render_markdown(result: dict, plot_name: str | None = None) -> str:
-    """The page of a single measurement (see :func:`render_page`)."""
-    return render_page({"format": PAGE_FORMAT, "measurements": [result]}, plot_name)
+    return render_template("performance.md.j2", **page_context(data, plot_name))
 
 
 #: the version of ``performance.json``'s layout
