@@ -560,3 +560,13 @@ def test_narrow_passages_between_discs_polygons_and_walls():
         start=(0, 0), goal=(4, 0), obstacles=[(2, 0.9, 1), (2, -0.9, 1)], bounds=((-1, 5), (-3, 3))
     )
     assert narrow_passages([(0, 3), (4, 3)], sealed, below=1.0)[0] == math.inf
+
+
+def test_segments_on_one_line_meet_only_where_they_overlap():
+    from island_aoa.pathplanning.geometry import _segments_intersect
+
+    P, Q = np.array([[0.0, 0.0]]), np.array([[1.0, 0.0]])
+    A = np.array([[10.0, 0.0], [0.5, 0.0], [1.0, 0.0], [0.5, -1.0], [2.0, -1.0]])
+    B = np.array([[12.0, 0.0], [3.0, 0.0], [2.0, 0.0], [0.5, 1.0], [2.0, 1.0]])
+    # collinear and apart, collinear and overlapping, touching at an end, crossing, apart
+    assert _segments_intersect(P, Q, A, B).tolist() == [[False, True, True, True, False]]

@@ -591,18 +591,39 @@ def _nearest_pair(a, b) -> tuple[float, np.ndarray, np.ndarray]:
     return float(db[j]), A[j], qb[j]
 
 
-def _segments_cross(P, Q, A, B) -> np.ndarray:
-    """``(s, w)``: whether segment ``P[s] -> Q[s]`` meets segment ``A[w] -> B[w]`` (touching counts)."""
+def _cross2(ax, ay, bx, by):
+    return ax * by - ay * bx
 
-    def orient(o, p, q):
+
+def _segments_intersect(A, B, P, Q) -> np.ndarray:
+    """``(E, w)``: closed segments ``A[e] B[e]`` and ``P[j] Q[j]`` share a point."""
+    A, B = A[:, None, :], B[:, None, :]
+    P, Q = P[None, :, :], Q[None, :, :]
+
+    def orient(o, a, b):
         return np.sign(
-            (p[..., 0] - o[..., 0]) * (q[..., 1] - o[..., 1])
-            - (p[..., 1] - o[..., 1]) * (q[..., 0] - o[..., 0])
+            _cross2(
+                a[..., 0] - o[..., 0], a[..., 1] - o[..., 1], b[..., 0] - o[..., 0], b[..., 1] - o[..., 1]
+            )
         )
 
-    P, Q = P[:, None, :], Q[:, None, :]
-    A, B = A[None, :, :], B[None, :, :]
-    return (orient(P, Q, A) * orient(P, Q, B) <= 0) & (orient(A, B, P) * orient(A, B, Q) <= 0)
+    def within(o, a, b):  # b collinear with o-a: inside its bounding box
+        return (
+            (np.minimum(o[..., 0], a[..., 0]) <= b[..., 0])
+            & (b[..., 0] <= np.maximum(o[..., 0], a[..., 0]))
+            & (np.minimum(o[..., 1], a[..., 1]) <= b[..., 1])
+            & (b[..., 1] <= np.maximum(o[..., 1], a[..., 1]))
+        )
+
+    o1, o2, o3, o4 = orient(A, B, P), orient(A, B, Q), orient(P, Q, A), orient(P, Q, B)
+    proper = (o1 * o2 < 0) & (o3 * o4 < 0)
+    touching = (
+        ((o1 == 0) & within(A, B, P))
+        | ((o2 == 0) & within(A, B, Q))
+        | ((o3 == 0) & within(P, Q, A))
+        | ((o4 == 0) & within(P, Q, B))
+    )
+    return proper | touching
 
 
 def narrow_passages(
@@ -691,7 +712,7 @@ def narrow_passages(
             bridges.append(("wall", float(width[k, axis]), np.array([refs[k], touch, foot])))
     narrowest = {"pair": np.inf, "wall": np.inf}
     for kind, width, line in bridges:
-        if width < narrowest[kind] and _segments_cross(P, Q, line[:-1], line[1:]).any():
+        if width < narrowest[kind] and _segments_intersect(P, Q, line[:-1], line[1:]).any():
             narrowest[kind] = float(width)
     return narrowest["pair"], narrowest["wall"]
 

@@ -54,6 +54,7 @@ from .geometry import (
     NoPathError,
     ShortestPath,
     _ccw_polygon,
+    _segments_intersect,
     winding_signature,
 )
 
@@ -721,41 +722,6 @@ def _sample_arc(centre, radius, start_angle, sweep, max_step):
     inner = centre + rho * np.stack([np.cos(mid), np.sin(mid)], axis=1)
     end = centre + radius * np.array([np.cos(start_angle + sweep), np.sin(start_angle + sweep)])
     return np.vstack([inner, end])
-
-
-def _cross2(ax, ay, bx, by):
-    return ax * by - ay * bx
-
-
-def _segments_intersect(A, B, P, Q) -> np.ndarray:
-    """``(E, w)``: closed segments ``A[e] B[e]`` and ``P[j] Q[j]`` share a point."""
-    A, B = A[:, None, :], B[:, None, :]
-    P, Q = P[None, :, :], Q[None, :, :]
-
-    def orient(o, a, b):
-        return np.sign(
-            _cross2(
-                a[..., 0] - o[..., 0], a[..., 1] - o[..., 1], b[..., 0] - o[..., 0], b[..., 1] - o[..., 1]
-            )
-        )
-
-    def within(o, a, b):  # b collinear with o-a: inside its bounding box
-        return (
-            (np.minimum(o[..., 0], a[..., 0]) <= b[..., 0])
-            & (b[..., 0] <= np.maximum(o[..., 0], a[..., 0]))
-            & (np.minimum(o[..., 1], a[..., 1]) <= b[..., 1])
-            & (b[..., 1] <= np.maximum(o[..., 1], a[..., 1]))
-        )
-
-    o1, o2, o3, o4 = orient(A, B, P), orient(A, B, Q), orient(P, Q, A), orient(P, Q, B)
-    proper = (o1 * o2 < 0) & (o3 * o4 < 0)
-    touching = (
-        ((o1 == 0) & within(A, B, P))
-        | ((o2 == 0) & within(A, B, Q))
-        | ((o3 == 0) & within(P, Q, A))
-        | ((o4 == 0) & within(P, Q, B))
-    )
-    return proper | touching
 
 
 def _arcs_intersect(centres, radii, start, sweep, P, Q) -> np.ndarray:
