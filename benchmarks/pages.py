@@ -3,7 +3,8 @@
 A block is the text between ``<!-- name:begin -->`` and ``<!-- name:end -->``
 lines.  :func:`update_marked` rewrites one block of a page file (the script
 that owns the block); :func:`keep_marked_blocks` carries the blocks of the old
-page into a freshly rendered one (the script that owns the page).
+page into a freshly rendered one (the script that owns the page);
+:func:`replace_marked` is the splice itself, between any two marker lines.
 """
 
 from __future__ import annotations
@@ -14,23 +15,41 @@ from pathlib import Path
 
 from island_aoa.atomic import write_bytes
 
-__all__ = ["keep_marked_blocks", "load_average", "update_marked"]
+__all__ = ["keep_marked_blocks", "load_average", "replace_marked", "update_marked"]
 
 _MARKED = re.compile(r"<!-- (?P<name>[\w-]+):begin -->\n(?P<body>.*?)\n<!-- (?P=name):end -->", re.S)
 
 
 def update_marked(path: Path, name: str, text: str) -> bool:
     """Replace what lies between ``<!-- name:begin -->`` and ``<!-- name:end -->`` in ``path``; False if absent."""
-    begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
     if not path.exists():
         return False
-    page = path.read_text()
-    if begin not in page or end not in page:
+    try:
+        page = replace_marked(
+            path.read_text(), text + "\n", (f"<!-- {name}:begin -->", f"<!-- {name}:end -->")
+        )
+    except ValueError:
         return False
-    head, rest = page.split(begin, 1)
-    tail = rest.split(end, 1)[1]
-    write_bytes(path, f"{head}{begin}\n{text}\n{end}{tail}".encode())
+    write_bytes(path, page.encode())
     return True
+
+
+def replace_marked(text: str, body: str, markers: tuple[str, str], name: str = "the page") -> str:
+    """``text`` with what lies between the two marker lines replaced by ``body``.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, if the markers are missing or out of order.
+
+    >>> replace_marked("a\\n<s>\\nold\\n<e>\\nb", "new\\n", ("<s>", "<e>"))
+    'a\\n<s>\\nnew\\n<e>\\nb'
+    """
+    start, end = markers
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < i:
+        raise ValueError(f"{name} has no section between {start!r} and {end!r}")
+    return text[: i + len(start)] + "\n" + body + text[j:]
 
 
 def keep_marked_blocks(page: str, old: str) -> str:

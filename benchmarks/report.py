@@ -14,6 +14,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from benchmarks.pages import replace_marked
 from benchmarks.paper import paper_float
 
 __all__ = [
@@ -590,23 +591,3 @@ def render_template(name: str, **context: Any) -> str:
 def render_readme_summary(res: Mapping[str, Any]) -> str:
     """The README's results summary, from :func:`reading` (``templates/readme-summary.md.j2``)."""
     return _environment().get_template("readme-summary.md.j2").render(r=reading(res)).strip() + "\n"
-
-
-def replace_marked(
-    text: str, body: str, markers: tuple[str, str] = README_MARKERS, name: str = "README.md"
-) -> str:
-    """``text`` with what lies between the two marker lines replaced by ``body``.
-
-    Raises
-    ------
-    ValueError
-        Naming ``name``, if the markers are missing or out of order.
-
-    >>> replace_marked("a\\n<s>\\nold\\n<e>\\nb", "new\\n", ("<s>", "<e>"))
-    'a\\n<s>\\nnew\\n<e>\\nb'
-    """
-    start, end = markers
-    i, j = text.find(start), text.find(end)
-    if i < 0 or j < i:
-        raise ValueError(f"{name} has no section between {start!r} and {end!r}")
-    return text[: i + len(start)] + "\n" + body + text[j:]

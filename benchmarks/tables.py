@@ -935,7 +935,7 @@ def reproduce(
     from benchmarks.figures import convergence_figure
     from benchmarks.parallel import check_scheduler, run_cells
     from benchmarks.peers import available as lib_available
-    from benchmarks.report import render_readme_summary, render_results, replace_marked
+    from benchmarks.report import README_MARKERS, render_readme_summary, render_results, replace_marked
     from island_aoa.atomic import write_text
 
     start = time.perf_counter()
@@ -1067,7 +1067,7 @@ def reproduce(
     if readme is not None:
         with open(readme) as fh:
             old = fh.read()
-        write_text(readme, replace_marked(old, render_readme_summary(results), name=readme))
+        write_text(readme, replace_marked(old, render_readme_summary(results), README_MARKERS, name=readme))
         log(f"rewrote the results summary of {readme}")
     log(f"wrote {md_path}, {json_path} and {len(figures)} figures ({time.perf_counter() - start:.0f} s)")
     return {"results": results, "report": asdict(report), "paths": [md_path, json_path, *figures.values()]}
