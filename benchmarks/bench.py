@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.pages import load_average
+from benchmarks.pages import checkout_env, load_average, microseconds
 from island_aoa.aoa import aoa_candidates, mop
 from island_aoa.benchmarks import get_benchmark
 from island_aoa.island import advance_stack, evaluate_islands, init_stack, tell_stack
@@ -314,8 +314,7 @@ _IMPORT_SNIPPET = "import time; t = time.perf_counter(); import {0}; print(time.
 
 def _import_seconds(module: str) -> tuple[float, float]:
     """(seconds of the import statement, wall seconds of the whole interpreter) in a fresh interpreter."""
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
+    env = checkout_env()
     start = time.perf_counter()
     proc = subprocess.run(
         [sys.executable, "-c", _IMPORT_SNIPPET.format(module)],
@@ -425,10 +424,6 @@ def figures(data: dict) -> dict[str, float | None]:
     return out
 
 
-def _us(seconds: float) -> str:
-    return f"{seconds * 1e6:.1f} µs"
-
-
 def _ns(seconds: float) -> str:
     return f"{seconds * 1e9:.1f} ns"
 
@@ -458,10 +453,10 @@ def _limit_table(data: dict) -> list[str]:
     return [
         "| | per coordinate (median) | per step (median) | × the bound |",
         "| --- | --- | --- | --- |",
-        f"| APAOA step (`ask`) | {_ns(s['apaoa ask']['median'] / coords)} | {_us(s['apaoa ask']['median'])} | "
+        f"| APAOA step (`ask`) | {_ns(s['apaoa ask']['median'] / coords)} | {microseconds(s['apaoa ask']['median'])} | "
         f"{s['apaoa ask']['median'] / bound:.2f}× |",
-        f"| numpy bound: the candidates formula | {_ns(bound / coords)} | {_us(bound)} | 1.00× |",
-        f"| numpy floor: one pass | {_ns(lim['one pass']['median'] / coords)} | {_us(lim['one pass']['median'])} | "
+        f"| numpy bound: the candidates formula | {_ns(bound / coords)} | {microseconds(bound)} | 1.00× |",
+        f"| numpy floor: one pass | {_ns(lim['one pass']['median'] / coords)} | {microseconds(lim['one pass']['median'])} | "
         f"{lim['one pass']['median'] / bound:.2f}× |",
     ]
 
@@ -472,10 +467,10 @@ def _parts_table(data: dict) -> list[str]:
     lines = ["| part | APAOA | AOA | APAOA − AOA |", "| --- | --- | --- | --- |"]
     for part in STEP_PARTS:
         a, b = parts["apaoa"][part]["median"], parts["aoa"][part]["median"]
-        lines.append(f"| {part} | {_us(a)} | {_us(b)} | {(a - b) * 1e6:+.1f} µs |")
+        lines.append(f"| {part} | {microseconds(a)} | {microseconds(b)} | {(a - b) * 1e6:+.1f} µs |")
     total = {m: sum(parts[m][part]["median"] for part in STEP_PARTS) for m in ("apaoa", "aoa")}
     lines.append(
-        f"| sum | {_us(total['apaoa'])} | {_us(total['aoa'])} | {(total['apaoa'] - total['aoa']) * 1e6:+.1f} µs |"
+        f"| sum | {microseconds(total['apaoa'])} | {microseconds(total['aoa'])} | {(total['apaoa'] - total['aoa']) * 1e6:+.1f} µs |"
     )
     return lines
 
@@ -579,7 +574,7 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
         "| --- | --- | --- |",
     ]
     for name in ("apaoa ask", "aoa ask", "apaoa iteration", "aoa iteration"):
-        lines.append(f"| {name} | {_us(s[name]['median'])} | {_us(s[name]['best'])} |")
+        lines.append(f"| {name} | {microseconds(s[name]['median'])} | {microseconds(s[name]['best'])} |")
     lines += [
         "",
         "## The limit",

@@ -1,4 +1,5 @@
-"""What the generated pages share: blocks that one script writes into another's page, and the load.
+"""What the generated pages share: blocks that one script writes into another's page, the load,
+the way they print microseconds, and the environment of a fresh interpreter that measures this checkout.
 
 A block is the text between ``<!-- name:begin -->`` and ``<!-- name:end -->``
 lines.  :func:`update_marked` rewrites one block of a page file (the script
@@ -15,7 +16,17 @@ from pathlib import Path
 
 from island_aoa.atomic import write_bytes
 
-__all__ = ["keep_marked_blocks", "load_average", "replace_marked", "update_marked"]
+#: the checkout's root: the folder that holds ``island_aoa/`` and ``benchmarks/``
+ROOT = Path(__file__).resolve().parents[1]
+
+__all__ = [
+    "checkout_env",
+    "keep_marked_blocks",
+    "load_average",
+    "microseconds",
+    "replace_marked",
+    "update_marked",
+]
 
 _MARKED = re.compile(r"<!-- (?P<name>[\w-]+):begin -->\n(?P<body>.*?)\n<!-- (?P=name):end -->", re.S)
 
@@ -78,3 +89,19 @@ def load_average() -> list[float] | None:
         return [round(x, 2) for x in os.getloadavg()]
     except OSError:
         return None
+
+
+def microseconds(seconds: float) -> str:
+    """``seconds`` as the pages print a short time.
+
+    >>> microseconds(2.5e-5)
+    '25.0 µs'
+    """
+    return f"{seconds * 1e6:.1f} µs"
+
+
+def checkout_env() -> dict[str, str]:
+    """This process's environment with the checkout's root first on ``PYTHONPATH``, for a fresh interpreter."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
+    return env

@@ -29,6 +29,7 @@ from pathlib import Path
 import dill
 import numpy as np
 
+from benchmarks.pages import checkout_env, load_average, microseconds
 from island_aoa import IslandPool, minimize
 from island_aoa.atomic import write_bytes
 from island_aoa.backends import RunSpec
@@ -162,8 +163,7 @@ _COLD = (
 
 def cold_start(repeats: int = 7) -> dict:
     """First ``minimize`` of a fresh interpreter, workers=1 against workers=2 (alternating; medians)."""
-    root = str(Path(__file__).resolve().parents[1])
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)}
+    env = checkout_env()
     times: dict[str, list[float]] = {"1": [], "2": []}
     for _ in range(repeats):
         for workers in times:
@@ -177,7 +177,7 @@ def cold_start(repeats: int = 7) -> dict:
         "workers_2": times["2"],
         "delta_s": two - one,
         "target_s": COLD_START_TARGET,
-        "load_average": os.getloadavg(),
+        "load_average": load_average(),
     }
 
 
@@ -191,10 +191,6 @@ def run_all(repeats: int = 7, epochs: int = 1000) -> dict:
     }
 
 
-def _us(seconds: float) -> str:
-    return f"{seconds * 1e6:.1f} µs"
-
-
 def page_section(costs: dict) -> str:
     """The figures of docs/processes.md's "Measured choices", from :func:`run_all`'s result."""
     e, x, c = costs["reply_encoding"], costs["exception_rebuild"], costs["cold_start"]
@@ -206,14 +202,14 @@ def page_section(costs: dict) -> str:
             "| choice | measured | decision |",
             "| --- | --- | --- |",
             f"| reply of a worker ({e['islands_per_worker']} islands, k = {e['k']}, d = {e['d']}, "
-            f"T = {e['iterations']}): pickled | encode + decode {_us(e['pickle_s'])}, {e['pickle_bytes']} B | "
+            f"T = {e['iterations']}): pickled | encode + decode {microseconds(e['pickle_s'])}, {e['pickle_bytes']} B | "
             "kept: one pickle call |",
-            f"| the same as raw float64 buffers | {_us(e['raw_s'])}, {e['raw_bytes']} B | dropped: it saves "
-            f"{_us(e['pickle_s'] - e['raw_s'])}, {e['saving_share_of_round_trip']:.0%} of the "
-            f"{_us(e['round_trip_s'])} round trip of an empty epoch |",
+            f"| the same as raw float64 buffers | {microseconds(e['raw_s'])}, {e['raw_bytes']} B | dropped: it saves "
+            f"{microseconds(e['pickle_s'] - e['raw_s'])}, {e['saving_share_of_round_trip']:.0%} of the "
+            f"{microseconds(e['round_trip_s'])} round trip of an empty epoch |",
             f"| exception class mapped back to the caller's | `except` catches it: "
             f"{'yes' if x['caught_with_mapping'] else 'no'} (without the mapping: "
-            f"{'yes' if x['caught_without_mapping'] else 'no'}); {_us(x['mapping_cost_s'])} per error, "
+            f"{'yes' if x['caught_without_mapping'] else 'no'}); {microseconds(x['mapping_cost_s'])} per error, "
             "nothing per epoch | kept |",
             f"| first `minimize(workers=2)` of a fresh interpreter against in-process (median of "
             f"{len(c['in_process'])}) | {np.median(c['workers_2']):.2f} s against "
