@@ -80,43 +80,41 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{total_scenes} scenes ({', '.join(f'{k}: {len(v)}' for k, v in sets.items())})", flush=True)
     load_before = load_average()
     start = time.perf_counter()
-    done = [0]
-
     finished: list[dict] = []
 
     def progress(result):
-        done[0] += 1
         finished.append(result)
-        if done[0] % 20 == 0:
-            print(f"  {done[0]} plans ({time.perf_counter() - start:.0f} s)", flush=True)
+        if len(finished) % 20 == 0:
+            print(f"  {len(finished)} plans ({time.perf_counter() - start:.0f} s)", flush=True)
             if not args.quick:  # what has finished so far, in case the run is cut short
                 save(finished, partial=True)
 
     set_seeds = seeds if args.quick or args.set_seeds is None else list(range(args.set_seeds))
+    cmd = "python scripts/study_planner.py" + (" --quick" if args.quick else "")
+    if not args.quick:
+        defaults = {
+            "seeds": 10,
+            "set_seeds": None,
+            "random_seeds": 3,
+            "random_scenes": None,
+            "scenes": 50,
+            "polygons": 0.25,
+            "processes": 2,
+        }
+        for key, value in defaults.items():
+            if getattr(args, key) != value:
+                cmd += f" --{key.replace('_', '-')} {getattr(args, key)}"
+        if args.disjoint:
+            cmd += " --disjoint"
+        if args.robot_radii != [0.0, 0.1]:
+            cmd += " --robot-radii " + " ".join(f"{r:g}" for r in args.robot_radii)
+        if list(args.configs) != list(DEFAULT_CONFIGS):
+            cmd += " --configs " + " ".join(args.configs)
 
-    def save(results: list[dict], partial: bool) -> None:
+    def save(results: list[dict], partial: bool) -> tuple[list[dict], Path]:
+        """Write the study's JSON and page; returns the summary rows and the page's path."""
         wall = time.perf_counter() - start
         rows = summarise(results)
-        cmd = "python scripts/study_planner.py" + (" --quick" if args.quick else "")
-        if not args.quick:
-            defaults = {
-                "seeds": 10,
-                "set_seeds": None,
-                "random_seeds": 3,
-                "random_scenes": None,
-                "scenes": 50,
-                "polygons": 0.25,
-                "processes": 2,
-            }
-            for key, value in defaults.items():
-                if getattr(args, key) != value:
-                    cmd += f" --{key.replace('_', '-')} {getattr(args, key)}"
-            if args.disjoint:
-                cmd += " --disjoint"
-            if args.robot_radii != [0.0, 0.1]:
-                cmd += " --robot-radii " + " ".join(f"{r:g}" for r in args.robot_radii)
-            if list(args.configs) != list(DEFAULT_CONFIGS):
-                cmd += " --configs " + " ".join(args.configs)
         payload = {
             "command": cmd,
             "partial": partial,
@@ -136,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         }
         args.out.mkdir(parents=True, exist_ok=True)
         write_json(args.out / STUDY_JSON, payload)
-        write_page(args.out)
+        return rows, write_page(args.out)
 
     results = []
     for group, chosen in (({"builtin"}, seeds), ({"random", "holdout"}, set_seeds)):
@@ -153,10 +151,9 @@ def main(argv: list[str] | None = None) -> int:
                 random_scenes_per_set=args.random_scenes,
                 **options,
             )
-    save(results, partial=False)
-    rows = summarise(results)
+    rows, page = save(results, partial=False)
     print(format_summary(rows))
-    print(f"\nwrote {args.out / STUDY_JSON} and {args.out / 'results-pathplanning.md'}")
+    print(f"\nwrote {args.out / STUDY_JSON} and {page}")
     return 0
 
 
