@@ -53,7 +53,8 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.cache import Cell
+from benchmarks.cache import Cell, append_jsonl
+from benchmarks.cache import read_jsonl as _read_jsonl
 from benchmarks.cells import function_index, make_problem
 from benchmarks.mealpy_bridge import MEALPY_ALGORITHMS, PAPER_PEERS
 from benchmarks.paper import PAPER_TABLE_8, PAPER_TABLE_8_MEAN_RANK, PAPER_TABLES_4_6, paper_float
@@ -871,18 +872,6 @@ FIGURE_GROUPS_30D = {
 }
 
 
-def _append_jsonl(path: str, record: Mapping[str, Any]) -> None:
-    from benchmarks.cache import append_jsonl
-
-    append_jsonl(path, record)
-
-
-def _read_jsonl(path: str) -> list[dict[str, Any]]:
-    from benchmarks.cache import read_jsonl  # a partial or malformed line is skipped with a warning
-
-    return read_jsonl(path)
-
-
 def reproduce(
     settings: Settings,
     out_dir: str,
@@ -978,7 +967,7 @@ def reproduce(
     )
     invocations_path = os.path.join(cache_dir, f"invocations-{settings.mode}.jsonl")
     if report.computed:
-        _append_jsonl(
+        append_jsonl(
             invocations_path,
             {
                 "started": started,

@@ -247,7 +247,6 @@ class _PolygonStack:
             self.vertices = self.edges = self.normals = np.zeros((0, m, 2))
             self.offsets = np.zeros((0, m))
         self.radius = np.array([p.radius for p in polygons])
-        self.count = len(polygons)
 
 
 def _segment_polygon_signed(px, py, dx, dy, poly: _Polygon) -> np.ndarray:
