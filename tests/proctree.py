@@ -9,7 +9,7 @@ alive after a grace period, and how long the last one took to go.
 
 Usage, in a test::
 
-    proc = start_in_session([sys.executable, "scripts/x.py"])
+    proc = start_in_session([sys.executable, "-m", "reproduction.x"])
     wait_for_members(proc.pid, at_least=3, timeout=60)
     watched = kill_and_watch(proc, signal.SIGKILL, grace=2.0)
     assert watched.remaining == [], watched.describe()

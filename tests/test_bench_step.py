@@ -1,4 +1,4 @@
-"""scripts/bench_step.py: its --quick mode end to end, and the committed page is generated from its JSON."""
+"""reproduction/bench_step.py: its --quick mode end to end, and the committed page is generated from its JSON."""
 
 import json
 import subprocess
@@ -13,7 +13,8 @@ def test_bench_step_quick_writes_json_and_a_page_rendered_from_it(tmp_path):
     proc = subprocess.run(
         [
             sys.executable,
-            str(ROOT / "scripts" / "bench_step.py"),
+            "-m",
+            "reproduction.bench_step",
             "--quick",
             "--json",
             str(out_json),
@@ -48,14 +49,13 @@ def test_bench_step_quick_writes_json_and_a_page_rendered_from_it(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # written atomically
 
     again = tmp_path / "again.md"
-    render = [sys.executable, str(ROOT / "scripts" / "bench_step.py"), "--render", "--json", str(out_json)]
+    render = [sys.executable, "-m", "reproduction.bench_step", "--render", "--json", str(out_json)]
     subprocess.run([*render, "--markdown", str(again)], check=True, capture_output=True, timeout=60)
     assert again.read_text() == page
 
 
 def test_committed_page_is_the_rendering_of_the_committed_json():
-    sys.path.insert(0, str(ROOT))
-    from benchmarks.bench import render_markdown
+    from reproduction.bench import render_markdown
 
     data = json.loads((ROOT / "docs" / "performance-step.json").read_text())
     assert (ROOT / "docs" / "performance-step.md").read_text() == render_markdown(data)
@@ -63,8 +63,7 @@ def test_committed_page_is_the_rendering_of_the_committed_json():
 
 
 def test_performance_page_shows_the_committed_step_figures():
-    sys.path.insert(0, str(ROOT))
-    from benchmarks.bench import performance_section
+    from reproduction.bench import performance_section
 
     data = json.loads((ROOT / "docs" / "performance-step.json").read_text())
     assert performance_section(data) in (ROOT / "docs" / "performance.md").read_text()

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks import tables
-from benchmarks.cache import CACHE_FORMAT, CacheWarning, Cell, CellCache, append_jsonl, read_jsonl
-from benchmarks.parallel import run_cells
+from reproduction import tables
+from reproduction.cache import CACHE_FORMAT, CacheWarning, Cell, CellCache, append_jsonl, read_jsonl
+from reproduction.parallel import run_cells
 
 CELL = Cell("island_aoa", "AOA", "F1", 3, seed=7, pop_size=6, maxiter=4, options=(("method", "aoa"),))
 GOOD = {"fun": 0.25, "nfev": 30, "history": [1.0, 0.5, 0.25, 0.25], "seconds": 0.01, "cpu_seconds": 0.01}

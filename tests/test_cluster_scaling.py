@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.cluster_scaling import (
+from reproduction.cluster_scaling import (
     INTERVAL,
     ISLAND_SIZE,
     BusyRows,
@@ -105,7 +105,8 @@ def test_script_refits_saved_measurements(tmp_path):
     proc = subprocess.run(
         [
             sys.executable,
-            str(root / "scripts" / "cluster_scaling.py"),
+            "-m",
+            "reproduction.cluster_scaling",
             "--refit",
             str(saved),
             "--out-dir",

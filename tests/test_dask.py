@@ -18,12 +18,12 @@ distributed = pytest.importorskip("distributed")
 from distributed import Client, LocalCluster  # noqa: E402
 from test_minimize import same_result  # noqa: E402
 
-from benchmarks.fanout import make_tasks, open_client, run_many  # noqa: E402
 from island_aoa import WorkerDied, get_benchmark, minimize  # noqa: E402
 from island_aoa.backends import ObjectiveNotPicklable, RunSpec, SerialBackend  # noqa: E402
 from island_aoa.backends.dask_backend import DaskBackend  # noqa: E402
 from island_aoa.island import Migrants, split_stack  # noqa: E402
 from island_aoa.methods import METHODS  # noqa: E402
+from reproduction.fanout import make_tasks, open_client, run_many  # noqa: E402
 
 # every test here starts or uses a LocalCluster
 pytestmark = pytest.mark.slow
@@ -463,7 +463,8 @@ def test_cluster_scaling_quick(cluster, tmp_path):
     proc = subprocess.run(
         [
             sys.executable,
-            str(root / "scripts" / "cluster_scaling.py"),
+            "-m",
+            "reproduction.cluster_scaling",
             "--quick",
             "--scheduler",
             cluster.scheduler_address,

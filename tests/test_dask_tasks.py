@@ -44,7 +44,7 @@ def test_the_package_never_imports_dask_unless_asked():
     code = (
         "import sys\n"
         "sys.modules['dask'] = sys.modules['distributed'] = None\n"
-        "import island_aoa, island_aoa.backends.dask_backend, benchmarks.fanout\n"
+        "import island_aoa, island_aoa.backends.dask_backend, reproduction.fanout\n"
         "res = island_aoa.minimize(island_aoa.get_benchmark('F1', dim=3), maxiter=5, seed=0)\n"
         "print(res.nfev)\n"
     )

@@ -4,12 +4,10 @@ import math
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from benchmarks.exact_geometry import random_disc_scene
 from island_aoa.pathplanning import (
     SCENES,
     NoPathError,
@@ -22,6 +20,7 @@ from island_aoa.pathplanning import (
     segments_hit_discs,
     shortest_path,
 )
+from reproduction.exact_geometry import random_disc_scene
 
 BOX = ((-10.0, 10.0), (-10.0, 10.0))
 SQUARE = [(1.5, -0.5), (2.5, -0.5), (2.5, 0.5), (1.5, 0.5)]
@@ -343,9 +342,11 @@ def test_random_disc_fields_are_solved_and_drawn_outside_the_discs():
 
 
 def test_bench_exact_quick_prints_time_and_memory():
-    script = Path(__file__).resolve().parent.parent / "scripts" / "bench_exact.py"
     proc = subprocess.run(
-        [sys.executable, str(script), "--quick"], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "reproduction.bench_exact", "--quick"],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
     rows = re.findall(

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from test_minimize import same_result
 
-from benchmarks.fanout import check_task, make_tasks, run_many, run_one
 from island_aoa import get_benchmark
+from reproduction.fanout import check_task, make_tasks, run_many, run_one
 
 
 class Boom(Exception):
@@ -95,7 +95,7 @@ def test_bad_process_count():
 def test_parallel_arguments_for_scripts():
     import argparse
 
-    from benchmarks.fanout import add_parallel_arguments, open_client
+    from reproduction.fanout import add_parallel_arguments, open_client
 
     parser = argparse.ArgumentParser()
     add_parallel_arguments(parser)

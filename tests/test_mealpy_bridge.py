@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks import _mealpy_runner as runner
-from benchmarks import mealpy_bridge as bridge
-from benchmarks.mealpy_bridge import (
+from reproduction import _mealpy_runner as runner
+from reproduction import mealpy_bridge as bridge
+from reproduction.mealpy_bridge import (
     ENV_REQUIREMENTS,
     MARKER_FORMAT,
     MARKER_NAME,
@@ -372,7 +372,7 @@ def test_runner_subprocess_sees_this_package_only(tmp_path):
     with pytest.raises(RuntimeError) as info:
         run_mealpy([JOB], env)
     message = str(info.value)
-    assert "benchmarks._mealpy_runner" in message
+    assert "reproduction._mealpy_runner" in message
     assert "job 0" in message and "mealpy" in message
 
 
@@ -387,7 +387,7 @@ needs_real_env = pytest.mark.skipif(
 _IN_ENV = """\
 import json, sys
 import numpy as np
-from benchmarks._mealpy_runner import run_jobs
+from reproduction._mealpy_runner import run_jobs
 
 class Sphere:
     noisy = False

@@ -18,8 +18,8 @@ ROOT = Path(__file__).resolve().parent.parent
 GRACE = 2.0
 
 SCRIPTS = {
-    "reproduce_tables": ["scripts/reproduce_tables.py", "--quick", "--no-progress", "--cache"],
-    "reproduce_paths": ["scripts/reproduce_paths.py", "--quick", "--out"],
+    "reproduce_tables": ["-m", "reproduction.reproduce_tables", "--quick", "--no-progress", "--cache"],
+    "reproduce_paths": ["-m", "reproduction.reproduce_paths", "--quick", "--out"],
 }
 
 

@@ -52,7 +52,7 @@ def test_the_robot_radius_is_honoured(name, radius):
 
 
 def test_the_robot_radius_is_honoured_on_a_random_scene():
-    from benchmarks.scenes import random_scene
+    from reproduction.scenes import random_scene
 
     scene = random_scene(7, polygon_share=0.0, overlaps=False)
     res = plan(scene, seed=0, robot_radius=0.1, refine=False)
@@ -270,7 +270,7 @@ def test_a_violation_however_slight_doubles_the_cost():
 
 @pytest.mark.slow
 def test_path_study_in_processes_equals_serial():
-    from benchmarks.paths import run_path_study
+    from reproduction.paths import run_path_study
 
     kwargs = dict(scenes=["paper4"], methods=["apaoa", "pso"], seeds=[0, 1], maxiter=10, seeding="random")
     seen = []

@@ -22,8 +22,8 @@ from pool_workers import (
 )
 from proctree import alive, kill_and_watch, start_in_session, stop_session, wait_for_members
 
-from benchmarks.pool import imap_outcomes, map_in_processes
 from island_aoa import WorkerDied
+from reproduction.pool import imap_outcomes, map_in_processes
 
 
 def no_children_left():
@@ -155,7 +155,7 @@ def test_bad_retry_counts_are_refused(retries):
 def test_the_reaper_kills_the_told_and_the_tagged_when_its_input_ends_without_stop():
     import subprocess
 
-    from benchmarks.pool import _Reaper
+    from reproduction.pool import _Reaper
 
     reaper = _Reaper()
     with reaper.tagging():
@@ -177,7 +177,7 @@ def test_the_reaper_kills_the_told_and_the_tagged_when_its_input_ends_without_st
 def test_a_reaper_told_to_stop_kills_nothing():
     import subprocess
 
-    from benchmarks.pool import _Reaper
+    from reproduction.pool import _Reaper
 
     reaper = _Reaper()
     with reaper.tagging():
@@ -193,7 +193,7 @@ def test_a_reaper_told_to_stop_kills_nothing():
 
 # A parent killed without cleaning up: its workers (and what they started) must notice and go.
 PARENT = """
-from benchmarks.pool import map_in_processes
+from reproduction.pool import map_in_processes
 
 def start_and_wait(seconds):
     import subprocess

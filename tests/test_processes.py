@@ -689,11 +689,11 @@ def test_the_process_costs_script_quick(tmp_path):
     (tmp_path / "processes.md").write_text(
         "a\n<!-- process-costs:begin -->\nold\n<!-- process-costs:end -->\nb\n"
     )
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     proc = subprocess.run(
         [
             sys.executable,
-            os.path.join(root, "scripts", "process_costs.py"),
+            "-m",
+            "reproduction.process_costs",
             "--quick",
             "--out-dir",
             str(tmp_path),

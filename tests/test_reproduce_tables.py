@@ -1,6 +1,6 @@
 """The reproduction of Tables 4-8: the --quick run end to end, its cache, and its statistics.
 
-The end-to-end tests run ``scripts/reproduce_tables.py --quick`` twice into a
+The end-to-end tests run ``reproduction/reproduce_tables.py --quick`` twice into a
 temporary directory: the first run computes every cell, the second must
 compute none and write the same numbers.  mealpy's peers are included only if
 ``ISLAND_AOA_MEALPY_ENV`` names a finished mealpy environment.
@@ -20,17 +20,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks import tables
-from benchmarks.cache import Cell, CellCache
-from benchmarks.cells import DETERMINISTIC_FIELDS, mealpy_result, run_cell
-from benchmarks.parallel import Task, plan_tasks, run_cells, run_task
-from benchmarks.peers import BudgetRecorder, available, evaluation_grid, run_scipy_de
-from benchmarks.pool import imap_outcomes
-from benchmarks.tables import QUICK, friedman, rank_sum_p, seed_of
 from island_aoa.benchmarks import get_benchmark
+from reproduction import tables
+from reproduction.cache import Cell, CellCache
+from reproduction.cells import DETERMINISTIC_FIELDS, mealpy_result, run_cell
+from reproduction.parallel import Task, plan_tasks, run_cells, run_task
+from reproduction.peers import BudgetRecorder, available, evaluation_grid, run_scipy_de
+from reproduction.pool import imap_outcomes
+from reproduction.tables import QUICK, friedman, rank_sum_p, seed_of
 
 ROOT = Path(__file__).resolve().parent.parent
-SCRIPT = ROOT / "scripts" / "reproduce_tables.py"
+SCRIPT = ["-m", "reproduction.reproduce_tables"]
 MEALPY_ENV = os.environ.get("ISLAND_AOA_MEALPY_ENV")
 RUNS_LINE = re.compile(r"runs: (\d+) in all, (\d+) from the cache, (\d+) computed, (\d+) tasks failed")
 
@@ -42,7 +42,7 @@ def run_script(*args: str, timeout: float = 1800) -> subprocess.CompletedProcess
     if not MEALPY_ENV:
         env.pop("ISLAND_AOA_MEALPY_ENV", None)
     return subprocess.run(
-        [sys.executable, str(SCRIPT), *args, "--no-progress"],
+        [sys.executable, *SCRIPT, *args, "--no-progress"],
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -236,7 +236,7 @@ def test_the_short_reading_follows_the_numbers(quick):
         counts[label] = {
             v: sum(c["verdict"] == v for c in comp) for v in ("better", "worse", "no difference")
         }
-    from benchmarks.report import claim_verdict
+    from reproduction.report import claim_verdict
 
     eq, pb = counts["APAOA"], counts["APAOA 4×40"]
     n = len(res["tables_4_6"]["rows"])
@@ -260,7 +260,7 @@ def test_the_short_reading_follows_the_numbers(quick):
     ],
 )
 def test_the_claim_verdict_follows_the_significant_counts(counts, verdict):
-    from benchmarks.report import claim_verdict
+    from reproduction.report import claim_verdict
 
     assert claim_verdict(counts) == verdict
 
@@ -284,7 +284,7 @@ def test_direction_comes_from_the_ranks_when_mean_and_ranks_disagree():
 
 
 def test_a_skewed_row_reads_as_worse_on_the_page():
-    from benchmarks.report import reading
+    from reproduction.report import reading
 
     apaoa, aoa = _skewed_pair()
     res = _minimal_results({"F1": (apaoa, aoa), "F2": (aoa, apaoa), "F3": (apaoa, aoa)})
@@ -339,7 +339,7 @@ def _minimal_results(pairs):
 
 
 def test_scheduler_without_dask_is_a_clear_error(tmp_path, monkeypatch):
-    import benchmarks.parallel as parallel
+    import reproduction.parallel as parallel
 
     real = parallel.importlib.util.find_spec
     monkeypatch.setattr(
@@ -552,7 +552,7 @@ def test_a_noisy_cell_records_the_noise_free_value_at_its_best_point():
 
 
 def test_a_shifted_noisy_cell_measures_from_the_shifted_minimiser():
-    from benchmarks.cells import noise_free_value, shift_vector
+    from reproduction.cells import noise_free_value, shift_vector
 
     shift = shift_vector("F7", 4, 7007)
     assert noise_free_value("F7", 4, 7007, shift) == 0.0
@@ -560,8 +560,8 @@ def test_a_shifted_noisy_cell_measures_from_the_shifted_minimiser():
 
 
 def test_mealpy_cells_send_their_shift_and_get_the_noise_free_value():
-    from benchmarks.cells import mealpy_job, shift_vector
     from island_aoa.benchmarks import quartic
+    from reproduction.cells import mealpy_job, shift_vector
 
     s = replace(QUICK, maxiter=4)
     shifted = tables.MEALPY_PEERS["SSA"].cells("F7", 6, 1, s, shift=True)[0]
@@ -682,7 +682,7 @@ def test_the_committed_page_statistics_recompute_from_its_json():
 def test_doctests_of_the_reproduction_modules():
     import doctest
 
-    from benchmarks import cells, report, stats
+    from reproduction import cells, report, stats
 
     for module in (stats, tables, report, cells):
         failed, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
@@ -690,9 +690,9 @@ def test_doctests_of_the_reproduction_modules():
 
 
 def test_an_infinite_centre_bias_factor_reads_without_bound():
-    from benchmarks.report import _environment
+    from reproduction.report import _environment
 
-    template = (ROOT / "benchmarks" / "templates" / "results.md.j2").read_text()
+    template = (ROOT / "reproduction" / "templates" / "results.md.j2").read_text()
     line = next(
         x for x in template.splitlines() if x.startswith("- Moving the optimum off the centre multiplies the")
     )

@@ -12,16 +12,16 @@ SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 
 
 def run_script(name, *args, timeout=120):
-    proc = subprocess.run(
-        [sys.executable, str(SCRIPTS / name), *args], capture_output=True, text=True, timeout=timeout
-    )
+    """Run ``scripts/<name>`` (the demo) or ``python -m reproduction.<name>`` (the harness's scripts)."""
+    command = [str(SCRIPTS / name)] if name.endswith(".py") else ["-m", f"reproduction.{name}"]
+    proc = subprocess.run([sys.executable, *command, *args], capture_output=True, text=True, timeout=timeout)
     assert proc.returncode == 0, proc.stderr
     return proc.stdout
 
 
 @pytest.mark.slow
 def test_bench_step_quick_prints_iteration_and_run_costs():
-    out = run_script("bench_step.py", "--quick")
+    out = run_script("bench_step", "--quick")
     for method in ("apaoa", "aoa"):
         assert re.search(rf"one {method}\s+iteration: best\s+[\d.]+ us", out)
         assert re.search(rf"full {method}\s+run\s+: best\s+[\d.]+ ms", out)
@@ -29,7 +29,7 @@ def test_bench_step_quick_prints_iteration_and_run_costs():
 
 @pytest.mark.slow
 def test_migration_interval_study_quick_prints_a_ranked_table():
-    out = run_script("study_migration_interval.py", "--quick", "--intervals", "5", "50")
+    out = run_script("study_migration_interval", "--quick", "--intervals", "5", "50")
     assert "| F1 |" in out and "| F10 |" in out
     ranks = [float(x) for x in re.findall(r"\*\*(\d+\.\d+)\*\*", out)]
     assert len(ranks) == 2 and all(1.0 <= r <= 2.0 for r in ranks)
@@ -231,7 +231,7 @@ def test_plan_titles_escape_mathtext(tmp_path):
 @pytest.mark.slow
 def test_reproduce_paths_quick_writes_tables_and_figures(tmp_path):
     out = run_script(
-        "reproduce_paths.py",
+        "reproduce_paths",
         "--quick",
         "--scenes",
         "paper4",

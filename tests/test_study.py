@@ -8,12 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.paths_page import render_page
-from benchmarks.planner_study import run_study, scene_set, summarise
-from benchmarks.scenes import random_scene, random_scenes
 from island_aoa.pathplanning import path_collides, shortest_path
+from reproduction.paths_page import render_page
+from reproduction.planner_study import run_study, scene_set, summarise
+from reproduction.scenes import random_scene, random_scenes
 
-SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 
 
 @pytest.mark.parametrize("overlaps", [False, True])
@@ -62,7 +61,8 @@ def test_study_quick_writes_json_and_the_page(tmp_path):
     proc = subprocess.run(
         [
             sys.executable,
-            str(SCRIPTS / "study_planner.py"),
+            "-m",
+            "reproduction.study_planner",
             "--quick",
             "--processes",
             "1",
@@ -75,7 +75,7 @@ def test_study_quick_writes_json_and_the_page(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     data = json.loads((tmp_path / "results-pathplanning-study.json").read_text())
-    assert data["command"] == "python scripts/study_planner.py --quick"
+    assert data["command"] == "python -m reproduction.study_planner --quick"
     keys = {(r["set"], r["config"], r["robot_radius"]) for r in data["summary"]}
     assert len(keys) == 3 * 3 * 2
     assert all(
@@ -83,12 +83,12 @@ def test_study_quick_writes_json_and_the_page(tmp_path):
     )
     page = (tmp_path / "results-pathplanning.md").read_text()
     assert "| holdout | apaoa, homotopy seeding (default) | 0.1 |" in page
-    assert "python scripts/study_planner.py --quick" in page and "mean length / optimum" in proc.stdout
+    assert "python -m reproduction.study_planner --quick" in page and "mean length / optimum" in proc.stdout
 
 
 def test_the_page_says_the_paper_figures_are_not_comparable():
     tables = {
-        "command": "python scripts/reproduce_paths.py",
+        "command": "python -m reproduction.reproduce_paths",
         "wall_seconds": 1.0,
         "machine": "m",
         "processes": 1,

@@ -1,13 +1,13 @@
 """The timing experiment's quick mode: its figures are consistent, and the page shows exactly its data."""
 
-import importlib.util
+import importlib
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from benchmarks import timing
+from reproduction import timing
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -123,7 +123,7 @@ def test_a_measurement_of_some_costs_keeps_its_own_header(tmp_path, quick_result
     data = timing.add_measurement({"format": timing.PAGE_FORMAT, "measurements": []}, quick_result)
     partial = copy.deepcopy(quick_result)
     partial["costs"] = [r for r in partial["costs"] if r["name"] == "path (paper7)"]
-    partial["load_before"], partial["command"] = [9.5, 9.0, 8.5], "python scripts/timing.py --costs path"
+    partial["load_before"], partial["command"] = [9.5, 9.0, 8.5], "python -m reproduction.timing --costs path"
     data = timing.add_measurement(data, partial)
     assert len(data["measurements"]) == 2
     text = timing.render_page(data)
@@ -180,9 +180,7 @@ def test_pygmo_comparison_when_installed():
 
 @pytest.mark.slow
 def test_script_is_a_thin_wrapper(tmp_path, monkeypatch, capsys, quick_result):
-    spec = importlib.util.spec_from_file_location("timing_script", ROOT / "scripts" / "timing.py")
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
+    script = importlib.import_module("reproduction.timing")
     asked = {}
 
     def fake_run_timing(**kwargs):
@@ -211,7 +209,7 @@ def test_script_is_a_thin_wrapper(tmp_path, monkeypatch, capsys, quick_result):
     assert "coordination overhead per epoch" in capsys.readouterr().out
     assert out.exists() and (tmp_path / "perf-speedup.png").exists()
     (m,) = json.loads((tmp_path / "perf.json").read_text())["measurements"]
-    assert m["quick"] is True and m["command"].startswith("python scripts/timing.py --quick")
+    assert m["quick"] is True and m["command"].startswith("python -m reproduction.timing --quick")
     page = out.read_text()
     assert script.main(["--render", "--out", str(out), "--json", str(tmp_path / "perf.json")]) == 0
     assert out.read_text() == page

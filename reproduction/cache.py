@@ -84,7 +84,7 @@ class Cell:
         Runner-specific settings, sorted by name (JSON-serialisable values).
     shift_seed : int or None
         ``None`` for the benchmark as defined; otherwise the seed of the
-        shift vector (see :func:`benchmarks.tables.shift_vector`).
+        shift vector (see :func:`reproduction.tables.shift_vector`).
     """
 
     runner: str

@@ -5,7 +5,7 @@ so the two never share an interpreter.  :func:`ensure_mealpy_env` builds a
 virtual environment holding mealpy (once; later calls are instant) and
 :func:`run_mealpy` sends it a list of jobs as a JSON file and reads the
 results back from another, written by
-:mod:`benchmarks._mealpy_runner` inside that environment.
+:mod:`reproduction._mealpy_runner` inside that environment.
 
 How the environment sees our benchmarks
 ---------------------------------------
@@ -64,7 +64,7 @@ ENV_REQUIREMENTS: tuple[str, ...] = (f"mealpy=={MEALPY_VERSION}", "multiprocess>
 #: Written last, so an interrupted install is never taken for a finished one.
 MARKER_NAME = "island-aoa-mealpy-env.json"
 MARKER_FORMAT = 1
-RUNNER_MODULE = "benchmarks._mealpy_runner"
+RUNNER_MODULE = "reproduction._mealpy_runner"
 _TAIL_LINES = 40
 
 

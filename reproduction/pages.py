@@ -16,7 +16,7 @@ from pathlib import Path
 
 from island_aoa.atomic import write_bytes
 
-#: the checkout's root: the folder that holds ``island_aoa/`` and ``benchmarks/``
+#: the checkout's root: the folder that holds ``island_aoa/`` and ``reproduction/``
 ROOT = Path(__file__).resolve().parents[1]
 
 __all__ = [

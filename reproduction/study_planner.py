@@ -1,7 +1,7 @@
 """The planner's generalisation study: plan() on the built-in scenes and two seeded random sets.
 
-    python scripts/study_planner.py                     # the full study: writes docs/results-pathplanning-study.json
-    python scripts/study_planner.py --quick --out /tmp/study    # a smoke test (seconds)
+    python -m reproduction.study_planner                     # the full study: writes docs/results-pathplanning-study.json
+    python -m reproduction.study_planner --quick --out /tmp/study    # a smoke test (seconds)
 
 Reports, per scene set, configuration (method and seeding) and robot radius, the
 length over the exact optimum (mean, worst, share above 1.03), how many paths keep
@@ -10,12 +10,6 @@ JSON and re-renders docs/results-pathplanning.md (atomically) in --out.
 """
 
 from __future__ import annotations
-
-import sys as _sys
-from pathlib import Path as _Path
-
-# The harness (benchmarks/) sits beside the package and is not installed.
-_sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
 
 import argparse
 import os
@@ -26,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.pages import load_average
-from benchmarks.paths_page import STUDY_JSON, write_page
-from benchmarks.planner_study import CONFIGS, SETS, format_summary, run_study, scene_set, summarise
 from island_aoa.atomic import write_json
+from reproduction.pages import load_average
+from reproduction.paths_page import STUDY_JSON, write_page
+from reproduction.planner_study import CONFIGS, SETS, format_summary, run_study, scene_set, summarise
 
 DEFAULT_CONFIGS = ("homotopy", "homotopy-norefine", "random")
 
@@ -90,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
                 save(finished, partial=True)
 
     set_seeds = seeds if args.quick or args.set_seeds is None else list(range(args.set_seeds))
-    cmd = "python scripts/study_planner.py" + (" --quick" if args.quick else "")
+    cmd = "python -m reproduction.study_planner" + (" --quick" if args.quick else "")
     if not args.quick:
         defaults = {
             "seeds": 10,

@@ -5,7 +5,7 @@ stores each result as soon as it arrives, so an interrupted reproduction loses
 only the cells that were running.  Work is split into *tasks*: one cell of
 ours (every run uses ``workers=1`` inside), or a batch of mealpy cells that one
 call of the mealpy runner computes in its own environment.  Tasks go, longest
-first, to the harness's process pool (:func:`~benchmarks.pool.imap_outcomes`:
+first, to the harness's process pool (:func:`~reproduction.pool.imap_outcomes`:
 spawned workers that ignore SIGINT, one task each at a time, the task of a
 worker that died sent again, none left behind), or to a Dask scheduler.
 A task that fails comes back as a value with its cells and traceback; the
@@ -21,9 +21,9 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from benchmarks.cache import Cell, CellCache
-from benchmarks.cells import run_cell, run_mealpy_batch
-from benchmarks.pool import imap_outcomes
+from reproduction.cache import Cell, CellCache
+from reproduction.cells import run_cell, run_mealpy_batch
+from reproduction.pool import imap_outcomes
 
 __all__ = [
     "RunReport",
@@ -199,7 +199,7 @@ def _dask_results(tasks: list[Task], scheduler: str) -> Iterable[tuple[Task, Any
 
     from distributed import as_completed  # part of the Dask extra
 
-    from benchmarks.fanout import open_client
+    from reproduction.fanout import open_client
 
     with open_client(scheduler) as client:
         token = uuid.uuid4().hex  # keys unique to this call: Dask never merges two calls' tasks
@@ -234,7 +234,7 @@ def run_cells(
         The mealpy environment, needed if there are mealpy cells.
     scheduler : str, optional
         Address of a Dask scheduler: fan the tasks out with
-        ``benchmarks.fanout.run_many`` instead of the pool.
+        ``reproduction.fanout.run_many`` instead of the pool.
     progress : bool
         Show a tqdm bar (if tqdm is installed).
 

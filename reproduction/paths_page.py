@@ -1,7 +1,7 @@
 """docs/results-pathplanning.md, written from the committed JSON of the two path-planning scripts.
 
-``scripts/reproduce_paths.py`` writes ``TABLES_JSON`` (the planners on the
-built-in scenes, paper style, both seedings) and ``scripts/study_planner.py``
+``reproduction/reproduce_paths.py`` writes ``TABLES_JSON`` (the planners on the
+built-in scenes, paper style, both seedings) and ``reproduction/study_planner.py``
 writes ``STUDY_JSON`` (the generalisation study); each then calls
 :func:`write_page`, which renders the page from whichever of the two files
 exists, so neither script's figures are ever pasted by hand.
@@ -12,8 +12,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from benchmarks.paths import PAPER_TABLES
-from benchmarks.planner_study import format_summary
+from reproduction.paths import PAPER_TABLES
+from reproduction.planner_study import format_summary
 
 __all__ = ["PAGE", "STUDY_JSON", "TABLES_JSON", "render_page", "write_page"]
 
@@ -111,7 +111,7 @@ def _study_section(data: dict) -> list[str]:
         "",
         f"Scene sets: `builtin` ({len(sets.get('builtin', []))} scenes); `random` and `holdout` "
         f"({len(sets.get('random', []))} and {len(sets.get('holdout', []))} scenes of "
-        "`benchmarks/scenes.py`, seeds 101 and 202: a 10 x 10 workspace, 3-10 obstacles, disc radii "
+        "`reproduction/scenes.py`, seeds 101 and 202: a 10 x 10 workspace, 3-10 obstacles, disc radii "
         f"0.3-1.2, polygon share {opts['polygon_share']:g}, overlaps "
         f"{'allowed' if opts['overlaps'] else 'not allowed'}, the straight line blocked, a path "
         "for a robot of radius 0.1 existing). `holdout` was never looked at while the planner was "

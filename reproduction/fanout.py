@@ -12,7 +12,7 @@ in the same order, whether it runs the tasks one after another, in local
 worker processes or as tasks on a Dask cluster.  Each run itself is
 in-process (``workers=1``): here the parallelism is across runs.
 
->>> from benchmarks.fanout import make_tasks, run_many
+>>> from reproduction.fanout import make_tasks, run_many
 >>> tasks = make_tasks(["apaoa"], ["F1"], seeds=[0, 1], dim=5, maxiter=20)
 >>> [r.nfev for r in run_many(tasks)]
 [840, 840]
@@ -31,11 +31,11 @@ from typing import Any
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from benchmarks.pool import map_in_processes
 from island_aoa.backends.dask_backend import DEFAULT_TIMEOUT, connect, gather_in_order
 from island_aoa.benchmarks import get_benchmark
 from island_aoa.optimize import minimize
 from island_aoa.problem import Problem
+from reproduction.pool import map_in_processes
 
 __all__ = ["add_parallel_arguments", "check_task", "make_tasks", "open_client", "run_many", "run_one"]
 
@@ -126,7 +126,7 @@ def run_many(tasks: Sequence[dict], client: Any = None, processes: int | None = 
         Run each task as a Dask task on this client's cluster.
     processes : int, optional
         Without a client: run in this many local worker processes
-        (:func:`~benchmarks.pool.map_in_processes`: spawned, one
+        (:func:`~reproduction.pool.map_in_processes`: spawned, one
         run each at a time, all shut down before returning).  None or 1: one after another
         in this process.
 

@@ -1,7 +1,7 @@
 """The paper's Tables 9-10 on our scenes: APAOA, AOA, PSO, GA and ACO, with random and homotopy seeding.
 
-    python scripts/reproduce_paths.py                 # 30 seeded runs each, writes docs/
-    python scripts/reproduce_paths.py --quick --out /tmp/paths   # 2 runs, 100 iterations
+    python -m reproduction.reproduce_paths                 # 30 seeded runs each, writes docs/
+    python -m reproduction.reproduce_paths --quick --out /tmp/paths   # 2 runs, 100 iterations
 
 Random seeding is the paper's experiment (pop 40, 500 iterations, 3 waypoints);
 homotopy seeding is plan()'s default.  Lengths are given with their ratio to the
@@ -12,12 +12,6 @@ and the figures, then re-renders docs/results-pathplanning.md (atomically) in --
 
 from __future__ import annotations
 
-import sys as _sys
-from pathlib import Path as _Path
-
-# The harness (benchmarks/) sits beside the package and is not installed.
-_sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
-
 import argparse
 import os
 import platform
@@ -27,11 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.paths import PATH_METHODS, run_path_study, summarise
-from benchmarks.paths_page import TABLES_JSON, write_page
 from island_aoa.atomic import write_json
 from island_aoa.pathplanning import SCENES, shortest_path
 from island_aoa.pathplanning.plot import draw_scene, save_figure
+from reproduction.paths import PATH_METHODS, run_path_study, summarise
+from reproduction.paths_page import TABLES_JSON, write_page
 
 COLOURS = {"apaoa": "tab:blue", "aoa": "tab:orange", "pso": "tab:red", "ga": "tab:purple", "aco": "tab:brown"}
 SEEDINGS = ("random", "homotopy")
@@ -167,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     import matplotlib.pyplot as plt
 
-    cmd = "python scripts/reproduce_paths.py" + (" --quick" if args.quick else f" --seeds {args.seeds}")
+    cmd = "python -m reproduction.reproduce_paths" + (" --quick" if args.quick else f" --seeds {args.seeds}")
     scenes = {}
     for scene in args.scenes:
         fig = _figure(results, scene, args.methods)

@@ -24,10 +24,24 @@ workers).  Equal times give the break-even in-process cost per evaluation,
 for ``T`` iterations per epoch and ``n`` individuals per island::
 
     t* = (c0 + c1 * islands - s0) / (islands * n * T * (1 - 1 / p))
+
+Run as a script (from the repository root):
+
+
+    Writes docs/cluster-scaling.{json,md,png} and the generated figures of docs/cluster.md.
+
+    python -m reproduction.cluster_scaling                      # a LocalCluster of 2 workers, writes docs/cluster-scaling.*
+    python -m reproduction.cluster_scaling --quick --out-dir /tmp/scaling
+    python -m reproduction.cluster_scaling --scheduler tcp://10.0.0.5:8786
+    python -m reproduction.cluster_scaling --refit docs/cluster-scaling.json  # fit and plot again, no measuring
+
+    Needs the dask extra: pip install "island_aoa[dask]".
 """
 
 from __future__ import annotations
 
+import argparse
+import contextlib
 import json
 import os
 import time
@@ -38,7 +52,6 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.pages import update_marked
 from island_aoa.atomic import write_bytes
 from island_aoa.backends import RunSpec
 from island_aoa.backends.dask_backend import DaskBackend
@@ -46,6 +59,7 @@ from island_aoa.methods import METHODS
 from island_aoa.migration import MigrationPolicy
 from island_aoa.optimize import minimize
 from island_aoa.problem import Problem
+from reproduction.pages import update_marked
 
 __all__ = [
     "EPOCH_TARGET",
@@ -583,3 +597,69 @@ def save_study(study: dict, out_dir: Path, name: str = "cluster-scaling") -> lis
         if update_marked(out_dir / page, "cluster-scaling", cluster_page_section(study)):
             paths.append(out_dir / page)
     return paths
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="measure on this Dask scheduler instead of a new LocalCluster",
+    )
+    parser.add_argument("--workers", type=int, default=2, help="LocalCluster workers (without --scheduler)")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--out-dir", type=Path, default=Path(__file__).resolve().parent.parent / "docs")
+    parser.add_argument("--quick", action="store_true", help="two costs, two island counts, one repeat")
+    parser.add_argument(
+        "--refit",
+        metavar="JSON",
+        type=Path,
+        default=None,
+        help="measure nothing: fit, report and plot again the measurements saved in JSON",
+    )
+    args = parser.parse_args(argv)
+    if args.refit is not None:
+        study = refit(json.loads(args.refit.read_text()))
+        print(format_report(study))
+        for path in save_study(study, args.out_dir):
+            print(f"wrote {path}")
+        return
+    from reproduction.fanout import open_client
+
+    with contextlib.ExitStack() as stack:
+        if args.scheduler is None:
+            from distributed import LocalCluster
+
+            cluster = stack.enter_context(
+                LocalCluster(
+                    n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None
+                )
+            )
+            client = stack.enter_context(open_client(cluster.scheduler_address))
+        else:
+            client = stack.enter_context(open_client(args.scheduler))
+        if args.quick:
+            study = run_study(
+                client,
+                costs_ms=(0.0, 0.2),
+                islands=(2, 4),
+                repeats=1,
+                eval_budget_s=0.1,
+                max_iterations=20,
+                min_iterations=10,
+                epochs_per_repeat=10,
+                log=print,
+            )
+        else:
+            study = run_study(client, repeats=args.repeats, log=print)
+    print()
+    print(format_report(study))
+    for path in save_study(study, args.out_dir):
+        print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()

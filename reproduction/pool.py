@@ -1,7 +1,7 @@
 """Independent calls fanned out over local worker processes: the one pool of the harness.
 
-The reproduction (:mod:`~benchmarks.parallel`), the path-planning tables
-(:mod:`~benchmarks.paths`) and :func:`~benchmarks.fanout.run_many` all run
+The reproduction (:mod:`~reproduction.parallel`), the path-planning tables
+(:mod:`~reproduction.paths`) and :func:`~reproduction.fanout.run_many` all run
 many independent seeded calls at once; they share :func:`map_in_processes`
 (values in item order) and :func:`imap_outcomes` (an :class:`Outcome` per
 item, as each finishes).
@@ -39,7 +39,7 @@ start method; what it does not do is added around it:
   its parent lives, and kills its own group if not.  The standard library's
   resource tracker then ends by itself, once no process holds its pipe.
 
->>> from benchmarks.pool import map_in_processes
+>>> from reproduction.pool import map_in_processes
 >>> map_in_processes(abs, [-3, 2, -1], processes=2)
 [3, 2, 1]
 """
@@ -380,7 +380,7 @@ def imap_outcomes(
 
     Examples
     --------
-    >>> from benchmarks.pool import imap_outcomes
+    >>> from reproduction.pool import imap_outcomes
     >>> sorted((o.index, o.value) for o in imap_outcomes(abs, [-3, 2], processes=2))
     [(0, 3), (1, 2)]
     """
@@ -503,7 +503,7 @@ def map_in_processes(
 
     Examples
     --------
-    >>> from benchmarks.pool import map_in_processes
+    >>> from reproduction.pool import map_in_processes
     >>> map_in_processes(len, ["abc", "", "de"], processes=2)
     [3, 0, 2]
     """

@@ -1,6 +1,6 @@
 """Running one experiment cell, whoever runs it.
 
-:func:`run_cell` turns a :class:`~benchmarks.cache.Cell` into a
+:func:`run_cell` turns a :class:`~reproduction.cache.Cell` into a
 result record::
 
     {"fun": final best value, "nfev": evaluations spent,
@@ -19,7 +19,7 @@ own environment in batches (:func:`run_mealpy_batch`).  A cell's result depends
 only on the cell: every run is seeded by the cell's seed, so it is the same
 whichever process, and in whatever order, it ran.
 
->>> from benchmarks.cache import Cell
+>>> from reproduction.cache import Cell
 >>> cell = Cell("island_aoa", "AOA", "F1", 5, seed=1000, maxiter=20, options=(("method", "aoa"),))
 >>> out = run_cell(cell)
 >>> out["nfev"], len(out["history"])
@@ -35,13 +35,13 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.cache import Cell
-from benchmarks.peers import evaluation_grid, run_cma, run_pygmo, run_scipy_de
 from island_aoa.aoa import AOAParams
 from island_aoa.benchmarks import BENCHMARK_INFO, get_benchmark, quartic, random_shift
 from island_aoa.island import AOA
 from island_aoa.optimize import DEFAULT_MIGRATION_INTERVAL, minimize
 from island_aoa.problem import Problem
+from reproduction.cache import Cell
+from reproduction.peers import evaluation_grid, run_cma, run_pygmo, run_scipy_de
 
 __all__ = [
     "DETERMINISTIC_FIELDS",
@@ -163,7 +163,7 @@ def run_cell(cell: Cell) -> dict[str, Any]:
 
 
 def mealpy_job(cell: Cell) -> dict[str, Any]:
-    """The :func:`~benchmarks.mealpy_bridge.run_mealpy` job of a mealpy cell.
+    """The :func:`~reproduction.mealpy_bridge.run_mealpy` job of a mealpy cell.
 
     ``cell.maxiter`` is mealpy's number of epochs; options ``algorithm`` (a
     key of ``MEALPY_ALGORITHMS``) and ``params`` (JSON text of the
@@ -229,7 +229,7 @@ def run_mealpy_batch(cells: Sequence[Cell], env_path: str) -> list[dict[str, Any
     number of epochs; the dragonfly algorithm runs half the epochs of the
     others on the same grid).
     """
-    from benchmarks.mealpy_bridge import run_mealpy
+    from reproduction.mealpy_bridge import run_mealpy
 
     raws = run_mealpy([mealpy_job(c) for c in cells], env_path)
     return [

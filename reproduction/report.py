@@ -1,6 +1,6 @@
-"""``docs/results.md`` from the numbers of :func:`benchmarks.tables.analyse`, through one template.
+"""``docs/results.md`` from the numbers of :func:`reproduction.tables.analyse`, through one template.
 
-The page is ``benchmarks/templates/results.md.j2``; this module gives it
+The page is ``reproduction/templates/results.md.j2``; this module gives it
 its data: :func:`reading` works out, in one place, every fact the reading
 states (counts of significant differences, verdicts, rank positions), and
 :func:`context` builds the tables as rows of formatted cells.  Rerunning the
@@ -14,8 +14,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from benchmarks.pages import replace_marked
-from benchmarks.paper import paper_float
+from reproduction.pages import replace_marked
+from reproduction.paper import paper_float
 
 __all__ = [
     "CENTRE_BIAS_FACTOR",
@@ -33,7 +33,7 @@ __all__ = [
 
 #: The README's results summary lies between these two lines (written by the reproduction).
 README_MARKERS = (
-    "<!-- results summary: written by scripts/reproduce_tables.py -->",
+    "<!-- results summary: written by reproduction/reproduce_tables.py -->",
     "<!-- end of results summary -->",
 )
 
@@ -564,12 +564,12 @@ def _environment() -> Any:
 
 
 def render_results(res: Mapping[str, Any], meta: Mapping[str, Any], figures: Mapping[str, str]) -> str:
-    """The whole of ``results.md``, from ``benchmarks/templates/results.md.j2``.
+    """The whole of ``results.md``, from ``reproduction/templates/results.md.j2``.
 
     Parameters
     ----------
     res : mapping
-        :func:`~benchmarks.tables.analyse`'s output.
+        :func:`~reproduction.tables.analyse`'s output.
     meta : mapping
         ``command``, ``machine``, ``invocations``, ``cells_total``,
         ``worker_seconds``, ``processes`` and ``mealpy_versions``.
@@ -580,7 +580,7 @@ def render_results(res: Mapping[str, Any], meta: Mapping[str, Any], figures: Map
 
 
 def render_template(name: str, **context: Any) -> str:
-    """Template ``name`` of ``benchmarks/templates`` rendered, one blank line between blocks
+    """Template ``name`` of ``reproduction/templates`` rendered, one blank line between blocks
     whatever its conditionals left."""
     text = _environment().get_template(name).render(**context)
     while "\n\n\n" in text:

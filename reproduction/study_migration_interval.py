@@ -1,20 +1,14 @@
 """Rank APAOA's final values on F1-F13 (30D) for several migration intervals T.
 
-python scripts/study_migration_interval.py            # 10 seeds per cell
-python scripts/study_migration_interval.py --quick    # 2 seeds, 3 functions
+python -m reproduction.study_migration_interval            # 10 seeds per cell
+python -m reproduction.study_migration_interval --quick    # 2 seeds, 3 functions
 """
 
 from __future__ import annotations
 
-import sys as _sys
-from pathlib import Path as _Path
-
-# The harness (benchmarks/) sits beside the package and is not installed.
-_sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
-
 import argparse
 
-from benchmarks.migration_study import format_study, migration_interval_study
+from reproduction.migration_study import format_study, migration_interval_study
 
 
 def main(argv: list[str] | None = None) -> None:

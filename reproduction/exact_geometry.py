@@ -2,7 +2,7 @@
 
 Each size runs in a fresh child process, so its peak resident memory
 (``resource.getrusage``) is that of one solve: the interpreter and the
-imports (``baseline_mb``) plus the graph.  ``scripts/bench_exact.py`` prints
+imports (``baseline_mb``) plus the graph.  ``reproduction/bench_exact.py`` prints
 the figures.
 """
 
@@ -86,7 +86,7 @@ def run_child(n: int, seed: int, repeats: int) -> dict:
 def measure(n: int, seed: int = 0, repeats: int = 1, timeout: float = 600.0) -> dict:
     """:func:`run_child` in a fresh interpreter (so the peak memory is this solve's)."""
     code = (
-        "import json, sys; from benchmarks.exact_geometry import run_child; "
+        "import json, sys; from reproduction.exact_geometry import run_child; "
         f"print(json.dumps(run_child({int(n)}, {int(seed)}, {int(repeats)})))"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout)

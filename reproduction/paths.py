@@ -14,8 +14,8 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from benchmarks.pool import map_in_processes
 from island_aoa.pathplanning import SCENES, plan
+from reproduction.pool import map_in_processes
 
 __all__ = ["PAPER_TABLES", "PATH_METHODS", "format_table", "run_path_study", "summarise"]
 
@@ -74,7 +74,7 @@ def run_path_study(
     """Plan every (scene, method, seed); ``options`` go to :func:`~island_aoa.pathplanning.plan`.
 
     ``processes`` > 1 runs cells in that many worker processes
-    (:func:`~benchmarks.pool.map_in_processes`; each plan itself
+    (:func:`~reproduction.pool.map_in_processes`; each plan itself
     in-process); the results, in cell order, do not depend on it.
     ``progress`` is called with each finished cell, as it finishes.
     """

@@ -1,11 +1,11 @@
 """Cost of one APAOA step (pop 40 x 30D, F1), its numpy limit, a full run beside mealpy, and the import.
 
-    python scripts/bench_step.py                          # print the figures
-    python scripts/bench_step.py --mealpy-env /work/mealpy-env --create-mealpy-env
+    python -m reproduction.bench_step                          # print the figures
+    python -m reproduction.bench_step --mealpy-env /work/mealpy-env --create-mealpy-env
                                                           # beside mealpy 3.0.3 OriginalAOA
-    python scripts/bench_step.py --mealpy-env ENV --write # and write docs/performance-step.{json,md}
-    python scripts/bench_step.py --render                 # regenerate the page from the committed JSON
-    python scripts/bench_step.py --quick                  # a few rounds, 50 iterations (for tests)
+    python -m reproduction.bench_step --mealpy-env ENV --write # and write docs/performance-step.{json,md}
+    python -m reproduction.bench_step --render                 # regenerate the page from the committed JSON
+    python -m reproduction.bench_step --quick                  # a few rounds, 50 iterations (for tests)
 
 mealpy pins numpy < 1.27, so it runs in a virtual environment of its own that
 this script creates on request (--create-mealpy-env); it is never a dependency.
@@ -13,18 +13,13 @@ this script creates on request (--create-mealpy-env); it is never a dependency.
 
 from __future__ import annotations
 
-import sys as _sys
-from pathlib import Path as _Path
-
-# The harness (benchmarks/) sits beside the package and is not installed.
-_sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
-
 import argparse
 import json
+import sys
 from pathlib import Path
 
-from benchmarks.bench import performance_section, render_markdown, run_bench
 from island_aoa.atomic import write_json, write_text
+from reproduction.bench import performance_section, render_markdown, run_bench
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
@@ -99,14 +94,14 @@ def main(argv: list[str] | None = None) -> None:
         data = json.loads(Path(json_path).read_text())
     else:
         if args.mealpy_env and args.create_mealpy_env:
-            from benchmarks.mealpy_bridge import ensure_mealpy_env
+            from reproduction.mealpy_bridge import ensure_mealpy_env
 
             ensure_mealpy_env(args.mealpy_env)
         data = run_bench(
             quick=args.quick,
             mealpy_env=args.mealpy_env,
             seeds=args.seeds,
-            progress=lambda msg: print(f"measuring: {msg}", file=_sys.stderr, flush=True),
+            progress=lambda msg: print(f"measuring: {msg}", file=sys.stderr, flush=True),
         )
         _print(data)
         if json_path is not None:
@@ -117,7 +112,7 @@ def main(argv: list[str] | None = None) -> None:
         )
         print(f"wrote {md_path}")
     if md_path == DOCS / "performance-step.md":  # the docs' own figures: the step's block on performance.md
-        from benchmarks.pages import update_marked
+        from reproduction.pages import update_marked
 
         if update_marked(DOCS / "performance.md", "serial-step", performance_section(data)):
             print(f"wrote {DOCS / 'performance.md'} (the serial-step block)")

@@ -21,17 +21,37 @@
 Each figure is the best of ``repeats`` runs, with the spread (max - min).
 :func:`write_report` adds the result to the page data (``docs/performance.json``,
 every measurement that still shows on the page) and writes ``docs/performance.md``
-from it through ``benchmarks/templates/performance.md.j2``, with a speedup plot.  ``COSTS`` is the registry of objective costs; later code adds
+from it through ``reproduction/templates/performance.md.j2``, with a speedup plot.  ``COSTS`` is the registry of objective costs; later code adds
 its own entries (the path-planning cost, say) with :func:`register_cost`.
+
+Run as a script (from the repository root):
+
+
+    python -m reproduction.timing                      # the full measurement (a few minutes)
+    python -m reproduction.timing --out docs/performance.md
+    python -m reproduction.timing --out docs/performance.md --costs "path (paper7)"
+    # add a measurement of one cost to the page
+    python -m reproduction.timing --out docs/performance.md --render
+    # rewrite the page from its data, no measuring
+    python -m reproduction.timing --quick              # tiny budgets, one repeat (a test, not a measurement)
+
+    The logic is reproduction/timing.py.  With --out, the measurement is added to
+    the page data (--json, default <stem>.json beside the page) and the page and
+    its speedup plot (<stem>-speedup.png) are written from that data, each file
+    atomically: every figure on the page comes from the data file.  pygmo's
+    mp_island is timed beside ours when pygmo can be imported (it is never a
+    dependency of the package).
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import importlib.util
 import math
 import os
 import platform
+import shlex
 import signal
 import sys
 import threading
@@ -43,11 +63,11 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.pages import keep_marked_blocks, load_average
 from island_aoa.atomic import write_bytes
 from island_aoa.backends import IslandPool, WorkerDied
 from island_aoa.optimize import minimize
 from island_aoa.problem import Problem
+from reproduction.pages import keep_marked_blocks, load_average
 
 __all__ = [
     "COSTS",
@@ -888,7 +908,7 @@ def _pygmo_context(result: dict) -> dict | None:
 
 def render_page(data: dict, plot_name: str | None = None) -> str:
     """``performance.md`` from the page data (:func:`add_measurement`), through ``templates/performance.md.j2``."""
-    from benchmarks.report import render_template
+    from reproduction.report import render_template
 
     return render_template("performance.md.j2", **page_context(data, plot_name))
 
@@ -1043,5 +1063,50 @@ def _jsonable(obj: Any) -> Any:
     return obj
 
 
-if __name__ == "__main__":  # pragma: no cover - the script is scripts/timing.py
-    sys.exit("run scripts/timing.py")
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--quick", action="store_true", help="tiny budgets and one repeat")
+    parser.add_argument("--out", help="markdown report to write (the plot goes beside it)")
+    parser.add_argument("--json", help="the page data (default: <stem>.json beside --out)")
+    parser.add_argument("--render", action="store_true", help="rewrite --out from its data; measure nothing")
+    parser.add_argument("--repeats", type=int, help="runs per figure (default 3, 1 with --quick)")
+    parser.add_argument(
+        "--costs", nargs="+", choices=sorted(COSTS), help="objective costs to time (default all)"
+    )
+    pygmo = parser.add_mutually_exclusive_group()
+    pygmo.add_argument(
+        "--pygmo", dest="pygmo", action="store_true", default=None, help="require the pygmo comparison"
+    )
+    pygmo.add_argument("--no-pygmo", dest="pygmo", action="store_false", help="skip the pygmo comparison")
+    args = parser.parse_args(argv)
+    if args.repeats is not None and args.repeats < 1:
+        parser.error("--repeats must be at least 1")
+    if (args.render or args.json) and not args.out:
+        parser.error("--render and --json need --out (the page)")
+    result = None  # --render: the page from its data alone
+    if not args.render:
+        result = run_timing(
+            quick=args.quick,
+            repeats=args.repeats,
+            pygmo=args.pygmo,
+            costs=args.costs,
+            progress=lambda message: print(f"... {message}", file=sys.stderr, flush=True),
+        )
+        result["command"] = " ".join(
+            ["python -m reproduction.timing", *map(shlex.quote, argv or sys.argv[1:])]
+        )
+        print(summary(result))
+    if args.out:
+        try:
+            md, png, data = write_report(result, args.out, args.json)
+        except ValueError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 1
+        print(f"wrote {md} and {png} from {data}" if result is None else f"wrote {md}, {png} and {data}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,8 +1,8 @@
 """Time and peak memory of the exact shortest path on random disc fields.
 
-    python scripts/bench_exact.py            # 300 and 1000 discs (targets: 2 s and 20 s, < 1 GB)
-    python scripts/bench_exact.py --quick    # 30 and 100 discs, seconds
-    python scripts/bench_exact.py --sizes 100 300 1000 --seed 2
+    python -m reproduction.bench_exact            # 300 and 1000 discs (targets: 2 s and 20 s, < 1 GB)
+    python -m reproduction.bench_exact --quick    # 30 and 100 discs, seconds
+    python -m reproduction.bench_exact --sizes 100 300 1000 --seed 2
 
 It then times shortest_path and homotopy_paths on the built-in scenes, and
 homotopy_paths on random 10-disc scenes.
@@ -13,17 +13,10 @@ interpreter and the imports (shown as "baseline").
 
 from __future__ import annotations
 
-import sys as _sys
-from pathlib import Path as _Path
-
-_ROOT = str(_Path(__file__).resolve().parent.parent)
-if _ROOT not in _sys.path:
-    _sys.path.insert(0, _ROOT)
-
 import argparse
 import platform
 
-from benchmarks.exact_geometry import builtin_scene_times, homotopy_times, measure
+from reproduction.exact_geometry import builtin_scene_times, homotopy_times, measure
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -2,11 +2,11 @@
 
 ::
 
-    python -m benchmarks._mealpy_runner JOBS.json RESULTS.json
-    python -m benchmarks._mealpy_runner --describe OUT.json
+    python -m reproduction._mealpy_runner JOBS.json RESULTS.json
+    python -m reproduction._mealpy_runner --describe OUT.json
 
 reads a JSON list of jobs (see
-:func:`benchmarks.mealpy_bridge.validate_job`), runs each with a
+:func:`reproduction.mealpy_bridge.validate_job`), runs each with a
 fresh optimiser and problem, and writes a JSON list of results, all at once
 and atomically: the results file either holds every result or does not
 exist.  ``--describe`` imports every registered optimiser and writes its
@@ -35,12 +35,12 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.mealpy_bridge import (
+from island_aoa.atomic import write_json
+from reproduction.mealpy_bridge import (
     MEALPY_ALGORITHMS,
     resolve_algorithm,
     validate_job,
 )
-from island_aoa.atomic import write_json
 
 ImportModule = Callable[[str], Any]
 
@@ -119,7 +119,7 @@ def run_job(
     Parameters
     ----------
     job : mapping
-        See :func:`~benchmarks.mealpy_bridge.validate_job`.
+        See :func:`~reproduction.mealpy_bridge.validate_job`.
     import_module : callable
         Imports ``mealpy`` and the optimiser's module; tests pass a stub.
     get_benchmark : callable
@@ -131,7 +131,7 @@ def run_job(
     -------
     dict
         The fields listed in
-        :func:`~benchmarks.mealpy_bridge.run_mealpy`.
+        :func:`~reproduction.mealpy_bridge.run_mealpy`.
     """
     job = validate_job(job)
     _, algorithm = resolve_algorithm(job["algorithm"])
@@ -245,7 +245,7 @@ def main(
 ) -> int:
     """Command-line entry point; returns the exit status (0 on success, 1 on failure)."""
     parser = argparse.ArgumentParser(
-        prog="python -m benchmarks._mealpy_runner", description="Run mealpy jobs from a JSON file."
+        prog="python -m reproduction._mealpy_runner", description="Run mealpy jobs from a JSON file."
     )
     parser.add_argument("--describe", metavar="OUT", help="write the registered optimisers' defaults")
     parser.add_argument("jobs", nargs="?", help="JSON list of jobs")

@@ -19,9 +19,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from benchmarks.pool import map_in_processes
-from benchmarks.scenes import random_scenes
 from island_aoa.pathplanning import SCENES, Scene, plan
+from reproduction.pool import map_in_processes
+from reproduction.scenes import random_scenes
 
 __all__ = ["CONFIGS", "SETS", "Config", "run_study", "scene_set", "summarise"]
 
@@ -56,7 +56,7 @@ CONFIGS: dict[str, Config] = {
 def scene_set(name: str, count: int = 50, **options) -> list[Scene]:
     """The scenes of one set: ``"builtin"``, or ``count`` random scenes of ``"random"`` / ``"holdout"``.
 
-    ``options`` go to :func:`~benchmarks.scenes.random_scene`.
+    ``options`` go to :func:`~reproduction.scenes.random_scene`.
     """
     if name == "builtin":
         return list(SCENES.values())

@@ -1,8 +1,8 @@
 """The reproduction of the paper's Tables 4-8, with statistics, figures and checks.
 
 What is run (:func:`plan`), each as seeded cells stored one file each in a
-cache (:mod:`~benchmarks.cache`) and computed in parallel across
-runs (:mod:`~benchmarks.parallel`):
+cache (:mod:`~reproduction.cache`) and computed in parallel across
+runs (:mod:`~reproduction.parallel`):
 
 * **Tables 4-6**: APAOA against AOA on F1-F18 at 30D (F14-F18 at their own
   dimension), pop 40, 500 iterations, twice: at an equal evaluation budget
@@ -10,7 +10,7 @@ runs (:mod:`~benchmarks.parallel`):
   (``pop_size=160``, four times the evaluations).  Per function: mean, std,
   median, best, and against AOA the rank-sum p, Vargha-Delaney A, the
   Hodges-Lehmann shift, Holm's adjusted p over the row's 18 functions and a
-  verdict whose direction is the ranks' (:mod:`~benchmarks.stats`), beside
+  verdict whose direction is the ranks' (:mod:`~reproduction.stats`), beside
   the values the paper published.
 * **Table 8**: F1-F13 at 100D, APAOA against the paper's peers (run by mealpy
   in its own environment), scipy's differential evolution, CMA-ES, pygmo's
@@ -53,15 +53,15 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.cache import Cell, append_jsonl
-from benchmarks.cache import read_jsonl as _read_jsonl
-from benchmarks.cells import function_index, make_problem
-from benchmarks.mealpy_bridge import MEALPY_ALGORITHMS, PAPER_PEERS
-from benchmarks.paper import PAPER_TABLE_8, PAPER_TABLE_8_MEAN_RANK, PAPER_TABLES_4_6, paper_float
-from benchmarks.peers import CMA_SETTINGS, DE_SETTINGS, PYGMO_ALGORITHMS, evaluation_grid
-from benchmarks.stats import LEVEL, bootstrap_rank_intervals, compare, friedman, holm, rank_sum_p, verdict
 from island_aoa.benchmarks import BENCHMARK_INFO
 from island_aoa.optimize import DEFAULT_MIGRATION_INTERVAL
+from reproduction.cache import Cell, append_jsonl
+from reproduction.cache import read_jsonl as _read_jsonl
+from reproduction.cells import function_index, make_problem
+from reproduction.mealpy_bridge import MEALPY_ALGORITHMS, PAPER_PEERS
+from reproduction.paper import PAPER_TABLE_8, PAPER_TABLE_8_MEAN_RANK, PAPER_TABLES_4_6, paper_float
+from reproduction.peers import CMA_SETTINGS, DE_SETTINGS, PYGMO_ALGORITHMS, evaluation_grid
+from reproduction.stats import LEVEL, bootstrap_rank_intervals, compare, friedman, holm, rank_sum_p, verdict
 
 __all__ = [
     "FULL",
@@ -484,7 +484,7 @@ def _histories(lookup: Callable[[Cell], dict], cells: Sequence[Cell]) -> np.ndar
 
 
 def compare_family(pairs: Sequence[tuple[Sequence[float], Sequence[float]]]) -> list[dict[str, Any]]:
-    """:func:`~benchmarks.stats.compare` for each (a, b), Holm-adjusted over the family, with the verdict.
+    """:func:`~reproduction.stats.compare` for each (a, b), Holm-adjusted over the family, with the verdict.
 
     >>> out = compare_family([([1, 2, 3, 4, 5], [6, 7, 8, 9, 10]), ([1, 2], [1, 2])])
     >>> [(o["a12"], o["verdict"]) for o in out]
@@ -547,8 +547,8 @@ def analyse(
 
     The returned structure is plain JSON data (written as ``results.json``),
     with every run's final value beside the statistics computed from them;
-    :mod:`benchmarks.report` renders it.  Directions of differences come from
-    the ranks (:func:`~benchmarks.stats.prob_lower`), significance from the
+    :mod:`reproduction.report` renders it.  Directions of differences come from
+    the ranks (:func:`~reproduction.stats.prob_lower`), significance from the
     rank-sum test after Holm's adjustment over each table's family.
     """
     s = settings
@@ -816,7 +816,7 @@ def curves(
     functions: Sequence[str],
     dim: int,
 ) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
-    """Histories for :func:`~benchmarks.figures.convergence_figure`."""
+    """Histories for :func:`~reproduction.figures.convergence_figure`."""
     s = settings
     out: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
     for m in methods:
@@ -882,7 +882,7 @@ def reproduce(
     create_mealpy_env: bool = False,
     scheduler: str | None = None,
     progress: bool = True,
-    command: str = "python scripts/reproduce_tables.py",
+    command: str = "python -m reproduction.reproduce_tables",
     log: Callable[[str], None] = print,
     readme: str | None = None,
 ) -> dict[str, Any]:
@@ -904,12 +904,12 @@ def reproduce(
     create_mealpy_env : bool
         Create ``mealpy_env`` if it does not exist yet.
     scheduler : str, optional
-        A Dask scheduler address (needs ``benchmarks.fanout``).
+        A Dask scheduler address (needs ``reproduction.fanout``).
     command : str
         The command line shown in results.md.
     readme : str, optional
         A README whose results summary (between
-        :data:`~benchmarks.report.README_MARKERS`) is rewritten from the reading.
+        :data:`~reproduction.report.README_MARKERS`) is rewritten from the reading.
 
     Returns
     -------
@@ -920,12 +920,12 @@ def reproduce(
     import time
     from dataclasses import asdict
 
-    from benchmarks.cache import CellCache, write_json_atomic
-    from benchmarks.figures import convergence_figure
-    from benchmarks.parallel import check_scheduler, run_cells
-    from benchmarks.peers import available as lib_available
-    from benchmarks.report import README_MARKERS, render_readme_summary, render_results, replace_marked
     from island_aoa.atomic import write_text
+    from reproduction.cache import CellCache, write_json_atomic
+    from reproduction.figures import convergence_figure
+    from reproduction.parallel import check_scheduler, run_cells
+    from reproduction.peers import available as lib_available
+    from reproduction.report import README_MARKERS, render_readme_summary, render_results, replace_marked
 
     start = time.perf_counter()
     if scheduler is not None:
@@ -935,7 +935,7 @@ def reproduce(
         if not ok:
             log(f"note: {lib_available(lib)[1]}; its rows are left out")
     if mealpy_env is not None:
-        from benchmarks.mealpy_bridge import ensure_mealpy_env, read_env_marker
+        from reproduction.mealpy_bridge import ensure_mealpy_env, read_env_marker
 
         if create_mealpy_env:
             ensure_mealpy_env(mealpy_env)

@@ -1,26 +1,20 @@
 """Reproduce the paper's Tables 4-8 (and the ablation and centre-bias checks) in one command.
 
-    python scripts/reproduce_tables.py --mealpy-env .cache/mealpy-env --create-mealpy-env
+    python -m reproduction.reproduce_tables --mealpy-env .cache/mealpy-env --create-mealpy-env
                                       # everything; writes docs/results.md and docs/figures/
-    python scripts/reproduce_tables.py --quick
+    python -m reproduction.reproduce_tables --quick
                                       # a few functions, few runs, 50 iterations (a smoke test)
 
 Every finished run is stored in the cache (--cache, one small JSON file per
 run), so an interrupted reproduction resumes where it stopped and a rerun
 only rewrites the documents.  Runs are spread over --processes worker
 processes (one run each at a time); --scheduler ADDRESS sends them to a Dask
-scheduler instead (needs benchmarks.fanout, the Dask extra).
+scheduler instead (needs reproduction.fanout, the Dask extra).
 mealpy runs in a virtual environment of its own (it pins numpy < 1.27);
 without --mealpy-env the paper's peers are left out, and the page says so.
 """
 
 from __future__ import annotations
-
-import sys as _sys
-from pathlib import Path as _Path
-
-# The harness (benchmarks/) sits beside the package and is not installed.
-_sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
 
 import os
 
@@ -28,10 +22,11 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse
-import sys
+import argparse  # noqa: E402 (after the BLAS settings above)
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
 
-from benchmarks.tables import FULL, QUICK, reproduce
+from reproduction.tables import FULL, QUICK, reproduce  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -63,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
 
     settings = QUICK if args.quick else FULL
     out = args.out or (os.path.join(args.cache, "quick-docs") if args.quick else "docs")
-    command = "python scripts/reproduce_tables.py" + (" --quick" if args.quick else "")
+    command = "python -m reproduction.reproduce_tables" + (" --quick" if args.quick else "")
     if args.mealpy_env:
         command += " --mealpy-env PATH --create-mealpy-env"
     try:
@@ -78,8 +73,8 @@ def main(argv: list[str] | None = None) -> int:
             progress=not args.no_progress,
             command=command,
             # the full run into docs/ also rewrites the README's summary of it
-            readme=str(_Path(__file__).resolve().parents[1] / "README.md")
-            if not args.quick and os.path.abspath(out) == str(_Path(__file__).resolve().parents[1] / "docs")
+            readme=str(Path(__file__).resolve().parents[1] / "README.md")
+            if not args.quick and os.path.abspath(out) == str(Path(__file__).resolve().parents[1] / "docs")
             else None,
         )
     except (RuntimeError, ValueError) as exc:

@@ -12,10 +12,17 @@
 * **Cold start.**  The first ``minimize(workers=2)`` in a fresh interpreter
   against the first ``minimize(workers=1)``, each in its own fresh
   interpreter, alternating, median of the repeats.
+
+Run as a script (from the repository root):
+
+
+    python -m reproduction.process_costs                 # writes docs/process-costs.json and a block of docs/processes.md
+    python -m reproduction.process_costs --quick --out-dir /tmp/costs
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import pickle
@@ -29,7 +36,6 @@ from pathlib import Path
 import dill
 import numpy as np
 
-from benchmarks.pages import checkout_env, load_average, microseconds
 from island_aoa import IslandPool, minimize
 from island_aoa.atomic import write_bytes
 from island_aoa.backends import RunSpec
@@ -37,6 +43,7 @@ from island_aoa.backends.processes import _rebuild
 from island_aoa.island import IslandReport
 from island_aoa.methods import METHODS
 from island_aoa.problem import Problem
+from reproduction.pages import checkout_env, load_average, microseconds
 
 __all__ = ["COLD_START_TARGET", "cold_start", "exception_rebuild", "page_section", "raw_decode", "raw_encode"]
 __all__ += ["reply_encoding", "run_all"]
@@ -221,10 +228,28 @@ def page_section(costs: dict) -> str:
 
 def save(costs: dict, docs: Path) -> list[Path]:
     """Write ``docs/process-costs.json`` and the generated block of ``docs/processes.md``."""
-    from benchmarks.pages import update_marked
+    from reproduction.pages import update_marked
 
     paths = [docs / "process-costs.json"]
     write_bytes(paths[0], json.dumps(costs, indent=1).encode())
     if update_marked(docs / "processes.md", "process-costs", page_section(costs)):
         paths.append(docs / "processes.md")
     return paths
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--repeats", type=int, default=7, help="fresh interpreters per cold-start figure")
+    parser.add_argument("--out-dir", type=Path, default=Path(__file__).resolve().parent.parent / "docs")
+    parser.add_argument("--quick", action="store_true", help="2 cold starts each, 100 epochs")
+    args = parser.parse_args(argv)
+    costs = run_all(repeats=2 if args.quick else args.repeats, epochs=100 if args.quick else 1000)
+    print(page_section(costs))
+    for path in save(costs, args.out_dir):
+        print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
