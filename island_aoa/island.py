@@ -13,12 +13,12 @@ process, with the same results.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
+from .evaluation import LocalValues, ObjectiveError, ValueSource, evaluate, evaluate_islands
 from .problem import Problem
 
 __all__ = [
@@ -104,10 +104,6 @@ class IslandStack:
         return self.population.shape[1]
 
 
-class ObjectiveError(RuntimeError):
-    """Raised when an objective returns something that is not one number per point."""
-
-
 class Strategy:
     """An optimiser step on the ask -> evaluate -> tell interface.
 
@@ -148,53 +144,6 @@ class Strategy:
         """Put ``migrants`` in place of members ``rows`` of island index ``island``."""
         stack.population[island, rows] = migrants.x
         stack.fitness[island, rows] = migrants.f
-
-
-def evaluate_islands(problem: Problem, X: np.ndarray, stack: IslandStack) -> np.ndarray:
-    """The values of each island's block ``X[i]``, a noisy objective drawing from the island's generator.
-
-    Returns fitness ``(I, m)`` with NaN mapped to +inf (NaN ranks worst and
-    never becomes the best).  An exception from the objective propagates
-    unchanged in type, with the island id attached as ``exc.island`` (and as
-    a note where Python supports notes).
-
-    A :attr:`~island_aoa.problem.Problem.rowwise` problem is called once on
-    every island's points (its values do not depend on which rows share a
-    call, so they are those of one call per island).  If that call raises or
-    returns the wrong shape, the islands are evaluated again one by one, so
-    that the error names its island as it would without ``rowwise``.
-    """
-    islands, m = X.shape[:2]
-    if problem.rowwise and islands > 1:
-        try:
-            f = np.asarray(problem.evaluate(X.reshape(islands * m, X.shape[2])), dtype=float)
-        except Exception:
-            f = None  # evaluated again island by island below, to name the island that fails
-        if f is not None and f.shape == (islands * m,):
-            stack.nfev += m
-            # fmin returns the other operand where one is NaN: NaN becomes +inf, anything else stays.
-            return np.fmin(f.reshape(islands, m), np.inf)
-    out = np.empty((islands, m))
-    for i, island in enumerate(stack.ids):
-        try:
-            f = np.asarray(problem.evaluate(X[i], rng=stack.rngs[i]), dtype=float)
-            if f.shape != (m,):
-                raise ObjectiveError(
-                    f"the objective returned shape {f.shape} for {m} points; expected ({m},)"
-                )
-        except Exception as exc:
-            if getattr(exc, "island", None) is None:
-                try:
-                    setattr(exc, "island", island)  # noqa: B010 (any exception type)
-                except AttributeError:  # some built-in exceptions take no attributes
-                    pass
-                if hasattr(exc, "add_note"):
-                    exc.add_note(f"raised by the objective in island {island}")
-            raise
-        out[i] = f
-    stack.nfev += m
-    # fmin returns the other operand where one is NaN: NaN becomes +inf, anything else stays.
-    return np.fmin(out, np.inf, out=out)
 
 
 def init_stack(
@@ -238,7 +187,7 @@ def init_stack(
     ((2, 5, 3), [5, 5])
     """
     stack = draw_stack(problem, ids, seeds, island_size, maxiter, initial)
-    start_stack(stack, strategy, evaluate_islands(problem, stack.population, stack))
+    start_stack(stack, strategy, evaluate(stack, stack.population, LocalValues(problem)))
     return stack
 
 
@@ -335,14 +284,15 @@ def advance_stack(
     strategy: Strategy,
     iterations: int,
     immigrants: dict[int, Sequence[Migrants]] | None = None,
-    migrants: int = 1,
-    evaluate: Callable[[np.ndarray, IslandStack], np.ndarray] | None = None,
+    report_size: int = 1,
+    source: ValueSource | None = None,
 ) -> list[IslandReport]:
     """Take in ``immigrants``, then run ``iterations`` of ask -> evaluate -> tell.
 
-    Returns one :class:`IslandReport` per island, with its ``migrants`` best.
-    ``evaluate(X, stack)`` gives the values of the candidates in place of
-    :func:`evaluate_islands` (counted and with NaN as +inf as that does).
+    Returns one :class:`IslandReport` per island, with its ``report_size``
+    best members.  The candidates' values come from ``source`` (by default
+    the problem called here, :class:`~island_aoa.evaluation.LocalValues`),
+    through :func:`~island_aoa.evaluation.evaluate`.
 
     Examples
     --------
@@ -356,6 +306,7 @@ def advance_stack(
     """
     if immigrants:
         apply_migrants(stack, strategy, immigrants)
+    values = LocalValues(problem) if source is None else source
     history = np.empty((len(stack.ids), iterations))
     # A noise-free problem leaves the islands' generators to the strategy: its
     # uniform numbers for up to PREFETCH_NUMBERS per island are drawn in one
@@ -373,14 +324,9 @@ def advance_stack(
             candidates = (
                 strategy.ask(stack, t) if chunk == 1 else strategy.ask_with(stack, t, drawn[:, k - start])
             )
-            fitness = (
-                evaluate_islands(problem, candidates, stack)
-                if evaluate is None
-                else evaluate(candidates, stack)
-            )
-            tell_stack(stack, strategy, candidates, fitness)
+            tell_stack(stack, strategy, candidates, evaluate(stack, candidates, values))
             history[:, k] = stack.best_ever_f
-    return island_reports(stack, history, migrants)
+    return island_reports(stack, history, report_size)
 
 
 def split_stack(stack: IslandStack) -> list[IslandStack]:
@@ -438,13 +384,3 @@ def island_reports(stack: IslandStack, history: np.ndarray, migrants: int) -> li
         IslandReport(island=island, best_x=best_x[i], best_f=best_f[i], history=history[i], nfev=int(nfev))
         for i, (island, nfev) in enumerate(zip(stack.ids, stack.nfev.tolist()))
     ]
-
-
-def __getattr__(name: str) -> Any:
-    # AOA lived here before every strategy moved to island_aoa.strategies; the
-    # import is deferred because that package imports this module.
-    if name == "AOA":
-        from .strategies.aoa import AOA
-
-        return AOA
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -17,7 +17,7 @@ import numpy as np
 from .backends.base import Backend, RunSpec
 from .backends.dask_backend import DaskBackend, is_dask_target
 from .backends.processes import IslandPool, resolve_workers
-from .backends.serial import MapEvaluator, SerialBackend
+from .backends.serial import SerialBackend
 from .checkpoint import (
     CheckpointError,
     generator_from_state,
@@ -28,10 +28,11 @@ from .checkpoint import (
     write_checkpoint,
 )
 from .coordinator import MESSAGES, Coordinator, StoppingRules
+from .evaluation import GivenValues, MapValues
 from .island import IslandStack, Migrants, Strategy, apply_migrants, split_stack, stack_islands
 from .methods import METHODS
 from .migration import MigrationPolicy
-from .problem import Problem, as_problem, check_lower_upper, objective_name, real_values
+from .problem import Problem, as_problem, check_lower_upper, objective_name
 
 if TYPE_CHECKING:
     from scipy.optimize import OptimizeResult
@@ -301,7 +302,7 @@ class IslandOptimizer:
 
     def _make_backend(self, workers: Any) -> tuple[Backend, bool]:
         if _is_map(workers):
-            return SerialBackend(MapEvaluator(workers, self.problem)), True
+            return SerialBackend(MapValues(workers, self.problem)), True
         if is_dask_target(workers):
             return DaskBackend(workers), True
         if isinstance(workers, Backend):
@@ -515,19 +516,8 @@ class IslandOptimizer:
         X = np.asarray(X, dtype=float)
         if X.shape != (n, d) or not np.array_equal(X, asked.reshape(n, d)):
             raise ValueError(f"tell() takes the points that ask() returned, shape ({n}, {d}), unchanged")
-        try:
-            f = real_values(y, "tell(X, y): the objective")
-        except TypeError as exc:
-            raise TypeError(f"{exc} (y must hold one real number per point)") from None
-        if f.shape != (n,):
-            raise ValueError(f"tell() needs one value per point: shape ({n},); got shape {f.shape}")
-        stack = backend.stack
-        assert stack is not None
-        f = f.reshape(asked.shape[:2])
-        stack.nfev += asked.shape[1]
-        f = np.where(np.isnan(f), np.inf, f)
         initial = backend.awaiting_initial
-        reports = backend.tell((asked, f))
+        reports = backend.tell(asked, GivenValues(y))
         self._asked = None
         if initial:
             self._coordinator.begin(reports)

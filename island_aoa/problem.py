@@ -7,7 +7,7 @@ function of a 1-D array is adapted once, at the edge, by :func:`as_problem`.
 from __future__ import annotations
 
 import numbers
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -16,11 +16,14 @@ import numpy as np
 __all__ = [
     "LAYOUTS",
     "Problem",
+    "ScalarObjective",
+    "VectorObjective",
     "as_problem",
     "check_bounds",
     "check_lower_upper",
     "objective_name",
     "real_values",
+    "scalar_value",
 ]
 
 
@@ -178,41 +181,87 @@ def real_values(value: Any, what: str) -> np.ndarray:
         if isinstance(value, np.ndarray) and value.dtype != object:
             shown = f"an array of dtype {value.dtype}"
         elif out is None or out.ndim == 0:
+            if out is not None and isinstance(value, numbers.Integral):
+                raise OverflowError(
+                    f"{what} returned {_shown_int(value)}, beyond the range of a 64-bit float"
+                )
             shown = f"{value!r} (type {type(value).__name__})"
         else:
-            bad = next((v for v in out.ravel() if not _is_real(v)), out.ravel()[0] if out.size else None)
+            wrong = [v for v in out.ravel() if not _is_real(v)][:1]
+            if not wrong and out.size:  # real numbers only, yet no float array: an integer too large
+                huge = max(out.ravel(), key=lambda v: abs(int(v)) if isinstance(v, numbers.Integral) else 0)
+                raise OverflowError(f"{what} returned {_shown_int(huge)}, beyond the range of a 64-bit float")
+            bad = wrong[0] if wrong else None
             shown = f"an array of dtype {out.dtype} holding {bad!r} (type {type(bad).__name__})"
         raise TypeError(f"{what} must return real numbers; it returned {shown}")
     return out.astype(float, copy=False)
 
 
+#: the types almost every objective returns: one ``type(v) in`` test takes them
+_PLAIN_NUMBERS = frozenset({float, int, np.float64})
+#: those of them that need no conversion to be stored as a float
+_PLAIN_FLOATS = frozenset({float, np.float64})
+
+
 def _is_real(v: Any) -> bool:
+    if type(v) in _PLAIN_NUMBERS:
+        return True
     return isinstance(v, numbers.Real | np.floating | np.integer) and not isinstance(v, np.complexfloating)
 
 
-class _ScalarAdapter:
-    """Evaluate a scalar function of a 1-D array row by row (picklable)."""
+class ScalarObjective:
+    """A scalar function of a 1-D array, evaluated row by row (picklable).
 
-    def __init__(self, fun: Callable[..., Any], args: tuple = (), name: str = "fun"):
+    ``fun(x, *args)`` is called on each row of ``X`` (a view, no copy) and
+    its value checked at once to be one real number (:func:`scalar_value`),
+    the common ``float`` / ``numpy.float64`` answers by a single type test,
+    so a bad value stops the run at the call that returned it.
+    """
+
+    def __init__(self, fun: Callable[..., Any], args: tuple = (), name: str = "fun") -> None:
         self.fun = fun
         self.args = args
         self.name = name
 
-    def one(self, x: np.ndarray) -> float:
-        """The value at one point ``x`` (shape ``(d,)``), checked to be one real number."""
-        return scalar_value(self.fun(x, *self.args), self.name)
-
     def __call__(self, X: np.ndarray) -> np.ndarray:
-        out = np.empty(X.shape[0])
-        for i, x in enumerate(X):
-            out[i] = self.one(x)
-        return out
+        """The values of the rows of ``X`` ``(n, d)``, shape ``(n,)``."""
+        fun, args, name, plain = self.fun, self.args, self.name, _PLAIN_FLOATS
+        values = []
+        for x in X:
+            value = fun(x, *args)
+            values.append(value if type(value) in plain else scalar_value(value, name))
+        return np.array(values, dtype=float)
+
+    def checked(self, values: Sequence[Any]) -> np.ndarray:
+        """``values`` (one answer of ``fun`` per point, computed elsewhere) as floats.
+
+        The first bad one raises (TypeError, or OverflowError for an integer
+        beyond a float's range), naming the objective and carrying the
+        point's index as ``exc.point``.
+        """
+        name, plain = self.name, _PLAIN_FLOATS
+        out = []
+        for k, value in enumerate(values):
+            if type(value) not in plain:
+                try:
+                    value = scalar_value(value, name)
+                except (TypeError, OverflowError) as exc:
+                    setattr(exc, "point", k)  # noqa: B010 (which point, for the caller's message)
+                    raise
+            out.append(value)
+        return np.array(out, dtype=float)
 
 
 def scalar_value(value: Any, name: str) -> float:
-    """``value`` as one real number, or a TypeError naming the objective ``name``."""
+    """``value`` as one real number, or a TypeError (OverflowError past a float's range) naming ``name``."""
     if _is_real(value):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:
+            raise OverflowError(
+                f"fun ({name}) returned {_shown_int(value)}, which is beyond the range of a 64-bit float "
+                f"(about 1.8e308); return a float (it may be inf) instead"
+            ) from None
     arr = None if isinstance(value, str | bytes) else np.asarray(value)
     if arr is not None and arr.size == 1 and arr.dtype.kind in "fiub":
         return float(arr.reshape(()))
@@ -222,7 +271,16 @@ def scalar_value(value: Any, name: str) -> float:
     )
 
 
-class _VectorAdapter:
+def _shown_int(value: Any) -> str:
+    """A huge integer as a message shows it: its magnitude, not thousands of digits."""
+    try:
+        digits = len(str(abs(int(value))))
+    except (TypeError, ValueError):  # str() of an int over the interpreter's digit limit
+        return f"an integer ({type(value).__name__}) too large to print"
+    return f"an integer of {digits} digits ({type(value).__name__})"
+
+
+class VectorObjective:
     """Call a vectorised function in its layout and check it returns ``(n,)`` real values.
 
     With a square block (as many points as dimensions) the shape of the answer
@@ -260,6 +318,7 @@ class _VectorAdapter:
         return out
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
+        """The values of the rows of ``X`` ``(n, d)``, shape ``(n,)``, checked."""
         out = self._call(X)
         if not self.probed and X.shape[0] == X.shape[1] > 1:
             self._call(X[:1])  # the layout check a square block cannot give (see the class docstring)
@@ -315,8 +374,8 @@ def as_problem(fun: Any, bounds: Any = None, *, vectorized: bool | str = False, 
         raise ValueError("bounds is required when fun is a function (it is optional only for a Problem)")
     name = objective_name(fun)
     adapter: Callable[..., np.ndarray] = (
-        _VectorAdapter(fun, args, LAYOUTS[vectorized], name)
+        VectorObjective(fun, args, LAYOUTS[vectorized], name)
         if vectorized
-        else _ScalarAdapter(fun, args, name)
+        else ScalarObjective(fun, args, name)
     )
     return Problem(adapter, check_bounds(bounds), name=name)

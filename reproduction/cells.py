@@ -37,9 +37,9 @@ import numpy as np
 
 from island_aoa.aoa import AOAParams
 from island_aoa.benchmarks import BENCHMARK_INFO, get_benchmark, quartic, random_shift
-from island_aoa.island import AOA
 from island_aoa.optimize import DEFAULT_MIGRATION_INTERVAL, minimize
 from island_aoa.problem import Problem
+from island_aoa.strategies import AOA
 from reproduction.cache import Cell
 from reproduction.peers import evaluation_grid, run_cma, run_pygmo, run_scipy_de
 

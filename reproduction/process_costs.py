@@ -39,7 +39,7 @@ import numpy as np
 from island_aoa import IslandPool, minimize
 from island_aoa.atomic import write_bytes
 from island_aoa.backends import RunSpec
-from island_aoa.backends.processes import _rebuild
+from island_aoa.backends.processes import rebuild_exception
 from island_aoa.island import IslandReport
 from island_aoa.methods import METHODS
 from island_aoa.problem import Problem
@@ -150,7 +150,7 @@ def exception_rebuild() -> dict:
         "exception": dill.dumps(Boom("x"), recurse=True),
         "pickle_error": None,
     }
-    cost = _best_per_call(lambda: _rebuild(info, "island 0", [Boom]), 200)
+    cost = _best_per_call(lambda: rebuild_exception(info, "island 0", [Boom]), 200)
     return {
         "caught_with_mapping": caught_with,
         "caught_without_mapping": isinstance(copy, Boom),

@@ -285,10 +285,10 @@ def test_stacked_islands_equal_islands_advanced_one_by_one(problem, name):
     }
     for epoch in range(3):
         reports = advance_stack(
-            stacked, problem, strategy, 15, immigrants if epoch == 1 else None, migrants=2
+            stacked, problem, strategy, 15, immigrants if epoch == 1 else None, report_size=2
         )
         single = [
-            advance_stack(s, problem, strategy, 15, immigrants if epoch == 1 else None, migrants=2)[0]
+            advance_stack(s, problem, strategy, 15, immigrants if epoch == 1 else None, report_size=2)[0]
             for s in alone
         ]
         for r, q in zip(reports, single):

@@ -97,7 +97,7 @@ def test_ask_returns_a_fresh_array_and_reports_share_nothing_with_the_stack(name
     stack = make(SPHERE, strategy, islands=2, size=6)
     first = strategy.ask(stack, 1)
     kept = first.copy()
-    reports = advance_stack(stack, SPHERE, strategy, 5, migrants=2)
+    reports = advance_stack(stack, SPHERE, strategy, 5, report_size=2)
     np.testing.assert_array_equal(first, kept)
     snapshot = [(r.best_x.copy(), r.best_f.copy(), r.history.copy()) for r in reports]
     advance_stack(stack, SPHERE, strategy, 5)
@@ -111,7 +111,7 @@ def test_ask_returns_a_fresh_array_and_reports_share_nothing_with_the_stack(name
 def test_best_ever_is_the_best_so_far_and_a_report_the_current_best():
     strategy = STRATEGIES["apaoa"]
     stack = make(SPHERE, strategy, islands=2, size=5)
-    reports = advance_stack(stack, SPHERE, strategy, 10, migrants=3)
+    reports = advance_stack(stack, SPHERE, strategy, 10, report_size=3)
     for i, r in enumerate(reports):
         assert stack.best_ever_f[i] == r.history[-1] == r.best_f[0]
         np.testing.assert_array_equal(stack.best_ever_x[i], r.best_x[0])

@@ -67,7 +67,8 @@ def test_strategies_have_one_home_and_the_old_names_still_work():
     import island_aoa
     from island_aoa import baselines, island, strategies
 
-    assert island.AOA is strategies.AOA is island_aoa.AOA
+    # island.AOA, the name from before strategies/ existed, is gone: island.py imports no strategy
+    assert not hasattr(island, "AOA") and strategies.AOA is island_aoa.AOA
     assert (baselines.PSO, baselines.GA, baselines.ACOR) == (strategies.PSO, strategies.GA, strategies.ACOR)
     for method in island_aoa.METHODS.values():
         assert type(method.strategy).__module__.startswith("island_aoa.strategies.")

@@ -35,7 +35,15 @@ from ..threads import blas_threads_limited, cores_per_worker
 from .base import Backend, RunSpec
 from .pickling import dumps_run, exception_classes, loads_run
 
-__all__ = ["IslandPool", "PoolStartError", "WorkerDied", "WorkerError", "resolve_workers", "split_islands"]
+__all__ = [
+    "IslandPool",
+    "PoolStartError",
+    "WorkerDied",
+    "WorkerError",
+    "rebuild_exception",
+    "resolve_workers",
+    "split_islands",
+]
 
 DEFAULT_START_METHOD = "forkserver" if "forkserver" in multiprocess.get_all_start_methods() else "spawn"
 #: longest single wait on the pipes and sentinels: bounds how late a timeout is noticed
@@ -235,7 +243,7 @@ def _forkserver_death(patience: float) -> tuple[int, str] | None:
     return None
 
 
-def _rebuild(info: dict, where: str, classes: list[type]) -> BaseException:
+def rebuild_exception(info: dict, where: str, classes: list[type]) -> BaseException:
     """The worker's exception as one of this process's classes, annotated with where it came from."""
     module, qualname = info["type"]
     name = qualname if module == "builtins" else f"{module}.{qualname}"
@@ -498,7 +506,7 @@ class IslandPool(Backend):
             )
             island = info["island"]
             where = f"worker {w.index} (islands {_ids(w.ids)})" if island is None else f"island {island}"
-            raise _rebuild(info, where, self._classes)
+            raise rebuild_exception(info, where, self._classes)
         return [item for _, items in replies for item in items]
 
     def _collect(self, workers: list[_Worker], timeout: float | None, starting: bool = False) -> list[tuple]:

@@ -10,11 +10,11 @@ exposes.
 from __future__ import annotations
 
 import copy
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 
+from ..evaluation import LocalValues, MapValues, ValueSource, evaluate
 from ..island import (
     IslandReport,
     IslandStack,
@@ -23,17 +23,16 @@ from ..island import (
     advance_stack,
     apply_migrants,
     draw_stack,
-    evaluate_islands,
     island_reports,
     split_stack,
     stack_islands,
     start_stack,
     tell_stack,
 )
-from ..problem import Problem, _ScalarAdapter, real_values, scalar_value
+from ..problem import Problem
 from .base import Backend, RunSpec
 
-__all__ = ["MapEvaluator", "SerialBackend", "join_state"]
+__all__ = ["SerialBackend", "join_state"]
 
 
 def join_state(state: tuple[IslandStack, ...] | list[IslandStack], islands: int) -> IslandStack:
@@ -46,66 +45,6 @@ def join_state(state: tuple[IslandStack, ...] | list[IslandStack], islands: int)
     return stack
 
 
-class _RawPoint:
-    """A scalar objective at one point, its value returned unchecked (checked by the caller)."""
-
-    def __init__(self, adapter: _ScalarAdapter):
-        self.fun, self.args = adapter.fun, adapter.args
-
-    def __call__(self, x: np.ndarray) -> Any:
-        return self.fun(x, *self.args)
-
-
-class MapEvaluator:
-    """Evaluate the islands' points through a map-like callable, ``workers(fun, iterable)``.
-
-    A scalar objective is mapped point by point over every island's points at
-    once (island-major), so the parallelism is not bounded by the island
-    count; a vectorised objective or a :class:`~island_aoa.Problem` is mapped
-    island block by island block, each block evaluated exactly as in this
-    process.  A noisy problem draws its noise from each island's generator,
-    which lives here: it is evaluated in this process, not through
-    ``workers``.  Values are checked here, so a bad one names its island.
-    """
-
-    def __init__(self, workers: Callable[..., Any], problem: Problem):
-        self.workers = workers
-        self.problem = problem
-
-    def __call__(self, X: np.ndarray, stack: IslandStack) -> np.ndarray:
-        """Values ``(I, m)`` of the islands' points ``X`` ``(I, m, d)`` (NaN as +inf), counted in ``stack.nfev``."""
-        problem = self.problem
-        if problem.noisy:
-            return evaluate_islands(problem, X, stack)
-        islands, m, d = X.shape
-        out = np.empty((islands, m))
-        if isinstance(problem.function, _ScalarAdapter):
-            values = list(self.workers(_RawPoint(problem.function), list(X.reshape(-1, d))))
-            if len(values) != islands * m:
-                raise RuntimeError(f"workers returned {len(values)} values for {islands * m} points")
-            for k, value in enumerate(values):
-                try:
-                    out.flat[k] = scalar_value(value, problem.name)
-                except TypeError as exc:
-                    island, row = divmod(k, m)
-                    raise TypeError(f"{exc} (island {stack.ids[island]}, point {row})") from None
-        else:
-            blocks = list(self.workers(problem.function, list(X)))
-            for i, value in enumerate(blocks):
-                try:
-                    f = real_values(value, f"the objective {problem.name!r}")
-                except TypeError as exc:
-                    raise TypeError(f"{exc} (island {stack.ids[i]})") from None
-                if f.shape != (m,):
-                    raise ValueError(
-                        f"the objective {problem.name!r} returned shape {f.shape} for {m} points "
-                        f"(island {stack.ids[i]}); expected ({m},)"
-                    )
-                out[i] = f
-        stack.nfev += m
-        return np.where(np.isnan(out), np.inf, out)
-
-
 class SerialBackend(Backend):
     """All islands in one :class:`~island_aoa.island.IslandStack` in this process.
 
@@ -114,14 +53,16 @@ class SerialBackend(Backend):
 
     Parameters
     ----------
-    evaluate : MapEvaluator, optional
-        Where objective values come from; by default the problem is called
-        here, island by island.
+    source : ValueSource, optional
+        Where objective values come from (see :mod:`island_aoa.evaluation`):
+        by default the problem called here, island by island
+        (:class:`~island_aoa.evaluation.LocalValues`); a
+        :class:`~island_aoa.evaluation.MapValues` for a map-like ``workers``.
     """
 
-    def __init__(self, evaluate: MapEvaluator | None = None) -> None:
+    def __init__(self, source: ValueSource | None = None) -> None:
         self.stack: IslandStack | None = None
-        self.evaluate = evaluate
+        self.source = source
         self._initial = False  # the drawn initial population awaits its values (ask/tell)
 
     # -- the Backend interface -------------------------------------------------
@@ -130,7 +71,7 @@ class SerialBackend(Backend):
         """Create (or resume) every island of ``spec`` in this process and evaluate the initial population."""
         self.prepare(spec)
         if self._initial:
-            return self.tell(self._evaluate(self.ask()))
+            return self.tell(self.ask(), self._values)
         return self.reports()
 
     def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
@@ -139,7 +80,7 @@ class SerialBackend(Backend):
             raise RuntimeError("advance() called before start()")
         incoming: dict[int, Sequence[Migrants]] = dict(immigrants)
         return advance_stack(
-            self.stack, self.problem, self.strategy, iterations, incoming, self.migrants, self.evaluate
+            self.stack, self.problem, self.strategy, iterations, incoming, self.report_size, self._values
         )
 
     def snapshot(self) -> list[IslandStack]:
@@ -153,7 +94,8 @@ class SerialBackend(Backend):
     def _set_spec(self, spec: RunSpec) -> None:
         self.problem: Problem = spec.problem
         self.strategy: Strategy = spec.strategy
-        self.migrants = spec.report_size
+        self.report_size = spec.report_size
+        self._values: ValueSource = LocalValues(spec.problem) if self.source is None else self.source
 
     def prepare(self, spec: RunSpec) -> None:
         """Host the islands of ``spec`` without evaluating anything: resumed, or drawn and awaiting values."""
@@ -187,37 +129,37 @@ class SerialBackend(Backend):
             return self.stack.population.copy()
         return self.strategy.ask(self.stack, self.stack.iteration + 1)
 
-    def _evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        assert self.stack is not None
-        if self.evaluate is None:
-            return X, evaluate_islands(self.problem, X, self.stack)
-        return X, self.evaluate(X, self.stack)
+    def tell(self, X: np.ndarray, source: ValueSource) -> list[IslandReport]:
+        """Evaluate what :meth:`ask` returned, ``X``, with ``source`` and complete the step.
 
-    def tell(self, evaluated: tuple[np.ndarray, np.ndarray]) -> list[IslandReport]:
-        """Take the values ``(X, f)`` of what :meth:`ask` returned (``f`` counted, NaN as +inf).
-
-        Returns the islands' reports (history of length 1 after an
-        iteration, 0 after the initial population).
+        The values go through :func:`~island_aoa.evaluation.evaluate`
+        (counted, NaN as +inf); returns the islands' reports (history of
+        length 1 after an iteration, 0 after the initial population).
         """
-        was_initial = self._initial
-        self._tell(evaluated)
-        assert self.stack is not None
-        history = (
-            np.empty((len(self.stack.ids), 0)) if was_initial else self.stack.best_ever_f[:, None].copy()
-        )
-        return island_reports(self.stack, history, self.migrants)
-
-    def _tell(self, evaluated: tuple[np.ndarray, np.ndarray]) -> None:
         stack = self.stack
         assert stack is not None
-        X, f = evaluated
+        fitness = evaluate(stack, X, source)
         if self._initial:
-            start_stack(stack, self.strategy, f)
+            start_stack(stack, self.strategy, fitness)
             self._initial = False
-            return
-        tell_stack(stack, self.strategy, X, f)
+            return self.reports()
+        tell_stack(stack, self.strategy, X, fitness)
+        return island_reports(stack, stack.best_ever_f[:, None].copy(), self.report_size)
 
     def reports(self) -> list[IslandReport]:
         """The islands' reports as of now (empty histories)."""
         assert self.stack is not None
-        return island_reports(self.stack, np.empty((len(self.stack.ids), 0)), self.migrants)
+        return island_reports(self.stack, np.empty((len(self.stack.ids), 0)), self.report_size)
+
+
+def __getattr__(name: str) -> object:
+    if name == "MapEvaluator":  # its name until the evaluation contract got a module of its own
+        import warnings
+
+        warnings.warn(
+            "island_aoa.backends.serial.MapEvaluator is island_aoa.evaluation.MapValues now",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return MapValues
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
