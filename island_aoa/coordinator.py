@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .island import IslandReport, Migrants
-from .migration import MigrationPolicy
+from .island import IslandReport
+from .migration import Immigrants, MigrationPolicy
 
 if TYPE_CHECKING:
     from scipy.optimize import OptimizeResult
@@ -172,7 +172,7 @@ class Coordinator:
         interval = self.policy.interval
         return min(interval - self.nit % interval, self.cap - self.nit)
 
-    def observe(self, reports: list[IslandReport]) -> dict[int, list[Migrants]]:
+    def observe(self, reports: list[IslandReport]) -> dict[int, list[Immigrants]]:
         """Take the reports after a step; decide whether to stop; return the immigrants to send."""
         length = len(reports[0].history)
         self.reports = reports

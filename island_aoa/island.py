@@ -19,16 +19,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .evaluation import LocalValues, ObjectiveError, ValueSource, evaluate, evaluate_islands
+from .migration import Immigrants
 from .problem import Problem
 
 __all__ = [
+    "Immigrants",
     "IslandReport",
     "IslandStack",
-    "Migrants",
     "ObjectiveError",
     "Strategy",
     "advance_stack",
-    "apply_migrants",
+    "apply_immigrants",
     "draw_stack",
     "evaluate_islands",
     "init_stack",
@@ -42,14 +43,6 @@ __all__ = [
 
 #: the most uniform numbers per island that advance_stack draws ahead in one call
 PREFETCH_NUMBERS = 1 << 15
-
-
-@dataclass(frozen=True)
-class Migrants:
-    """Individuals sent to an island; they replace its ``len(f)`` worst members."""
-
-    x: np.ndarray  # (k, d)
-    f: np.ndarray  # (k,)
 
 
 @dataclass(frozen=True)
@@ -140,10 +133,10 @@ class Strategy:
         np.copyto(stack.population, candidates, where=better[..., None])
         np.copyto(stack.fitness, fitness, where=better)
 
-    def replace(self, stack: IslandStack, island: int, rows: np.ndarray, migrants: Migrants) -> None:
-        """Put ``migrants`` in place of members ``rows`` of island index ``island``."""
-        stack.population[island, rows] = migrants.x
-        stack.fitness[island, rows] = migrants.f
+    def replace(self, stack: IslandStack, island: int, rows: np.ndarray, incoming: Immigrants) -> None:
+        """Put the ``incoming`` individuals in place of members ``rows`` of island index ``island``."""
+        stack.population[island, rows] = incoming.x
+        stack.fitness[island, rows] = incoming.f
 
 
 def init_stack(
@@ -253,8 +246,10 @@ def _update_best(stack: IslandStack) -> None:
         np.copyto(stack.best_ever_x, stack.population[islands, rows], where=better[:, None])
 
 
-def apply_migrants(stack: IslandStack, strategy: Strategy, immigrants: dict[int, Sequence[Migrants]]) -> None:
-    """Apply each island's incoming migrations in order, each replacing the current worst.
+def apply_immigrants(
+    stack: IslandStack, strategy: Strategy, immigrants: dict[int, Sequence[Immigrants]]
+) -> None:
+    """Apply each island's incoming individuals in order, in the rows their replacement policy picks.
 
     Examples
     --------
@@ -262,19 +257,14 @@ def apply_migrants(stack: IslandStack, strategy: Strategy, immigrants: dict[int,
     >>> from island_aoa import METHODS, get_benchmark
     >>> strategy = METHODS["aoa"].strategy
     >>> stack = init_stack(get_benchmark("F1", dim=2), strategy, [7], [np.random.SeedSequence(1)], 4, 10)
-    >>> apply_migrants(stack, strategy, {7: [Migrants(np.zeros((1, 2)), np.zeros(1))]})
+    >>> apply_immigrants(stack, strategy, {7: [Immigrants(np.zeros((1, 2)), np.zeros(1))]})
     >>> float(stack.best_ever_f[0]), stack.best_ever_x[0].tolist()
     (0.0, [0.0, 0.0])
     """
     for i, island in enumerate(stack.ids):
-        for m in immigrants.get(island, ()):
-            f = stack.fitness[i]
-            if len(m.f) == 1:
-                # the last of the equal worst, as the reversed stable sort below puts first
-                worst = np.array([f.size - 1 - int(f[::-1].argmax())])
-            else:
-                worst = np.argsort(f, kind="stable")[::-1][: len(m.f)]
-            strategy.replace(stack, i, worst, m)
+        for batch in immigrants.get(island, ()):
+            rows = batch.replacement.rows(stack.fitness[i], len(batch.f))
+            strategy.replace(stack, i, rows, batch)
     _update_best(stack)
 
 
@@ -283,7 +273,7 @@ def advance_stack(
     problem: Problem,
     strategy: Strategy,
     iterations: int,
-    immigrants: dict[int, Sequence[Migrants]] | None = None,
+    immigrants: dict[int, Sequence[Immigrants]] | None = None,
     report_size: int = 1,
     source: ValueSource | None = None,
 ) -> list[IslandReport]:
@@ -305,7 +295,7 @@ def advance_stack(
     ([105, 105], (20,))
     """
     if immigrants:
-        apply_migrants(stack, strategy, immigrants)
+        apply_immigrants(stack, strategy, immigrants)
     values = LocalValues(problem) if source is None else source
     history = np.empty((len(stack.ids), iterations))
     # A noise-free problem leaves the islands' generators to the strategy: its
@@ -369,12 +359,12 @@ def stack_islands(stacks: Sequence[IslandStack]) -> IslandStack:
     )
 
 
-def island_reports(stack: IslandStack, history: np.ndarray, migrants: int) -> list[IslandReport]:
-    """One :class:`IslandReport` per island: its ``migrants`` best members (copies) and ``history[i]``."""
-    if migrants == 1:  # the first of equal bests, as the stable sort puts first
+def island_reports(stack: IslandStack, history: np.ndarray, report_size: int) -> list[IslandReport]:
+    """One :class:`IslandReport` per island: its ``report_size`` best members (copies) and ``history[i]``."""
+    if report_size == 1:  # the first of equal bests, as the stable sort puts first
         order = stack.fitness.argmin(axis=1)[:, None]
     else:
-        order = np.argsort(stack.fitness, axis=1, kind="stable")[:, :migrants]
+        order = np.argsort(stack.fitness, axis=1, kind="stable")[:, :report_size]
     islands = np.arange(len(stack.ids))[:, None]
     # Fancy indexing copies: the reports share nothing with the stack.
     best_x = stack.population[islands, order]
@@ -384,3 +374,20 @@ def island_reports(stack: IslandStack, history: np.ndarray, migrants: int) -> li
         IslandReport(island=island, best_x=best_x[i], best_f=best_f[i], history=history[i], nfev=int(nfev))
         for i, (island, nfev) in enumerate(zip(stack.ids, stack.nfev.tolist()))
     ]
+
+
+#: names this module had until "migrants" kept one meaning (a count), and what they are now
+_MOVED = {"Migrants": "Immigrants", "apply_migrants": "apply_immigrants"}
+
+
+def __getattr__(name: str) -> object:
+    if name in _MOVED:
+        import warnings
+
+        warnings.warn(
+            f"island_aoa.island.{name} is island_aoa.island.{_MOVED[name]} now",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return globals()[_MOVED[name]]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

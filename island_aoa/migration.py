@@ -1,69 +1,201 @@
-"""When and what migrates between islands (plain code: it knows nothing of processes).
+"""Migration between islands in three small parts, as pagmo splits it; plain code, no processes.
 
-Every ``interval`` iterations a **local exchange**: two distinct islands are
-drawn at random, and the ``migrants`` best of the first replace as many of the
-worst of the second.  Every ``2 * interval`` iterations a **global exchange**
-as well: the global best replaces the worst member of every other island.  At
-a multiple of ``2 * interval`` (always also a multiple of ``interval``) both
-happen, the local exchange first, so every island ends the step holding the
-global best.
+- a :class:`Topology` says who sends to whom at each exchange (a list of
+  :class:`Route`);
+- a :class:`SelectionPolicy` says which individuals leave the sending island;
+- a :class:`ReplacementPolicy` says which members of the receiving island
+  they replace (applied where the island lives, when the next step starts).
+
+The paper's (section 3.2) are the defaults.  Every ``interval`` iterations a
+**local exchange**: two distinct islands are drawn at random, and the
+``migrants`` best of the first replace as many of the worst of the second.
+Every ``2 * interval`` iterations a **global exchange** as well: the global
+best replaces the worst member of every other island.  At a multiple of
+``2 * interval`` (always also a multiple of ``interval``) both happen, the
+local exchange first, so every island ends the step holding the global best.
+
+"migrants" has one meaning throughout: how many individuals a local exchange
+moves.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
-from .island import IslandReport, Migrants
+__all__ = [
+    "BestSelection",
+    "Immigrants",
+    "MigrationPolicy",
+    "PaperTopology",
+    "ReplacementPolicy",
+    "Reported",
+    "Route",
+    "SelectionPolicy",
+    "Topology",
+    "WorstReplacement",
+]
 
-__all__ = ["MigrationPolicy"]
+
+class Reported(Protocol):
+    """What migration sees of an island: its id and its best members, best first (an IslandReport)."""
+
+    @property
+    def island(self) -> int:
+        """The island's id."""
+        ...
+
+    @property
+    def best_x(self) -> np.ndarray:
+        """Its best members ``(k, d)``, best first."""
+        ...
+
+    @property
+    def best_f(self) -> np.ndarray:
+        """Their values ``(k,)``."""
+        ...
+
+
+@dataclass(frozen=True)
+class Route:
+    """``count`` individuals go from the island at index ``source`` to the one at ``target`` (report order)."""
+
+    source: int
+    target: int
+    count: int
+
+
+class ReplacementPolicy:
+    """Which members of an island incoming individuals replace."""
+
+    def rows(self, fitness: np.ndarray, count: int) -> np.ndarray:
+        """The ``count`` rows of an island with values ``fitness`` ``(n,)`` to overwrite, in order."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class WorstReplacement(ReplacementPolicy):
+    """The paper's: the incoming individuals replace the island's worst members.
+
+    Of equal worst values, the last member goes first (a stable sort of the
+    values, reversed).
+
+    >>> WorstReplacement().rows(np.array([3.0, 9.0, 1.0, 9.0]), 2)
+    array([3, 1])
+    """
+
+    def rows(self, fitness: np.ndarray, count: int) -> np.ndarray:
+        """The ``count`` worst rows, worst first."""
+        if count == 1:  # the last of the equal worst, as the reversed stable sort below puts first
+            return np.array([fitness.size - 1 - int(fitness[::-1].argmax())])
+        return np.argsort(fitness, kind="stable")[::-1][:count]
+
+
+@dataclass(frozen=True)
+class Immigrants:
+    """Individuals sent to one island, and the rule that picks which of its members they replace."""
+
+    x: np.ndarray  # (k, d)
+    f: np.ndarray  # (k,)
+    replacement: ReplacementPolicy = field(default=WorstReplacement(), compare=False)
+
+
+class SelectionPolicy:
+    """Which individuals leave an island, chosen from its report."""
+
+    def select(self, report: Reported, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(x, f)`` of the ``count`` individuals that leave the island of ``report``."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class BestSelection(SelectionPolicy):
+    """The paper's: the island's ``count`` best members leave (its report lists them best first)."""
+
+    def select(self, report: Reported, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """The ``count`` best members of the island."""
+        return report.best_x[:count], report.best_f[:count]
+
+
+class Topology:
+    """Who sends to whom after iteration ``t``."""
+
+    def routes(
+        self, t: int, interval: int, migrants: int, reports: Sequence[Reported], rng: np.random.Generator
+    ) -> list[Route]:
+        """The routes of the exchanges after iteration ``t``, in the order they are applied.
+
+        ``rng`` is the coordinator's own generator; a topology draws from it
+        only at exchange iterations.
+        """
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class PaperTopology(Topology):
+    """The paper's: a random ordered pair every ``interval``; from the best island to all others every ``2 * interval``.
+
+    >>> from types import SimpleNamespace as R
+    >>> reports = [R(island=i, best_f=np.array([v])) for i, v in enumerate([3.0, 1.0, 2.0])]
+    >>> PaperTopology().routes(10, 5, 1, reports, np.random.default_rng(0))[1:]
+    [Route(source=1, target=0, count=1), Route(source=1, target=2, count=1)]
+    """
+
+    def routes(
+        self, t: int, interval: int, migrants: int, reports: Sequence[Reported], rng: np.random.Generator
+    ) -> list[Route]:
+        """The local route (``migrants`` individuals) and, every ``2 * interval``, the global ones (1 each)."""
+        if len(reports) < 2 or t % interval:
+            return []
+        source, target = rng.choice(len(reports), size=2, replace=False)
+        routes = [Route(int(source), int(target), migrants)]
+        if t % (2 * interval) == 0:
+            home = int(np.argmin([r.best_f[0] for r in reports]))
+            routes += [Route(home, i, 1) for i in range(len(reports)) if i != home]
+        return routes
 
 
 @dataclass(frozen=True)
 class MigrationPolicy:
-    """The paper's two exchanges (section 3.2).
+    """When and what migrates: the exchange period, the local exchange's size and the three parts.
 
     Parameters
     ----------
     interval : int
-        T, the local-exchange period in iterations; the global exchange runs
-        every ``2 * interval``.
+        T, the local-exchange period in iterations (the paper's topology adds
+        a global exchange every ``2 * interval``).
     migrants : int
-        How many best individuals a local exchange moves.
+        How many individuals a local exchange moves.
+    topology, selection, replacement
+        The parts (see the module docstring); the paper's by default.
     """
 
     interval: int
     migrants: int = 1
+    topology: Topology = PaperTopology()
+    selection: SelectionPolicy = BestSelection()
+    replacement: ReplacementPolicy = WorstReplacement()
 
     def due(self, t: int) -> bool:
-        """Whether any exchange happens after iteration ``t``."""
+        """Whether any exchange may happen after iteration ``t`` (a multiple of ``interval``)."""
         return t % self.interval == 0
 
     def plan(
-        self, t: int, reports: Sequence[IslandReport], rng: np.random.Generator
-    ) -> dict[int, list[Migrants]]:
-        """Immigrants for each island after iteration ``t``, in the order to apply them.
+        self, t: int, reports: Sequence[Reported], rng: np.random.Generator
+    ) -> dict[int, list[Immigrants]]:
+        """Immigrants for each island (by id) after iteration ``t``, in the order to apply them.
 
         ``reports`` holds every island's report at iteration ``t``, in island
-        order; ``rng`` is the coordinator's own generator (it is drawn from
-        only here, and only at exchange iterations).
+        order; a report must list at least ``migrants`` best members.
         """
-        immigrants: dict[int, list[Migrants]] = {}
-        if len(reports) < 2 or not self.due(t):
+        immigrants: dict[int, list[Immigrants]] = {}
+        if not self.due(t):
             return immigrants
-        source, target = rng.choice(len(reports), size=2, replace=False)
-        src = reports[int(source)]
-        # a report may hold more than the migrants (all members, for the population-spread test)
-        k = self.migrants
-        immigrants.setdefault(reports[int(target)].island, []).append(
-            Migrants(src.best_x[:k], src.best_f[:k])
-        )
-        if t % (2 * self.interval) == 0:
-            home = int(np.argmin([r.best_f[0] for r in reports]))
-            best = Migrants(reports[home].best_x[:1], reports[home].best_f[:1])
-            for i, r in enumerate(reports):
-                if i != home:
-                    immigrants.setdefault(r.island, []).append(best)
+        for route in self.topology.routes(t, self.interval, self.migrants, reports, rng):
+            x, f = self.selection.select(reports[route.source], route.count)
+            batch = Immigrants(x, f, self.replacement)
+            immigrants.setdefault(reports[route.target].island, []).append(batch)
         return immigrants

@@ -29,9 +29,9 @@ from .checkpoint import (
 )
 from .coordinator import MESSAGES, Coordinator, StoppingRules
 from .evaluation import GivenValues, MapValues
-from .island import IslandStack, Migrants, Strategy, apply_migrants, split_stack, stack_islands
+from .island import IslandStack, Strategy, apply_immigrants, split_stack, stack_islands
 from .methods import METHODS
-from .migration import MigrationPolicy
+from .migration import Immigrants, MigrationPolicy
 from .problem import Problem, as_problem, check_lower_upper, objective_name
 
 if TYPE_CHECKING:
@@ -278,7 +278,7 @@ class IslandOptimizer:
         self._coordinator = self._new_coordinator()
         self._state: tuple[IslandStack, ...] | None = None  # islands to resume from
         self._started = False
-        self._pending: dict[int, list[Migrants]] = {}
+        self._pending: dict[int, list[Immigrants]] = {}
         self._asked: np.ndarray | None = None
         self._bar: Any = None
         self._broken = False
@@ -550,8 +550,8 @@ class IslandOptimizer:
             stacks = self._backend.snapshot()
         stack = stacks[0] if len(stacks) == 1 else stack_islands(stacks)
         if self._pending:  # what the next step would apply first
-            incoming: dict[int, Sequence[Migrants]] = dict(self._pending)
-            apply_migrants(stack, self.strategy, incoming)
+            incoming: dict[int, Sequence[Immigrants]] = dict(self._pending)
+            apply_immigrants(stack, self.strategy, incoming)
         coordinator = self._coordinator
         islands_header, arrays = stack_arrays(stack)
         header = {

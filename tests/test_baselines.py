@@ -8,7 +8,7 @@ import stacks
 from stacks import NOISY, SPHERE, assert_same_stack, sphere, split_stack, stack_islands
 
 from island_aoa import METHODS, Problem, minimize
-from island_aoa.island import Migrants, advance_stack, apply_migrants
+from island_aoa.island import Immigrants, advance_stack, apply_immigrants
 from island_aoa.strategies import ACOR, GA, PSO
 from island_aoa.strategies.aco import acor_sample, acor_select, acor_sigma, acor_weights
 from island_aoa.strategies.ga import blx_crossover, gaussian_mutation, keep_best, mutation_scale, tournament
@@ -104,7 +104,7 @@ def test_pso_migrant_becomes_a_particle_at_rest():
     stack = make(SPHERE, strategy, islands=2, size=5)
     advance_stack(stack, SPHERE, strategy, 3)
     worst = int(np.argmax(stack.fitness[1]))
-    apply_migrants(stack, strategy, {1: [Migrants(np.full((1, 6), 0.25), np.array([0.375]))]})
+    apply_immigrants(stack, strategy, {1: [Immigrants(np.full((1, 6), 0.25), np.array([0.375]))]})
     np.testing.assert_array_equal(stack.population[1, worst], np.full(6, 0.25))
     np.testing.assert_array_equal(stack.extra["position"][1, worst], np.full(6, 0.25))
     np.testing.assert_array_equal(stack.extra["velocity"][1, worst], np.zeros(6))
@@ -280,8 +280,8 @@ def test_stacked_islands_equal_islands_advanced_one_by_one(problem, name):
     stacked = make(problem, strategy)
     alone = split_stack(make(problem, strategy))
     immigrants = {
-        2: [Migrants(np.zeros((1, 6)), np.zeros(1))],
-        0: [Migrants(np.ones((2, 6)), np.full(2, 6.0))],
+        2: [Immigrants(np.zeros((1, 6)), np.zeros(1))],
+        0: [Immigrants(np.ones((2, 6)), np.full(2, 6.0))],
     }
     for epoch in range(3):
         reports = advance_stack(

@@ -21,7 +21,7 @@ from test_minimize import same_result  # noqa: E402
 from island_aoa import WorkerDied, get_benchmark, minimize  # noqa: E402
 from island_aoa.backends import ObjectiveNotPicklable, RunSpec, SerialBackend  # noqa: E402
 from island_aoa.backends.dask_backend import DaskBackend  # noqa: E402
-from island_aoa.island import Migrants, split_stack  # noqa: E402
+from island_aoa.island import Immigrants, split_stack  # noqa: E402
 from island_aoa.methods import METHODS  # noqa: E402
 from reproduction.fanout import make_tasks, open_client, run_many  # noqa: E402
 
@@ -203,7 +203,7 @@ def test_snapshot_and_a_start_from_states(client):
     problem = island_aoa_problem()
     seeds = tuple(np.random.SeedSequence(3).spawn(4))
     spec = RunSpec(problem, METHODS["apaoa"].strategy, seeds, 5, 30, 1)
-    immigrants = {1: [Migrants(np.zeros((1, 4)), np.zeros(1))]}
+    immigrants = {1: [Immigrants(np.zeros((1, 4)), np.zeros(1))]}
     serial = SerialBackend()
     serial.start(spec)
     serial.advance(4, immigrants)

@@ -11,7 +11,7 @@ from island_aoa import METHODS, get_benchmark, minimize
 from island_aoa.backends import dask_backend
 from island_aoa.backends.dask_backend import Rebuild, is_dask_target, island_task
 from island_aoa.backends.pickling import dumps_run
-from island_aoa.island import Migrants, advance_stack, init_stack, split_stack
+from island_aoa.island import Immigrants, advance_stack, init_stack, split_stack
 
 BOUNDS = [(-5.0, 5.0)] * 3
 
@@ -58,7 +58,7 @@ def test_the_task_keeps_the_state_and_a_rebuild_replays_it_exactly():
     strategy = METHODS["apaoa"].strategy
     seeds = np.random.SeedSequence(0).spawn(3)
     payload = dumps_run(problem, strategy)
-    immigrants = {1: [Migrants(np.zeros((2, 4)), np.zeros(2))]}
+    immigrants = {1: [Immigrants(np.zeros((2, 4)), np.zeros(2))]}
     steps = ((7, immigrants), (3, None))
     start = Rebuild(payload, seeds[1], 10, 50, None, None, ())
     try:

@@ -5,7 +5,7 @@ import pytest
 from stacks import NOISY, SPHERE, assert_same_stack, make, split_stack, stack_islands
 
 from island_aoa import AOA, METHODS, AOAParams, Problem
-from island_aoa.island import Migrants, advance_stack, apply_migrants, island_reports
+from island_aoa.island import Immigrants, advance_stack, apply_immigrants, island_reports
 
 STRATEGIES = {"aoa": AOA(AOAParams()), "apaoa": AOA(AOAParams(adaptive_alpha=True))}
 
@@ -16,7 +16,7 @@ def test_stacked_islands_equal_islands_advanced_one_by_one(problem, name):
     strategy = METHODS[name].strategy
     stacked = make(problem, strategy)
     alone = split_stack(make(problem, strategy))
-    immigrants = {2: [Migrants(np.zeros((1, 6)), np.zeros(1))]}
+    immigrants = {2: [Immigrants(np.zeros((1, 6)), np.zeros(1))]}
     for epoch in range(3):
         reports = advance_stack(stacked, problem, strategy, 20, immigrants if epoch == 1 else None)
         single = [
@@ -64,9 +64,9 @@ def test_migrants_replace_the_worst_in_order():
     worst_two = np.argsort(stack.fitness[1])[-2:]
     keep = np.argsort(stack.fitness[1])[:3]
     kept = stack.population[1, keep].copy()
-    local = Migrants(np.full((1, 6), 0.5), np.array([1.5]))
-    glob = Migrants(np.zeros((1, 6)), np.array([0.0]))
-    apply_migrants(stack, strategy, {1: [local, glob]})
+    local = Immigrants(np.full((1, 6), 0.5), np.array([1.5]))
+    glob = Immigrants(np.zeros((1, 6)), np.array([0.0]))
+    apply_immigrants(stack, strategy, {1: [local, glob]})
     # the local migrant replaced the worst; the global best then replaced the next worst
     assert set(np.flatnonzero(stack.fitness[1] == 1.5)) | set(np.flatnonzero(stack.fitness[1] == 0.0)) == set(
         worst_two
@@ -118,6 +118,6 @@ def test_best_ever_is_the_best_so_far_and_a_report_the_current_best():
         assert np.all(np.diff(r.best_f) >= 0) and r.best_x.shape == (3, 6)
     # a migrant worse than the whole island replaces its worst: the best ever is unchanged
     before = stack.best_ever_f.copy()
-    apply_migrants(stack, strategy, {0: [Migrants(np.full((1, 6), 4.0), np.array([96.0]))]})
+    apply_immigrants(stack, strategy, {0: [Immigrants(np.full((1, 6), 4.0), np.array([96.0]))]})
     np.testing.assert_array_equal(stack.best_ever_f, before)
     assert island_reports(stack, np.empty((2, 0)), 1)[0].best_f[0] == before[0]

@@ -67,3 +67,45 @@ def test_plan_is_deterministic_in_the_coordinator_stream():
 @pytest.mark.parametrize("maxiter, interval, expected", [(10, 5, [5, 5]), (12, 5, [5, 5, 2]), (3, 5, [3])])
 def test_epoch_lengths(maxiter, interval, expected):
     assert epoch_lengths(maxiter, interval) == expected
+
+
+def test_the_three_parts_compose_and_a_custom_replacement_travels_with_the_immigrants():
+    from island_aoa.island import apply_immigrants
+    from island_aoa.migration import (
+        BestSelection,
+        Immigrants,
+        PaperTopology,
+        ReplacementPolicy,
+        Route,
+        WorstReplacement,
+    )
+    from island_aoa.strategies import AOA
+
+    class FirstRows(ReplacementPolicy):
+        def rows(self, fitness, count):
+            return np.arange(count)
+
+    default = MigrationPolicy(interval=5)
+    assert (default.topology, default.selection, default.replacement) == (
+        PaperTopology(),
+        BestSelection(),
+        WorstReplacement(),
+    )
+    policy = MigrationPolicy(interval=5, migrants=2, replacement=FirstRows())
+    plan = policy.plan(5, reports([3.0, 1.0], k=2), np.random.default_rng(0))
+    ((target, (batch,)),) = plan.items()
+    assert isinstance(batch, Immigrants) and isinstance(batch.replacement, FirstRows) and len(batch.f) == 2
+
+    class Stack:  # the members apply_immigrants touches
+        ids = (target,)
+        population = np.full((1, 4, 3), 9.0)
+        fitness = np.full((1, 4), 9.0)
+        best_ever_f = np.full(1, 9.0)
+        best_ever_x = np.full((1, 3), 9.0)
+
+    stack = Stack()
+    apply_immigrants(stack, AOA(), plan)
+    assert stack.fitness[0].tolist() == [*batch.f.tolist(), 9.0, 9.0]  # the first rows, not the worst
+    # a topology is who sends to whom: the paper's routes at a global exchange
+    routes = PaperTopology().routes(10, 5, 2, reports([3.0, 1.0, 2.0]), np.random.default_rng(1))
+    assert routes[0].count == 2 and routes[1:] == [Route(1, 0, 1), Route(1, 2, 1)]

@@ -544,7 +544,7 @@ def assert_same_stacks(a, b):
 
 def test_snapshot_and_a_start_from_states_continue_as_if_uninterrupted():
     spec = _spec()
-    immigrants = {2: [island_aoa.island.Migrants(np.zeros((1, 4)), np.zeros(1))]}
+    immigrants = {2: [island_aoa.island.Immigrants(np.zeros((1, 4)), np.zeros(1))]}
     serial = SerialBackend()
     serial.start(spec)
     serial.advance(5, immigrants)

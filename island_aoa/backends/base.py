@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..island import IslandReport, IslandStack, Migrants, Strategy
+from ..island import IslandReport, IslandStack, Strategy
+from ..migration import Immigrants
 from ..problem import Problem
 
 __all__ = ["Backend", "RunSpec"]
@@ -77,7 +78,7 @@ class Backend(ABC):
         """
 
     @abstractmethod
-    def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
+    def advance(self, iterations: int, immigrants: dict[int, list[Immigrants]]) -> list[IslandReport]:
         """Apply ``immigrants``, run every island ``iterations`` iterations; reports in island order."""
 
     def snapshot(self) -> list[IslandStack]:

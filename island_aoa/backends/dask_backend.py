@@ -35,7 +35,8 @@ from typing import Any
 import dill
 import numpy as np
 
-from ..island import IslandReport, IslandStack, Migrants, advance_stack, init_stack, island_reports
+from ..island import IslandReport, IslandStack, advance_stack, init_stack, island_reports
+from ..migration import Immigrants
 from .base import Backend, RunSpec
 from .pickling import dumps_run, loads_run
 from .processes import WorkerDied
@@ -335,7 +336,7 @@ class DaskBackend(Backend):
         self._base_epoch, self._last_checkpoint = 0, time.monotonic()
         return self._round([None] * n, rebuild=True)
 
-    def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
+    def advance(self, iterations: int, immigrants: dict[int, list[Immigrants]]) -> list[IslandReport]:
         """Run every island ``iterations`` iterations where its state lives; ``immigrants`` by global island id."""
         if not self._run:
             raise RuntimeError("advance() called before start()")

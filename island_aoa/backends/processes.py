@@ -30,7 +30,8 @@ import numpy as np
 from multiprocess.connection import wait
 
 from .. import island as isl
-from ..island import IslandReport, IslandStack, Migrants
+from ..island import IslandReport, IslandStack
+from ..migration import Immigrants
 from ..threads import blas_threads_limited, cores_per_worker
 from .base import Backend, RunSpec
 from .pickling import dumps_run, exception_classes, loads_run
@@ -463,7 +464,7 @@ class IslandPool(Backend):
             requests[w] = ("start", payload, w.ids, seeds, *start)
         return self._exchange(requests)
 
-    def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
+    def advance(self, iterations: int, immigrants: dict[int, list[Immigrants]]) -> list[IslandReport]:
         """Run every island ``iterations`` iterations; ``immigrants`` by global island id."""
         return self._exchange(
             {

@@ -18,10 +18,9 @@ from ..evaluation import LocalValues, MapValues, ValueSource, evaluate
 from ..island import (
     IslandReport,
     IslandStack,
-    Migrants,
     Strategy,
     advance_stack,
-    apply_migrants,
+    apply_immigrants,
     draw_stack,
     island_reports,
     split_stack,
@@ -29,6 +28,7 @@ from ..island import (
     start_stack,
     tell_stack,
 )
+from ..migration import Immigrants
 from ..problem import Problem
 from .base import Backend, RunSpec
 
@@ -74,11 +74,11 @@ class SerialBackend(Backend):
             return self.tell(self.ask(), self._values)
         return self.reports()
 
-    def advance(self, iterations: int, immigrants: dict[int, list[Migrants]]) -> list[IslandReport]:
+    def advance(self, iterations: int, immigrants: dict[int, list[Immigrants]]) -> list[IslandReport]:
         """Apply ``immigrants``, then run every island ``iterations`` iterations; reports in island order."""
         if self.stack is None or self._initial:
             raise RuntimeError("advance() called before start()")
-        incoming: dict[int, Sequence[Migrants]] = dict(immigrants)
+        incoming: dict[int, Sequence[Immigrants]] = dict(immigrants)
         return advance_stack(
             self.stack, self.problem, self.strategy, iterations, incoming, self.report_size, self._values
         )
@@ -114,12 +114,12 @@ class SerialBackend(Backend):
         """Whether the next :meth:`ask` returns the initial population."""
         return self._initial
 
-    def receive(self, immigrants: dict[int, list[Migrants]]) -> None:
+    def receive(self, immigrants: dict[int, list[Immigrants]]) -> None:
         """Apply incoming migrants (each island's in order), as ``advance`` does first."""
         if immigrants:
             assert self.stack is not None
-            incoming: dict[int, Sequence[Migrants]] = dict(immigrants)
-            apply_migrants(self.stack, self.strategy, incoming)
+            incoming: dict[int, Sequence[Immigrants]] = dict(immigrants)
+            apply_immigrants(self.stack, self.strategy, incoming)
 
     def ask(self) -> np.ndarray:
         """The points to evaluate next, ``(islands, m, d)``: the initial population, then candidates."""

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..island import IslandStack, Migrants, Strategy
+from ..island import IslandStack, Strategy
+from ..migration import Immigrants
 
 __all__ = ["PSO", "inertia_weight", "pso_update"]
 
@@ -160,7 +161,7 @@ class PSO(Strategy):
         stack.extra["velocity"] = v
         return x
 
-    def replace(self, stack: IslandStack, island: int, rows: np.ndarray, migrants: Migrants) -> None:
+    def replace(self, stack: IslandStack, island: int, rows: np.ndarray, migrants: Immigrants) -> None:
         """A migrant becomes a particle at rest whose personal best is where it stands."""
         super().replace(stack, island, rows, migrants)
         stack.extra["position"][island, rows] = migrants.x
