@@ -32,7 +32,8 @@ from .island import IslandStack
 __all__ = ["FORMAT", "VERSION", "CheckpointError", "read_checkpoint", "stack_from_arrays", "write_checkpoint"]
 
 FORMAT = "island_aoa.checkpoint"
-VERSION = 1
+#: 2: the settings are RunSettings' saved fields (pop_size, vectorized among them)
+VERSION = 2
 
 #: the bit generators a checkpoint may name (a plain dict: no name reaches getattr)
 BIT_GENERATORS: dict[str, Any] = {

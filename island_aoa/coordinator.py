@@ -23,7 +23,7 @@ from .migration import Immigrants, MigrationPolicy
 if TYPE_CHECKING:
     from scipy.optimize import OptimizeResult
 
-__all__ = ["MESSAGES", "STATUS", "Coordinator", "StoppingRules", "epoch_lengths"]
+__all__ = ["MESSAGES", "STATUS", "Coordinator", "CoordinatorState", "StoppingRules", "epoch_lengths"]
 
 #: ``result.status`` codes; ``success`` is True for 0, 4 and 5 only
 STATUS = {
@@ -101,6 +101,16 @@ class StoppingRules:
         return self.maxiter, STATUS["maxiter"]
 
 
+@dataclass(frozen=True)
+class CoordinatorState:
+    """What a :class:`Coordinator` needs to continue a run: its iteration, status, history and generator."""
+
+    nit: int
+    status: int | None
+    history: np.ndarray  # (nit,): the best-so-far value after each iteration
+    rng: np.random.Generator
+
+
 class Coordinator:
     """The run's own state: iteration count, history, migration draws and the stopping decision.
 
@@ -156,6 +166,27 @@ class Coordinator:
     def done(self) -> bool:
         """Whether a stopping rule (or the callback) has ended the run."""
         return self.status is not None
+
+    def state(self) -> CoordinatorState:
+        """The run's state as of now (the generator itself, not a copy: save it before drawing again)."""
+        history = np.concatenate(self.history) if self.history else np.empty(0)
+        return CoordinatorState(self.nit, self.status, history, self.rng)
+
+    def restore(self, state: CoordinatorState) -> None:
+        """Continue from ``state``; ValueError (saying what) if it cannot belong to this run."""
+        nit, status, history = state.nit, state.status, state.history
+        if isinstance(nit, bool) or not isinstance(nit, int) or not 0 <= nit <= self.rules.maxiter:
+            raise ValueError(
+                f"the iteration count {nit!r} is not an integer from 0 to maxiter={self.rules.maxiter}"
+            )
+        if status is not None and status not in MESSAGES:
+            raise ValueError(f"the status {status!r} is none of {sorted(MESSAGES)}")
+        if history.shape != (nit,) or history.dtype.kind != "f":
+            raise ValueError(
+                f"the history should have {nit} values (one per iteration); it has shape {history.shape}"
+            )
+        self.nit, self.status, self.rng = nit, status, state.rng
+        self.history = [history.astype(float)] if nit else []
 
     def begin(self, reports: list[IslandReport]) -> None:
         """Take the reports of the initial (or resumed) population; start the clock."""

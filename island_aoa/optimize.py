@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from .island import Strategy
-from .optimizer import DEFAULT_MIGRATION_INTERVAL, IslandOptimizer, resolve_method, seed_sequence
+from .optimizer import IslandOptimizer
 from .problem import Problem
+from .settings import (
+    DEFAULT_MIGRATION_INTERVAL,
+    RunSettings,
+    resolve_method,
+    seed_sequence,
+    signature_with_settings,
+)
+from .typing import BoundsLike
 
 if TYPE_CHECKING:
     from scipy.optimize import OptimizeResult
@@ -16,36 +22,15 @@ if TYPE_CHECKING:
 __all__ = ["DEFAULT_MIGRATION_INTERVAL", "minimize", "resolve_method", "seed_sequence"]
 
 
-def minimize(
-    fun: Callable[..., Any] | Problem,
-    bounds: Any = None,
-    *,
-    args: tuple = (),
-    method: str | Strategy = "apaoa",
-    islands: int | None = None,
-    pop_size: int = 40,
-    maxiter: int = 500,
-    migration_interval: int = DEFAULT_MIGRATION_INTERVAL,
-    migrants: int = 1,
-    workers: Any = 1,
-    seed: Any = None,
-    vectorized: bool | str = False,
-    callback: Callable[[OptimizeResult], Any] | None = None,
-    callback_every: str = "epoch",
-    init: Any = None,
-    x0: Any = None,
-    maxfev: int | None = None,
-    maxtime: float | None = None,
-    f_target: float | None = None,
-    tol: float | None = None,
-    atol: float | None = None,
-    progress: bool = False,
-    checkpoint: str | os.PathLike | None = None,
-) -> OptimizeResult:
+@signature_with_settings
+def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **options: Any) -> OptimizeResult:
     """Minimise ``fun`` over box ``bounds`` with (adaptive parallel) AOA or another method.
 
     A thin loop over :class:`~island_aoa.IslandOptimizer`, which takes the
-    same arguments and offers ask/tell, iteration and checkpoints.
+    same arguments and offers ask/tell, iteration and checkpoints.  The
+    options after ``bounds`` are keyword-only; they are the fields of
+    :class:`~island_aoa.settings.RunSettings`, checked there once, and the
+    signature that ``help(minimize)`` shows is made from them.
 
     Parameters
     ----------
@@ -219,29 +204,6 @@ def minimize(
     >>> bool(apaoa.fun > 1), bool(pso.fun < 1e-6)
     (True, True)
     """
-    with IslandOptimizer(
-        fun,
-        bounds,
-        args=args,
-        method=method,
-        islands=islands,
-        pop_size=pop_size,
-        maxiter=maxiter,
-        migration_interval=migration_interval,
-        migrants=migrants,
-        workers=workers,
-        seed=seed,
-        vectorized=vectorized,
-        callback=callback,
-        callback_every=callback_every,
-        init=init,
-        x0=x0,
-        maxfev=maxfev,
-        maxtime=maxtime,
-        f_target=f_target,
-        tol=tol,
-        atol=atol,
-        progress=progress,
-        checkpoint=checkpoint,
-    ) as optimizer:
+    settings = RunSettings.from_options(options, "minimize")
+    with IslandOptimizer.from_settings(fun, bounds, settings) as optimizer:
         return optimizer.run()

@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import copy
 import hashlib
-import inspect
-import math
-import numbers
 import os
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
@@ -27,94 +24,18 @@ from .checkpoint import (
     stack_from_arrays,
     write_checkpoint,
 )
-from .coordinator import MESSAGES, Coordinator, StoppingRules
+from .coordinator import Coordinator, CoordinatorState, StoppingRules
 from .evaluation import GivenValues, MapValues
 from .island import IslandStack, Strategy, apply_immigrants, split_stack, stack_islands
-from .methods import METHODS
 from .migration import Immigrants, MigrationPolicy
 from .problem import Problem, as_problem, check_lower_upper, objective_name
+from .settings import DEFAULT_MIGRATION_INTERVAL, RunSettings, saved_seed, signature_with_settings
+from .typing import BoundsLike
 
 if TYPE_CHECKING:
     from scipy.optimize import OptimizeResult
 
 __all__ = ["DEFAULT_MIGRATION_INTERVAL", "CheckpointError", "IslandOptimizer"]
-
-#: T, the local-exchange period; chosen by the study in docs/algorithm.md
-DEFAULT_MIGRATION_INTERVAL = 5
-
-#: evaluations must fit numpy's int64 counters
-_MAX_COUNT = 2**63 - 1
-
-
-def _check_int(name: str, value: Any, minimum: int, maximum: int = _MAX_COUNT, why: str = "") -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer >= {minimum}; got {value!r} ({type(value).__name__})")
-    number = int(value)
-    if number < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}; got {value!r}")
-    if number > maximum:
-        raise ValueError(f"{name} must be an integer <= {maximum}{why}; got {value!r}")
-    return number
-
-
-def _check_real(
-    name: str, value: Any, *, positive: bool = False, minimum: float | None = None
-) -> float | None:
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number or None; got {value!r} ({type(value).__name__})")
-    value = float(value)
-    if math.isnan(value) or (positive and not value > 0) or (minimum is not None and value < minimum):
-        need = "> 0" if positive else f">= {minimum}" if minimum is not None else "a number"
-        raise ValueError(f"{name} must be {need}; got {value!r}")
-    return value
-
-
-def seed_sequence(seed: Any) -> np.random.SeedSequence:
-    """``seed`` as a SeedSequence: None (fresh entropy), an int, a SeedSequence or a Generator."""
-    if seed is None or (isinstance(seed, numbers.Integral) and not isinstance(seed, bool)):
-        if seed is not None and int(seed) < 0:
-            raise ValueError(
-                f"seed must be a non-negative integer, a SeedSequence, a Generator or None; got {seed!r}"
-            )
-        return np.random.SeedSequence(None if seed is None else int(seed))
-    if isinstance(seed, np.random.SeedSequence):
-        return seed
-    if isinstance(seed, np.random.Generator):
-        return np.random.SeedSequence(seed.integers(0, 2**63, size=4).tolist())
-    raise TypeError(
-        f"seed must be a non-negative integer, a numpy SeedSequence, a Generator or None; got {type(seed).__name__}"
-    )
-
-
-def resolve_method(method: str | Strategy) -> tuple[Strategy, int]:
-    """The step and the default island count of ``method`` (a name or a Strategy)."""
-    if isinstance(method, Strategy):
-        return method, 1
-    if not isinstance(method, str) or method.lower() not in METHODS:
-        raise ValueError(f"unknown method {method!r}; known methods: {', '.join(sorted(METHODS))}")
-    spec = METHODS[method.lower()]
-    return spec.strategy, spec.islands
-
-
-def _check_callback(callback: Any) -> None:
-    if callback is None:
-        return
-    if not callable(callback):
-        raise TypeError(f"callback must be callable or None; got {type(callback).__name__}")
-    try:
-        signature = inspect.signature(callback)
-    except (TypeError, ValueError):  # a builtin without a signature: nothing to check
-        return
-    try:
-        signature.bind(object())
-    except TypeError:
-        raise TypeError(
-            f"callback{signature} cannot be called as callback(intermediate_result): island_aoa passes one "
-            "OptimizeResult (x, fun, nfev, nit, history); scipy's old form callback(xk, convergence) is "
-            "not supported; write def callback(intermediate_result): ..."
-        ) from None
 
 
 def _is_map(workers: Any) -> bool:
@@ -139,11 +60,22 @@ class _Unbound:
         )
 
 
+def _problem(fun: Callable[..., Any] | Problem | None, bounds: BoundsLike, settings: RunSettings) -> Problem:
+    """What ``fun`` and ``bounds`` describe, as a :class:`~island_aoa.problem.Problem`."""
+    if fun is None:
+        if bounds is None:
+            raise ValueError("bounds is required when fun is None")
+        checked = as_problem(_Unbound(), bounds, vectorized=settings.vectorized)  # bounds and layout checked
+        return Problem(_Unbound(), checked.bounds, name="")
+    return as_problem(fun, bounds, vectorized=settings.vectorized, args=settings.args)
+
+
 class IslandOptimizer:
     """A run of (adaptive parallel) AOA or another method, one step at a time.
 
-    Takes the arguments of :func:`~island_aoa.minimize` (see there); ``fun``
-    may be None for a run driven only by :meth:`ask` / :meth:`tell`.
+    Takes the arguments of :func:`~island_aoa.minimize` (see there; they are
+    the fields of :class:`~island_aoa.settings.RunSettings`); ``fun`` may be
+    None for a run driven only by :meth:`ask` / :meth:`tell`.
 
     Use it as scipy's ``DifferentialEvolutionSolver``: iterate over it
     (``next`` runs one step: an epoch, or one iteration when a stopping rule,
@@ -167,114 +99,31 @@ class IslandOptimizer:
     (50, 2040, 1)
     """
 
+    @signature_with_settings
     def __init__(
-        self,
-        fun: Callable[..., Any] | Problem | None,
-        bounds: Any = None,
-        *,
-        args: tuple = (),
-        method: str | Strategy = "apaoa",
-        islands: int | None = None,
-        pop_size: int = 40,
-        maxiter: int = 500,
-        migration_interval: int = DEFAULT_MIGRATION_INTERVAL,
-        migrants: int = 1,
-        workers: Any = 1,
-        seed: Any = None,
-        vectorized: bool | str = False,
-        callback: Callable[[OptimizeResult], Any] | None = None,
-        callback_every: str = "epoch",
-        init: Any = None,
-        x0: Any = None,
-        maxfev: int | None = None,
-        maxtime: float | None = None,
-        f_target: float | None = None,
-        tol: float | None = None,
-        atol: float | None = None,
-        progress: bool = False,
-        checkpoint: str | os.PathLike | None = None,
+        self, fun: Callable[..., Any] | Problem | None, bounds: BoundsLike = None, **options: Any
     ) -> None:
-        strategy, default_islands = resolve_method(method)
-        islands = default_islands if islands is None else _check_int("islands", islands, 1)
-        pop_size = _check_int("pop_size", pop_size, 2)
-        migration_interval = _check_int("migration_interval", migration_interval, 1)
-        migrants = _check_int("migrants", migrants, 1)
-        if pop_size < 2 * islands or pop_size % islands:
-            lo = max(2, pop_size // islands) * islands
-            raise ValueError(
-                f"pop_size must be a multiple of islands with at least 2 individuals per island; "
-                f"got pop_size={pop_size} for islands={islands} (try pop_size={lo} or {lo + islands})"
-            )
-        # nfev = pop_size * (nit + 1) must fit the islands' int64 counters
-        why = f" (pop_size * (maxiter + 1) evaluations must fit a 64-bit counter, pop_size={pop_size})"
-        maxiter = _check_int("maxiter", maxiter, 1, _MAX_COUNT // pop_size - 1, why)
-        if maxfev is not None:
-            if isinstance(maxfev, numbers.Integral) and not isinstance(maxfev, bool) and maxfev < pop_size:
-                raise ValueError(
-                    f"maxfev must be at least pop_size={pop_size} (the initial population is evaluated "
-                    f"whole); got {maxfev}"
-                )
-            why = " (a 64-bit evaluation counter)"
-            maxfev = _check_int("maxfev", maxfev, pop_size, _MAX_COUNT, why)
-        island_size = pop_size // islands
-        if islands > 1 and migrants >= island_size:
-            raise ValueError(
-                f"migrants must be smaller than the island size ({island_size} = pop_size / islands); got {migrants}"
-            )
-        _check_callback(callback)
-        if callback_every not in ("epoch", "iteration"):
-            raise ValueError(f"callback_every must be 'epoch' or 'iteration'; got {callback_every!r}")
-        if not isinstance(progress, bool):
-            raise TypeError(f"progress must be True or False; got {progress!r}")
-        if progress:
-            try:
-                import tqdm  # noqa: F401
-            except ImportError:
-                raise ImportError(
-                    "progress=True needs the tqdm package: pip install 'island_aoa[progress]'"
-                ) from None
-        rules = StoppingRules(
-            maxiter=maxiter,
-            maxfev=maxfev,
-            maxtime=_check_real("maxtime", maxtime, positive=True),
-            f_target=_check_real("f_target", f_target),
-            tol=_check_real("tol", tol, minimum=0.0),
-            atol=_check_real("atol", atol, minimum=0.0),
-        )
-        if rules.f_target is not None and math.isinf(rules.f_target) and rules.f_target < 0:
-            raise ValueError("f_target must be finite or +inf; got -inf (it would never be reached)")
-        if not isinstance(args, tuple):
-            args = (args,)
-        if fun is None:
-            if bounds is None:
-                raise ValueError("bounds is required when fun is None")
-            checked = as_problem(_Unbound(), bounds, vectorized=vectorized)  # bounds and layout checked
-            problem = Problem(_Unbound(), checked.bounds, name="")
-        else:
-            problem = as_problem(fun, bounds, vectorized=vectorized, args=args)
-        initial = _initial_population(init, x0, problem, islands, island_size)
-        seed_given = seed is not None
-        seed_seq = seed_sequence(seed)
-        if checkpoint is not None:
-            checkpoint = Path(checkpoint)
-            if checkpoint.is_dir():
-                raise IsADirectoryError(f"checkpoint must be a file path; {checkpoint} is a directory")
+        self._setup(fun, bounds, RunSettings.from_options(options, type(self).__name__))
 
-        self.problem = problem
-        self.strategy = strategy
-        self.method = method.lower() if isinstance(method, str) else repr(method)
-        self.islands, self.island_size, self.pop_size = islands, island_size, pop_size
-        self.policy = MigrationPolicy(migration_interval, migrants)
-        self.rules = rules
-        self.vectorized = vectorized
-        self.callback, self.callback_every = callback, callback_every
-        self.progress = progress
-        self.checkpoint = checkpoint
-        self.initial = initial
-        self._seed_given = seed_given
-        self._seed = seed_seq
-        self.report_size = island_size if rules.spread else migrants
-        self._workers = workers
+    @classmethod
+    def from_settings(
+        cls, fun: Callable[..., Any] | Problem | None, bounds: BoundsLike, settings: RunSettings
+    ) -> IslandOptimizer:
+        """The optimiser of ``fun`` over ``bounds`` with ``settings`` (already checked)."""
+        optimizer = cls.__new__(cls)
+        optimizer._setup(fun, bounds, settings)
+        return optimizer
+
+    def _setup(
+        self, fun: Callable[..., Any] | Problem | None, bounds: BoundsLike, settings: RunSettings
+    ) -> None:
+        self.settings = settings
+        self.problem = _problem(fun, bounds, settings)
+        self.initial = _initial_population(
+            settings.init, settings.x0, self.problem, settings.islands or 1, settings.island_size
+        )
+        self.checkpoint: Path | None = settings.checkpoint  # type: ignore[assignment]
+        self._seed_given = settings.seed is not None
         self._coordinator = self._new_coordinator()
         self._state: tuple[IslandStack, ...] | None = None  # islands to resume from
         self._started = False
@@ -283,20 +132,64 @@ class IslandOptimizer:
         self._bar: Any = None
         self._broken = False
         self._unchecked: frozenset[str] = frozenset()  # settings load() cannot know
-        self._initial_digest = _digest(initial)
-        self._backend, self._owned = self._make_backend(workers)
+        self._initial_digest = _digest(self.initial)
+        self._backend, self._owned = self._make_backend(settings.workers)
         try:
-            if checkpoint is not None and not self._backend.can_snapshot():
-                raise NotImplementedError(
-                    f"checkpoint= needs a backend that can return its islands' state; "
-                    f"{type(self._backend).__name__} cannot yet (Backend.snapshot): use workers=1 or a "
-                    f"map-like workers callable"
-                )
-            if checkpoint is not None and checkpoint.exists():
-                self._restore(*read_checkpoint(checkpoint), checkpoint)
+            self._resume_if_saved()
         except BaseException:
             self.close()
             raise
+
+    def _resume_if_saved(self) -> None:
+        checkpoint = self.checkpoint
+        if checkpoint is None:
+            return
+        if not self._backend.can_snapshot():
+            raise NotImplementedError(
+                f"checkpoint= needs a backend that can return its islands' state; "
+                f"{type(self._backend).__name__} cannot yet (Backend.snapshot): use workers=1 or a "
+                f"map-like workers callable"
+            )
+        if checkpoint.exists():
+            self._restore(*read_checkpoint(checkpoint), checkpoint)
+
+    # -- what the settings give ------------------------------------------------
+
+    @property
+    def strategy(self) -> Strategy:
+        """The step every island takes."""
+        return self.settings.strategy
+
+    @property
+    def method(self) -> str:
+        """The method's name (or the Strategy's repr)."""
+        return self.settings.method_name
+
+    @property
+    def islands(self) -> int:
+        """Number of islands."""
+        assert self.settings.islands is not None
+        return self.settings.islands
+
+    @property
+    def island_size(self) -> int:
+        """Members per island."""
+        return self.settings.island_size
+
+    @property
+    def pop_size(self) -> int:
+        """Members over all islands."""
+        return self.settings.pop_size
+
+    @property
+    def rules(self) -> StoppingRules:
+        """When the run stops."""
+        return self._coordinator.rules
+
+    @property
+    def policy(self) -> MigrationPolicy:
+        """When and what migrates."""
+        return self._coordinator.policy
 
     # -- construction helpers -------------------------------------------------
 
@@ -319,63 +212,44 @@ class IslandOptimizer:
         return (SerialBackend(), True) if n == 1 else (IslandPool(n), True)
 
     def _new_coordinator(self) -> Coordinator:
-        coordinator_seed = self._seed_copy().spawn(self.islands + 1)[0]
+        settings = self.settings
+        coordinator_seed = settings.seed_sequence().spawn(self.islands + 1)[0]
         return Coordinator(
-            pop_size=self.pop_size,
-            policy=self.policy,
-            rules=self.rules,
+            pop_size=settings.pop_size,
+            policy=settings.policy,
+            rules=settings.rules,
             rng=np.random.default_rng(coordinator_seed),
-            callback=self.callback,
-            callback_every=self.callback_every,
-            fine=self.progress,
+            callback=settings.callback,
+            callback_every=settings.callback_every,
+            fine=settings.progress,
         )
 
-    def _seed_copy(self) -> np.random.SeedSequence:
-        # spawn() from a copy: the children do not depend on how often this runs, and a
-        # SeedSequence passed as seed is left as it was
-        return copy.deepcopy(self._seed)
-
     def _spec(self) -> RunSpec:
-        _, *island_seeds = self._seed_copy().spawn(self.islands + 1)
+        settings = self.settings
+        _, *island_seeds = settings.seed_sequence().spawn(self.islands + 1)
         return RunSpec(
             self.problem,
-            self.strategy,
+            settings.strategy,
             tuple(island_seeds),
-            self.island_size,
-            self.rules.maxiter,
-            self.report_size,
+            settings.island_size,
+            settings.maxiter,
+            settings.report_size,
             self.initial,
             self._state,
         )
 
     # -- settings, for checkpoints ----------------------------------------------
 
-    def settings(self) -> dict:
+    def header_settings(self) -> dict:
         """What a checkpoint must agree on to be resumed by this run (JSON-compatible)."""
-        seed = self._seed
-        entropy = seed.entropy if not isinstance(seed.entropy, np.ndarray) else seed.entropy.tolist()
+        problem = self.problem
         return {
-            "objective": self.problem.name,
-            "dim": self.problem.dim,
-            "lower": self.problem.lower.tolist(),
-            "upper": self.problem.upper.tolist(),
-            "method": self.method,
-            "islands": self.islands,
-            "island_size": self.island_size,
-            "maxiter": self.rules.maxiter,
-            "migration_interval": self.policy.interval,
-            "migrants": self.policy.migrants,
-            "seed": {
-                "entropy": entropy,
-                "spawn_key": list(seed.spawn_key),
-                "pool_size": seed.pool_size,
-                "n_children_spawned": seed.n_children_spawned,
-            },
+            "objective": problem.name,
+            "dim": problem.dim,
+            "lower": problem.lower.tolist(),
+            "upper": problem.upper.tolist(),
+            **self.settings.saved(),
             "initial population (init, x0)": self._initial_digest,
-            "maxfev": self.rules.maxfev,
-            "f_target": self.rules.f_target,
-            "tol": self.rules.tol,
-            "atol": self.rules.atol,
         }
 
     # -- state ----------------------------------------------------------------
@@ -552,29 +426,22 @@ class IslandOptimizer:
         if self._pending:  # what the next step would apply first
             incoming: dict[int, Sequence[Immigrants]] = dict(self._pending)
             apply_immigrants(stack, self.strategy, incoming)
-        coordinator = self._coordinator
+        state = self._coordinator.state()
         islands_header, arrays = stack_arrays(stack)
         header = {
-            "settings": self.settings(),
-            "vectorized": self.vectorized,
-            "coordinator": {
-                "nit": coordinator.nit,
-                "status": coordinator.status,
-                "rng": generator_state(coordinator.rng),
-            },
+            "settings": self.header_settings(),
+            "coordinator": {"nit": state.nit, "status": state.status, "rng": generator_state(state.rng)},
             "islands": islands_header,
         }
-        arrays["history"] = np.concatenate(coordinator.history) if coordinator.history else np.empty(0)
+        arrays["history"] = state.history
         return write_checkpoint(path, header, arrays)
 
-    def _restore(self, header: dict, arrays: dict[str, np.ndarray], path: Path) -> None:
-        saved = header.get("settings")
-        if not isinstance(saved, dict):
-            raise CheckpointError(f"{path}: the checkpoint has no settings")
-        mine = self.settings()
-        for key, value in mine.items():
+    def _check_saved_settings(self, saved: dict, path: Path) -> None:
+        """CheckpointError unless ``saved`` (a header's settings) agrees with this run's."""
+        default = set(RunSettings.names("default"))
+        for key, value in self.header_settings().items():
             theirs = saved.get(key, "(missing)")
-            if key in self._unchecked:
+            if key in self._unchecked or key in default:
                 continue
             if key == "seed" and not self._seed_given and isinstance(theirs, dict):
                 continue  # seed=None: continue the saved stream
@@ -585,24 +452,32 @@ class IslandOptimizer:
                     f"{path} was written by a run with other settings: {key} is {theirs!r} there and "
                     f"{value!r} here; use another checkpoint path or the same settings"
                 )
+
+    def _restore(self, header: dict, arrays: dict[str, np.ndarray], path: Path) -> None:
+        saved = header.get("settings")
+        if not isinstance(saved, dict):
+            raise CheckpointError(f"{path}: the checkpoint has no settings")
+        self._check_saved_settings(saved, path)
         if not self._seed_given:
-            s = saved["seed"]
             try:
-                self._seed = _saved_seed(s)
+                self.settings = self.settings.replace(seed=saved_seed(saved["seed"]))
             except (TypeError, ValueError, KeyError) as exc:
                 raise CheckpointError(f"{path}: the saved seed is malformed ({exc})") from None
+            self._seed_given = False
             self._coordinator = self._new_coordinator()
         state = header.get("coordinator")
         if not isinstance(state, dict):
             raise CheckpointError(f"{path}: the checkpoint has no coordinator state")
-        nit, status = state.get("nit"), state.get("status")
-        if not isinstance(nit, int) or not 0 <= nit <= self.rules.maxiter:
-            raise CheckpointError(f"{path}: the saved iteration count {nit!r} is malformed")
-        if status is not None and status not in range(len(MESSAGES)):
-            raise CheckpointError(f"{path}: the saved status {status!r} is malformed")
         history = arrays.get("history")
-        if history is None or history.shape != (nit,) or history.dtype.kind != "f":
-            raise CheckpointError(f"{path}: the saved history should have {nit} values")
+        if history is None:
+            raise CheckpointError(f"{path}: the checkpoint has no history")
+        rng = generator_from_state(state.get("rng"), path, "the coordinator's generator")
+        try:
+            saved_state = CoordinatorState(state.get("nit"), state.get("status"), history, rng)  # type: ignore[arg-type]
+            self._coordinator.restore(saved_state)  # checks what was read
+        except ValueError as exc:
+            raise CheckpointError(f"{path}: {exc}") from None
+        nit = self._coordinator.nit
         stack = stack_from_arrays(
             header.get("islands"),
             arrays,
@@ -614,43 +489,28 @@ class IslandOptimizer:
             raise CheckpointError(f"{path}: the islands are at iteration {stack.iteration}, the run at {nit}")
         if int(stack.nfev.sum()) != self.pop_size * (nit + 1):
             raise CheckpointError(f"{path}: the saved evaluation counts do not match the iteration count")
-        coordinator = self._coordinator
-        coordinator.rng = generator_from_state(state.get("rng"), path, "the coordinator's generator")
-        coordinator.nit = nit
-        coordinator.history = [history.astype(float)] if nit else []
-        coordinator.status = status
         self._state = tuple(split_stack(stack))
-        if status is not None:  # a finished run: its result needs only the reports
+        if self._coordinator.done:  # a finished run: its result needs only the reports
             backend = SerialBackend()
             backend.prepare(self._spec())
-            coordinator.reports = backend.reports()
-            self._finished_backend = backend
+            self._coordinator.reports = backend.reports()
 
     @classmethod
     def load(cls, path: str | os.PathLike, fun: Any = None, **options: Any) -> IslandOptimizer:
         """The optimiser saved at ``path``, with ``fun`` bound as its objective.
 
-        ``options`` are those of the constructor that do not change the run
-        (``args``, ``vectorized``, ``workers``, ``callback``,
-        ``callback_every``, ``progress``, ``maxtime``, ``checkpoint``), plus
-        ``method`` when the run used a Strategy object (it cannot be stored).
+        ``options`` are the settings that do not change the run (``args``,
+        ``workers``, ``callback``, ``callback_every``, ``progress``,
+        ``maxtime``, ``checkpoint``, and ``vectorized``, which is saved and
+        used unless given), plus ``method`` when the run used a Strategy
+        object (it cannot be stored).
         """
         path = Path(path)
         header, arrays = read_checkpoint(path)
         saved = header.get("settings")
         if not isinstance(saved, dict):
             raise CheckpointError(f"{path}: the checkpoint has no settings")
-        allowed = {
-            "args",
-            "vectorized",
-            "workers",
-            "callback",
-            "callback_every",
-            "progress",
-            "maxtime",
-            "checkpoint",
-            "method",
-        }
+        allowed = {*RunSettings.names("free"), *RunSettings.names("default"), "method"}
         unknown = set(options) - allowed
         if unknown:
             raise TypeError(
@@ -659,24 +519,13 @@ class IslandOptimizer:
             )
         try:
             lower, upper = check_lower_upper(saved["lower"], saved["upper"])
-            s = saved["seed"]
-            seed = _saved_seed(s)
-            kwargs = dict(
-                method=saved["method"],
-                islands=saved["islands"],
-                pop_size=saved["islands"] * saved["island_size"],
-                maxiter=saved["maxiter"],
-                migration_interval=saved["migration_interval"],
-                migrants=saved["migrants"],
-                maxfev=saved["maxfev"],
-                f_target=saved["f_target"],
-                tol=saved["tol"],
-                atol=saved["atol"],
-                vectorized=header.get("vectorized", False),
-            )
+            kept = {*RunSettings.names("match"), *RunSettings.names("default")} - {"init", "x0", "seed"}
+            values = {name: saved[name] for name in kept}
+            values["seed"] = saved_seed(saved["seed"])
+            values.update(options, checkpoint=None)
+            settings = RunSettings(**values)
         except (KeyError, TypeError, ValueError) as exc:
             raise CheckpointError(f"{path}: the checkpoint's settings are malformed ({exc})") from None
-        kwargs.update(options)
         if (
             fun is not None
             and not isinstance(fun, Problem)
@@ -685,19 +534,19 @@ class IslandOptimizer:
             raise CheckpointError(
                 f"{path} was written for the objective {saved['objective']!r}; got {objective_name(fun)!r}"
             )
-        checkpoint = kwargs.pop("checkpoint", None)
-        opt = cls(fun, list(zip(lower.tolist(), upper.tolist())), seed=seed, **kwargs)
+        opt = cls.from_settings(fun, list(zip(lower.tolist(), upper.tolist())), settings)
         # the initial population is past (the islands hold its outcome); its digest cannot be checked
         opt._unchecked = frozenset({"initial population (init, x0)"})
         opt._restore(header, arrays, path)
         opt._initial_digest = saved.get("initial population (init, x0)")
+        checkpoint = options.get("checkpoint")
         opt.checkpoint = None if checkpoint is None else Path(checkpoint)
         return opt
 
     # -- progress bar -----------------------------------------------------------
 
     def _open_bar(self) -> None:
-        if self.progress and self._bar is None:
+        if self.settings.progress and self._bar is None:
             from tqdm.auto import tqdm
 
             self._bar = tqdm(
@@ -734,15 +583,6 @@ class IslandOptimizer:
 
     def __exit__(self, *exc_info: Any) -> None:
         self.close()
-
-
-def _saved_seed(saved: Any) -> np.random.SeedSequence:
-    return np.random.SeedSequence(
-        saved["entropy"],
-        spawn_key=tuple(saved["spawn_key"]),
-        pool_size=saved["pool_size"],
-        n_children_spawned=saved["n_children_spawned"],
-    )
 
 
 def _initial_population(

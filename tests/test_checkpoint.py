@@ -135,7 +135,7 @@ def test_resume_after_sigkill_equals_the_uninterrupted_run(tmp_path):
     ("change", "setting"),
     [
         (dict(seed=3), "seed"),
-        (dict(pop_size=48), "island_size"),
+        (dict(pop_size=48), "pop_size"),
         (dict(method="aoa", islands=4), "method"),
         (dict(bounds=[(-4.0, 5.0)] * 4), "lower"),
         (dict(maxiter=21), "maxiter"),
@@ -158,7 +158,7 @@ def test_seed_none_resumes_the_saved_stream(tmp_path):
     path = tmp_path / "free.ckpt"
     with IslandOptimizer(sphere, BOUNDS, maxiter=20, checkpoint=path) as opt:
         next(opt)
-        seed = opt._seed
+        seed = opt.settings.seed_sequence()
     expected = minimize(sphere, BOUNDS, maxiter=20, seed=seed)
     same_result(expected, minimize(sphere, BOUNDS, maxiter=20, checkpoint=path))
 
