@@ -32,7 +32,7 @@ box found nothing lower.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -512,16 +512,43 @@ class BenchmarkInfo:
         return DEFAULT_DIM if self.dim is None else self.dim
 
 
-def _scalable(name, title, kind, function, bound, f_min, x_min, **extra) -> BenchmarkInfo:
+def _scalable(
+    name: str,
+    title: str,
+    kind: str,
+    function: Callable[..., np.ndarray],
+    bound: float,
+    f_min: float,
+    x_min: float,
+    **extra: Any,
+) -> BenchmarkInfo:
     return BenchmarkInfo(name, title, kind, function, (-bound,), (bound,), f_min, ((x_min,),), **extra)
 
 
-def _fixed(name, title, function, lower, upper, f_min, *minimisers) -> BenchmarkInfo:
+def _fixed(
+    name: str,
+    title: str,
+    function: Callable[..., np.ndarray],
+    lower: float | Sequence[float],
+    upper: float | Sequence[float],
+    f_min: float,
+    *minimisers: Sequence[float],
+) -> BenchmarkInfo:
     dim = len(minimisers[0])
-    lower = tuple(lower) if np.ndim(lower) else (lower,) * dim
-    upper = tuple(upper) if np.ndim(upper) else (upper,) * dim
+
+    def per_dimension(bound: float | Sequence[float]) -> tuple[float, ...]:
+        return tuple(bound) if isinstance(bound, Sequence) else (bound,) * dim
+
     return BenchmarkInfo(
-        name, title, FIXED_DIMENSION_MULTIMODAL, function, lower, upper, f_min, tuple(minimisers), dim=dim
+        name,
+        title,
+        FIXED_DIMENSION_MULTIMODAL,
+        function,
+        per_dimension(lower),
+        per_dimension(upper),
+        f_min,
+        tuple(tuple(m) for m in minimisers),
+        dim=dim,
     )
 
 

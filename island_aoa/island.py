@@ -372,7 +372,7 @@ def island_reports(stack: IslandStack, history: np.ndarray, report_size: int) ->
     history = np.array(history, dtype=float)
     return [
         IslandReport(island=island, best_x=best_x[i], best_f=best_f[i], history=history[i], nfev=int(nfev))
-        for i, (island, nfev) in enumerate(zip(stack.ids, stack.nfev.tolist()))
+        for i, (island, nfev) in enumerate(zip(stack.ids, stack.nfev.tolist(), strict=True))
     ]
 
 

@@ -534,7 +534,7 @@ class IslandOptimizer:
             raise CheckpointError(
                 f"{path} was written for the objective {saved['objective']!r}; got {objective_name(fun)!r}"
             )
-        opt = cls.from_settings(fun, list(zip(lower.tolist(), upper.tolist())), settings)
+        opt = cls.from_settings(fun, list(zip(lower.tolist(), upper.tolist(), strict=True)), settings)
         # the initial population is past (the islands hold its outcome); its digest cannot be checked
         opt._unchecked = frozenset({"initial population (init, x0)"})
         opt._restore(header, arrays, path)

@@ -234,5 +234,5 @@ def run_mealpy_batch(cells: Sequence[Cell], env_path: str) -> list[dict[str, Any
     raws = run_mealpy([mealpy_job(c) for c in cells], env_path)
     return [
         mealpy_result(c, r, evaluation_grid(c.pop_size, c.option.get("grid_maxiter", c.maxiter)))
-        for c, r in zip(cells, raws)
+        for c, r in zip(cells, raws, strict=True)
     ]

@@ -314,10 +314,10 @@ def per_epoch_overhead(rows: Sequence[dict], islands: int = 4) -> dict | None:
     if not cheap:
         return None
     r = min(cheap, key=lambda r: r["t_eval"])
-    d = [(c - s) / r["epochs"] for c, s in zip(sorted(r["cluster"]), sorted(r["serial"]))]
+    d = [(c - s) / r["epochs"] for c, s in zip(sorted(r["cluster"]), sorted(r["serial"]), strict=True)]
     cpu = [
         (c - s) / r["epochs"]
-        for c, s in zip(sorted(r.get("cluster_cpu", [])), sorted(r.get("serial_cpu", [])))
+        for c, s in zip(sorted(r.get("cluster_cpu", [])), sorted(r.get("serial_cpu", [])), strict=True)
     ]
     return {
         "cpu_per_epoch_best": min(cpu, default=None),
@@ -352,7 +352,7 @@ def format_report(study: dict) -> str:
         "model in-process (s) | model cluster (s) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for r, ps, pc in zip(rows, model["serial_pred"], model["cluster_pred"]):
+    for r, ps, pc in zip(rows, model["serial_pred"], model["cluster_pred"], strict=True):
         s, c = r["serial"], r["cluster"]
         out.append(
             f"| {r['islands']} | {r['t_eval'] * 1e3:.3g} | {r['epochs']} | {min(s):.3f} | "
@@ -476,7 +476,11 @@ def plot_scaling(study: dict) -> bytes:
     rows, m = study["rows"], study["model"]
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
     colors = dict(
-        zip(sorted({r["islands"] for r in rows}), ["tab:blue", "tab:orange", "tab:green", "tab:red"])
+        zip(
+            sorted({r["islands"] for r in rows}),
+            ["tab:blue", "tab:orange", "tab:green", "tab:red"],
+            strict=False,
+        )
     )
     for I, color in colors.items():
         mine = sorted((r for r in rows if r["islands"] == I), key=lambda r: r["t_eval"])

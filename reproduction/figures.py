@@ -73,7 +73,7 @@ def convergence_figure(
     fig, axes = plt.subplots(rows, cols, figsize=(max(4.2 * cols, 10.0), 3.2 * rows + 0.6), squeeze=False)
     cmap = plt.get_cmap("tab10")  # ten colours; beyond ten, the line style changes
     handles = {}
-    for ax, name in zip(axes.flat, functions):
+    for ax, name in zip(axes.flat, functions, strict=True):
         floor_hit = False
         for i, method in enumerate(methods):
             if name not in curves[method]:

@@ -57,7 +57,7 @@ def migration_interval_study(
         # rank every run of every T together, per seed, so each seed is one "block"
         for s in range(len(seeds)):
             r = rankdata([values[name][T][s] for T in intervals])
-            for T, rank in zip(intervals, r):
+            for T, rank in zip(intervals, r, strict=True):
                 ranks[T].append(rank)
     return {
         "intervals": list(intervals),

@@ -262,7 +262,7 @@ def run_cells(
             if error is not None:
                 report.failed.append({"cells": [c.as_dict() for c in task.cells], "traceback": error})
             else:
-                for cell, out in zip(task.cells, outs):
+                for cell, out in zip(task.cells, outs, strict=True):
                     cache.put(cell, out)
                     report.computed += 1
                     if on_result is not None:

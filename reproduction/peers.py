@@ -190,7 +190,7 @@ def run_scipy_de(problem: Problem, pop_size: int = 40, maxiter: int = 500, seed:
     kw = {k: v for k, v in DE_SETTINGS.items() if k != "init"}
     kw["mutation"] = tuple(kw["mutation"])
     differential_evolution(
-        recorder.scalar, list(zip(lower, upper)), init=init, maxiter=maxiter, rng=rng, **kw
+        recorder.scalar, list(zip(lower, upper, strict=True)), init=init, maxiter=maxiter, rng=rng, **kw
     )
     return recorder.result(evaluation_grid(pop_size, maxiter))
 

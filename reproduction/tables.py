@@ -492,7 +492,7 @@ def compare_family(pairs: Sequence[tuple[Sequence[float], Sequence[float]]]) -> 
     """
     rows = [compare(a, b) for a, b in pairs]
     adjusted = holm([r["p"] for r in rows])
-    for r, q in zip(rows, adjusted):
+    for r, q in zip(rows, adjusted, strict=True):
         r["p_holm"] = q
         r["verdict"] = verdict(r["a12"], q) if not math.isnan(r["p"]) else "not tested"
     return rows
@@ -586,7 +586,7 @@ def analyse(
         family = compare_family(
             [(r["methods"][m.label]["values"], r["methods"][AOA_OURS.label]["values"]) for r in rows]
         )
-        for r, c in zip(rows, family):
+        for r, c in zip(rows, family, strict=True):
             c["function"] = r["function"]
             c["mean_lower"] = r["methods"][m.label]["mean"] < r["methods"][AOA_OURS.label]["mean"]
         comparisons[m.label] = family
@@ -697,7 +697,9 @@ def analyse(
             theirs = _values(lookup, AOA_MEALPY.cells(f, s.dim, s.runs_crosscheck, s))
             cc_rows.append({"function": f, "ours": summary(ours), "mealpy": summary(theirs)})
         for r, c in zip(
-            cc_rows, compare_family([(r["ours"]["values"], r["mealpy"]["values"]) for r in cc_rows])
+            cc_rows,
+            compare_family([(r["ours"]["values"], r["mealpy"]["values"]) for r in cc_rows]),
+            strict=True,
         ):
             r.update(c)
         out["crosscheck"] = {
@@ -737,7 +739,7 @@ def analyse(
             vs: dict[str, list[dict[str, Any]]] = {}
             for i, v in enumerate(against):
                 vs[v] = fam[i * len(s.functions_ablation) : (i + 1) * len(s.functions_ablation)]
-                for c, f in zip(vs[v], s.functions_ablation):
+                for c, f in zip(vs[v], s.functions_ablation, strict=True):
                     c["function"] = f
             result["base"] = base
             result["vs_base"] = vs
@@ -765,7 +767,7 @@ def analyse(
             }
             pairs.append((row["methods"][m.label], shifted["values"], plain["values"]))
         cb_rows.append(row)
-    for (entry, _, _), c in zip(pairs, compare_family([(a, b) for _, a, b in pairs])):
+    for (entry, _, _), c in zip(pairs, compare_family([(a, b) for _, a, b in pairs]), strict=True):
         entry.update(c)  # a12 > 0.5: the shifted runs tend to be lower (better)
     labels = [m.label for m in cm]
     centre_runs = {m.label: s.runs_centre_of(m) for m in cm}

@@ -304,7 +304,7 @@ def time_overhead(pool: IslandPool, repeats: int, quick: bool) -> dict:
     kw = dict(pop_size=16, islands=ISLANDS, maxiter=maxiter, migration_interval=1, seed=0)
     serial, _ = _timed(lambda: minimize(problem, workers=1, **kw), repeats)
     processes, _ = _timed(lambda: minimize(problem, workers=pool, **kw), repeats)
-    diffs = [p - s for p, s in zip(processes.times, serial.times)]
+    diffs = [p - s for p, s in zip(processes.times, serial.times, strict=True)]
     # the bare protocol: an epoch of zero iterations, no immigrants
     from island_aoa.backends import RunSpec
     from island_aoa.methods import METHODS
@@ -604,7 +604,7 @@ def _pygmo_overhead(pg, repeats: int, quick: bool) -> dict:
                 pops[i] = algo.evolve(pops[i])
 
     local, _ = _timed(in_process, repeats)
-    diffs = [a - s for a, s in zip(archi, local.times)]
+    diffs = [a - s for a, s in zip(archi, local.times, strict=True)]
     return {
         "rounds": rounds,
         "per_round": {"best": min(diffs) / rounds, "spread": (max(diffs) - min(diffs)) / rounds},

@@ -11,8 +11,9 @@ from island_aoa import METHODS, Problem, minimize
 from island_aoa.island import Immigrants, advance_stack, apply_immigrants
 from island_aoa.strategies import ACOR, GA, PSO
 from island_aoa.strategies.aco import acor_sample, acor_select, acor_sigma, acor_weights
-from island_aoa.strategies.ga import blx_crossover, gaussian_mutation, keep_best, mutation_scale, tournament
+from island_aoa.strategies.ga import blx_crossover, gaussian_mutation, mutation_scale, tournament
 from island_aoa.strategies.pso import inertia_weight, pso_update
+from island_aoa.strategies.survival import keep_best
 
 BASELINES = {"pso": PSO(), "ga": GA(), "aco": ACOR()}
 BOUNDS5 = [(-5.0, 5.0)] * 5
@@ -291,7 +292,7 @@ def test_stacked_islands_equal_islands_advanced_one_by_one(problem, name):
             advance_stack(s, problem, strategy, 15, immigrants if epoch == 1 else None, report_size=2)[0]
             for s in alone
         ]
-        for r, q in zip(reports, single):
+        for r, q in zip(reports, single, strict=True):
             np.testing.assert_array_equal(r.history, q.history)
             np.testing.assert_array_equal(r.best_x, q.best_x)
             assert r.nfev == q.nfev

@@ -152,7 +152,8 @@ REFERENCE = {
         )
     ),
     "F15": lambda x: sum(
-        (a - x[0] * (b * b + b * x[1]) / (b * b + b * x[2] + x[3])) ** 2 for a, b in zip(KOWALIK_A, KOWALIK_B)
+        (a - x[0] * (b * b + b * x[1]) / (b * b + b * x[2] + x[3])) ** 2
+        for a, b in zip(KOWALIK_A, KOWALIK_B, strict=True)
     ),
     "F16": lambda x: (
         4 * x[0] ** 2 - 2.1 * x[0] ** 4 + x[0] ** 6 / 3 + x[0] * x[1] - 4 * x[1] ** 2 + 4 * x[1] ** 4

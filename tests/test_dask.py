@@ -213,11 +213,11 @@ def test_snapshot_and_a_start_from_states(client):
         backend.start(spec)
         backend.advance(4, immigrants)
         states = backend.snapshot()
-        for got, want in zip(states, expected_states):
+        for got, want in zip(states, expected_states, strict=True):
             np.testing.assert_array_equal(got.population, want)
         backend.start(RunSpec(problem, METHODS["apaoa"].strategy, seeds, 5, 30, 1, state=tuple(states)))
         reports = backend.advance(6, {})
-    for a, b in zip(reports, expected):
+    for a, b in zip(reports, expected, strict=True):
         np.testing.assert_array_equal(a.best_x, b.best_x)
         np.testing.assert_array_equal(a.history, b.history)
         assert a.nfev == b.nfev
@@ -430,7 +430,7 @@ def test_run_many_on_the_cluster_equals_serial(client):
     serial = run_many(tasks)
     on_dask = run_many(tasks, client=client)
     assert len(on_dask) == len(tasks)
-    for a, b in zip(serial, on_dask):
+    for a, b in zip(serial, on_dask, strict=True):
         same_result(a, b)
 
 

@@ -47,7 +47,7 @@ def test_serial_equals_processes():
     serial = run_many(tasks)
     pooled = run_many(tasks, processes=2)
     assert len(pooled) == len(tasks)
-    for a, b in zip(serial, pooled):
+    for a, b in zip(serial, pooled, strict=True):
         same_result(a, b)
 
 

@@ -22,7 +22,7 @@ def test_stacked_islands_equal_islands_advanced_one_by_one(problem, name):
         single = [
             advance_stack(s, problem, strategy, 20, immigrants if epoch == 1 else None)[0] for s in alone
         ]
-        for r, q in zip(reports, single):
+        for r, q in zip(reports, single, strict=True):
             np.testing.assert_array_equal(r.history, q.history)
             np.testing.assert_array_equal(r.best_x, q.best_x)
             assert r.nfev == q.nfev
@@ -102,7 +102,7 @@ def test_ask_returns_a_fresh_array_and_reports_share_nothing_with_the_stack(name
     snapshot = [(r.best_x.copy(), r.best_f.copy(), r.history.copy()) for r in reports]
     advance_stack(stack, SPHERE, strategy, 5)
     stack.population[:] = 0.0
-    for r, (x, f, h) in zip(reports, snapshot):
+    for r, (x, f, h) in zip(reports, snapshot, strict=True):
         np.testing.assert_array_equal(r.best_x, x)
         np.testing.assert_array_equal(r.best_f, f)
         np.testing.assert_array_equal(r.history, h)

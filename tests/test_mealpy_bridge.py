@@ -9,6 +9,7 @@ is built.  The tests at the end use a real mealpy environment only when
 from __future__ import annotations
 
 import importlib.util
+import itertools
 import json
 import os
 import subprocess
@@ -222,7 +223,7 @@ def test_run_job_result_fields_and_counts():
     assert result["nfev"] == 10 * (7 + 1)  # the wrapper's count, not mealpy's
     assert result["mealpy_nfe"] == result["nfev"] + 1
     assert len(result["history"]) == 7
-    assert all(a >= b for a, b in zip(result["history"], result["history"][1:]))
+    assert all(a >= b for a, b in itertools.pairwise(result["history"]))
     assert result["best_fitness"] == result["history"][-1] == result["min_evaluated"]
     assert result["best_fitness"] == pytest.approx(float(np.sum(np.square(result["best_position"]))))
     assert len(result["best_position"]) == 5
@@ -435,7 +436,7 @@ def test_real_mealpy_on_a_stand_in_sphere(tmp_path):
     assert a["versions"]["numpy"].startswith("1.")
     assert a["nfev"] == 10 * (7 + 1) and a["mealpy_nfe"] == a["nfev"] + 1
     assert len(a["history"]) == 7 and a["best_fitness"] == a["history"][-1]
-    assert all(x >= y for x, y in zip(a["history"], a["history"][1:]))
+    assert all(x >= y for x, y in itertools.pairwise(a["history"]))
     assert a["best_fitness"] == pytest.approx(float(np.sum(np.square(a["best_position"]))))
     assert a["best_position"] == b["best_position"] and a["history"] == b["history"]
     assert a["best_position"] != c["best_position"]

@@ -60,7 +60,7 @@ def test_plan_is_deterministic_in_the_coordinator_stream():
     policy = MigrationPolicy(interval=4)
     a = [policy.plan(t, reports([3.0, 1.0, 2.0]), np.random.default_rng(7)) for t in (4, 8)]
     b = [policy.plan(t, reports([3.0, 1.0, 2.0]), np.random.default_rng(7)) for t in (4, 8)]
-    for pa, pb in zip(a, b):
+    for pa, pb in zip(a, b, strict=True):
         assert pa.keys() == pb.keys()
 
 

@@ -428,7 +428,7 @@ def test_stopping_rules_on_a_dask_cluster_equal_the_in_process_run():
         distributed.LocalCluster(n_workers=2, processes=False, dashboard_address=None) as cluster,
         distributed.Client(cluster, set_as_default=False) as client,
     ):
-        for rule, expected in zip(rules, serial):
+        for rule, expected in zip(rules, serial, strict=True):
             same_result(expected, minimize(sphere_rows, BOUNDS, workers=client, **kw, **rule))
 
 

@@ -534,7 +534,7 @@ def _spec(**kw):
 
 def assert_same_stacks(a, b):
     assert len(a) == len(b)
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=True):
         assert x.ids == y.ids and x.iteration == y.iteration
         np.testing.assert_array_equal(x.population, y.population)
         np.testing.assert_array_equal(x.fitness, y.fitness)
@@ -558,7 +558,7 @@ def test_snapshot_and_a_start_from_states_continue_as_if_uninterrupted():
         # a new run from those states (here in the same pool) carries on exactly
         pool.start(_spec(state=tuple(states)))
         got = pool.advance(7, {})
-    for a, b in zip(got, expected_reports):
+    for a, b in zip(got, expected_reports, strict=True):
         assert a.island == b.island and a.nfev == b.nfev
         np.testing.assert_array_equal(a.best_x, b.best_x)
         np.testing.assert_array_equal(a.history, b.history)

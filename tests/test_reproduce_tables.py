@@ -315,7 +315,7 @@ def _minimal_results(pairs):
     comp = tables.compare_family(
         [(r["methods"]["APAOA"]["values"], r["methods"]["AOA"]["values"]) for r in rows]
     )
-    for r, c in zip(rows, comp):
+    for r, c in zip(rows, comp, strict=True):
         c["function"] = r["function"]
         c["mean_lower"] = r["methods"]["APAOA"]["mean"] < r["methods"]["AOA"]["mean"]
     comparisons = {"APAOA": comp, "APAOA 4×40": comp}
@@ -622,7 +622,7 @@ def check_recomputes(res):
     for label, comp in t["comparisons"].items():
         pairs = [(r["methods"][label]["values"], r["methods"]["AOA"]["values"]) for r in t["rows"]]
         ps = [_p_by_hand(a, b) for a, b in pairs]
-        for c, (a, b), p, q in zip(comp, pairs, ps, _holm_by_hand(ps)):
+        for c, (a, b), p, q in zip(comp, pairs, ps, _holm_by_hand(ps), strict=True):
             assert _same(c["p"], p) and _same(c["p_holm"], q)
             assert c["a12"] == pytest.approx(_a12_by_hand(a, b))
             assert c["mean_lower"] == (np.mean(a) < np.mean(b))
@@ -639,7 +639,7 @@ def check_recomputes(res):
     ]
     ps = [_p_by_hand(a, b) for a, b in pairs]
     flat = [c for m in t8["head_to_head"] for c in t8["head_to_head"][m]]
-    for c, p, q in zip(flat, ps, _holm_by_hand(ps)):
+    for c, p, q in zip(flat, ps, _holm_by_hand(ps), strict=True):
         assert _same(c["p"], p) and _same(c["p_holm"], q)
     # Friedman: ranks of the per-function means, the test over the methods with enough runs
     fa = t8["friedman_all"]
@@ -660,7 +660,7 @@ def check_recomputes(res):
     ]
     ps = [_p_by_hand(a, b) for a, b in pairs]
     flat = [r["methods"][m] for r in cb["rows"] for m in cb["methods"]]
-    for c, p, q in zip(flat, ps, _holm_by_hand(ps)):
+    for c, p, q in zip(flat, ps, _holm_by_hand(ps), strict=True):
         assert _same(c["p"], p) and _same(c["p_holm"], q)
 
 

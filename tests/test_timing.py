@@ -61,7 +61,7 @@ def test_quick_figures_are_consistent(quick_result):
     assert 0 < c["speedup"] <= 2.5 and c["seconds"] == pytest.approx(0.05)
     o = result["overhead"]
     assert o["workers"] == 2 and o["epochs"] == 100
-    diffs = [p - s for p, s in zip(o["processes"]["times"], o["serial"]["times"])]
+    diffs = [p - s for p, s in zip(o["processes"]["times"], o["serial"]["times"], strict=True)]
     assert o["per_epoch"]["best"] == pytest.approx(min(diffs) / o["epochs"])
     assert 0 < o["round_trip"]["best"] < o["processes"]["best"]
     assert set(result["startup"]) == {"forkserver"}

@@ -8,6 +8,7 @@ them in synchronous epochs, and returns per island only what migration needs
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +17,41 @@ from ..island import IslandReport, IslandStack, Strategy
 from ..migration import Immigrants
 from ..problem import Problem
 
-__all__ = ["Backend", "RunSpec"]
+__all__ = ["Backend", "PoolStartError", "RunSpec", "WorkerDied", "WorkerError"]
+
+
+class WorkerDied(RuntimeError):
+    """A worker process ended while it hosted islands (os._exit, a crash, a signal).
+
+    ``islands`` are the islands it hosted (``island`` the first), ``exitcode``
+    its exit code (negative: the signal) and ``pid`` its process id.
+    """
+
+    def __init__(
+        self, message: str, islands: Iterable[int] = (), exitcode: int | None = None, pid: int | None = None
+    ) -> None:
+        super().__init__(message)
+        self.islands = tuple(islands)
+        self.island = self.islands[0] if self.islands else None
+        self.exitcode, self.pid = exitcode, pid
+
+
+class PoolStartError(WorkerDied):
+    """The worker processes could not be started (the fork server died, or a worker failed to start)."""
+
+
+class WorkerError(RuntimeError):
+    """An exception from a worker that could not be re-raised here as its own class.
+
+    ``exc_type`` is its qualified name, ``island`` the island that raised it
+    (or None) and ``remote_traceback`` the worker's traceback.
+    """
+
+    def __init__(
+        self, message: str, exc_type: str = "", island: int | None = None, remote_traceback: str = ""
+    ) -> None:
+        super().__init__(message)
+        self.exc_type, self.island, self.remote_traceback = exc_type, island, remote_traceback
 
 
 @dataclass(frozen=True)
@@ -103,5 +138,5 @@ class Backend(ABC):
     def __enter__(self) -> Backend:
         return self
 
-    def __exit__(self, *exc_info) -> None:
+    def __exit__(self, *exc_info: object) -> None:
         self.close()

@@ -37,9 +37,8 @@ import numpy as np
 
 from ..island import IslandReport, IslandStack, advance_stack, init_stack, island_reports
 from ..migration import Immigrants
-from .base import Backend, RunSpec
+from .base import Backend, RunSpec, WorkerDied
 from .pickling import dumps_run, loads_run
-from .processes import WorkerDied
 
 __all__ = [
     "DEFAULT_CHECKPOINT_SECONDS",
@@ -346,7 +345,7 @@ class DaskBackend(Backend):
             for i in range(len(self._where))
         ]
         reports = self._round(steps)
-        for mine, step in zip(self._steps, steps):
+        for mine, step in zip(self._steps, steps, strict=True):
             mine.append(step)
         if (
             self.checkpoint_seconds is not None
@@ -415,9 +414,9 @@ class DaskBackend(Backend):
                     pure=False,
                     **placed,
                 )
-                futures.update(zip(ids, mapped))
+                futures.update(zip(ids, mapped, strict=True))
             futures = dict(sorted(futures.items()))
-            done = dict(zip(futures, gather_in_order(self.client, list(futures.values()))))
+            done = dict(zip(futures, gather_in_order(self.client, list(futures.values())), strict=True))
             for f in futures.values():
                 f.release()
             missing = [i for i, (out, _) in done.items() if out is None]

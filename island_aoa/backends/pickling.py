@@ -44,7 +44,7 @@ def _parts(obj: Any) -> list[tuple[str, Any]]:
         return [(".func", obj.func), (".args", obj.args), (".keywords", obj.keywords)]
     if isinstance(obj, types.FunctionType):
         parts: list[tuple[str, Any]] = []
-        for name, cell in zip(obj.__code__.co_freevars, obj.__closure__ or ()):
+        for name, cell in zip(obj.__code__.co_freevars, obj.__closure__ or (), strict=True):
             try:
                 parts.append((f" (closure variable {name!r})", cell.cell_contents))
             except ValueError:  # an empty cell
@@ -56,7 +56,7 @@ def _parts(obj: Any) -> list[tuple[str, Any]]:
         parts += [(f" (global {name!r})", value) for name, value in used.items()]
         return parts + [(f" (default {i})", v) for i, v in enumerate(obj.__defaults__ or ())]
     if isinstance(obj, (tuple, list)):
-        return [(f"[{i}]", v) for i, v in zip(range(_MAX_PARTS), obj)]
+        return [(f"[{i}]", v) for i, v in zip(range(_MAX_PARTS), obj, strict=False)]
     if isinstance(obj, dict):
         return [(f"[{k!r}]", v) for k, v in list(obj.items())[:_MAX_PARTS]]
     state = getattr(obj, "__dict__", None)

@@ -12,6 +12,7 @@ join is bounded.  Design and measured costs: ``docs/processes.md``.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import numbers
 import os
 import pickle
@@ -21,6 +22,7 @@ import threading
 import time
 import traceback
 import weakref
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,7 +35,7 @@ from .. import island as isl
 from ..island import IslandReport, IslandStack
 from ..migration import Immigrants
 from ..threads import blas_threads_limited, cores_per_worker
-from .base import Backend, RunSpec
+from .base import Backend, PoolStartError, RunSpec, WorkerDied, WorkerError
 from .pickling import dumps_run, exception_classes, loads_run
 
 __all__ = [
@@ -54,36 +56,6 @@ START_TIMEOUT = 60.0
 #: how long stopped workers may take to exit before they are terminated, then killed
 JOIN_TIMEOUT, KILL_TIMEOUT = 2.0, 1.0
 _PROTOCOL = pickle.HIGHEST_PROTOCOL
-
-
-class WorkerDied(RuntimeError):
-    """A worker process ended while it hosted islands (os._exit, a crash, a signal).
-
-    ``islands`` are the islands it hosted (``island`` the first), ``exitcode``
-    its exit code (negative: the signal) and ``pid`` its process id.
-    """
-
-    def __init__(self, message: str, islands=(), exitcode: int | None = None, pid: int | None = None):
-        super().__init__(message)
-        self.islands = tuple(islands)
-        self.island = self.islands[0] if self.islands else None
-        self.exitcode, self.pid = exitcode, pid
-
-
-class PoolStartError(WorkerDied):
-    """The worker processes could not be started (the fork server died, or a worker failed to start)."""
-
-
-class WorkerError(RuntimeError):
-    """An exception from a worker that could not be re-raised here as its own class.
-
-    ``exc_type`` is its qualified name, ``island`` the island that raised it
-    (or None) and ``remote_traceback`` the worker's traceback.
-    """
-
-    def __init__(self, message: str, exc_type: str = "", island=None, remote_traceback: str = ""):
-        super().__init__(message)
-        self.exc_type, self.island, self.remote_traceback = exc_type, island, remote_traceback
 
 
 def _send(conn: Any, obj: Any) -> None:
@@ -182,7 +154,7 @@ def split_islands(islands: int, workers: int) -> list[range]:
     """
     size, extra = divmod(islands, workers)
     starts = [w * size + min(w, extra) for w in range(workers + 1)]
-    return [range(a, b) for a, b in zip(starts, starts[1:])]
+    return [range(a, b) for a, b in itertools.pairwise(starts)]
 
 
 def resolve_workers(workers: Any, islands: int | None = None) -> int:
@@ -213,7 +185,7 @@ def resolve_workers(workers: Any, islands: int | None = None) -> int:
     return workers
 
 
-def _ids(ids) -> str:
+def _ids(ids: Iterable[int]) -> str:
     return ", ".join(map(str, ids))
 
 
@@ -455,7 +427,9 @@ class IslandPool(Backend):
         self._classes = exception_classes((spec.problem, spec.strategy))
         self._active = []
         requests = {}
-        for w, block in zip(self._workers, split_islands(spec.islands, min(self.size, spec.islands))):
+        for w, block in zip(
+            self._workers, split_islands(spec.islands, min(self.size, spec.islands)), strict=False
+        ):
             w.ids = tuple(block)
             self._active.append(w)
             seeds = [spec.seeds[i] for i in block]
@@ -498,7 +472,7 @@ class IslandPool(Backend):
             self._closed_because = f"{type(exc).__name__} while the workers were running"
             self._stop(graceful=False)
             raise
-        errors = [(r[1], w) for w, r in zip(requests, replies) if r[0] == "error"]
+        errors = [(r[1], w) for w, r in zip(requests, replies, strict=True) if r[0] == "error"]
         if errors:
             self._active = []
             # the fault the serial backend would raise first: earliest iteration, then lowest island

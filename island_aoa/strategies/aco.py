@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..island import IslandStack, Strategy
-from .ga import keep_best
+from .survival import keep_best
 
 __all__ = ["ACOR", "acor_sample", "acor_select", "acor_sigma", "acor_weights"]
 

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..island import IslandStack, Strategy
+from .survival import keep_best
 
 __all__ = ["GA", "blx_crossover", "gaussian_mutation", "mutation_scale", "tournament"]
 
@@ -196,18 +197,3 @@ class GA(Strategy):
     def tell(self, stack: IslandStack, candidates: np.ndarray, fitness: np.ndarray) -> None:
         """(mu + lambda): the n best of parents and children, parents first on ties."""
         stack.population, stack.fitness = keep_best(stack.population, stack.fitness, candidates, fitness)
-
-
-def keep_best(
-    population: np.ndarray, fitness: np.ndarray, candidates: np.ndarray, candidate_fitness: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """The ``n`` best of ``population`` and ``candidates`` per island; on a tie the older first.
-
-    ``population`` is ``(..., n, d)`` and ``candidates`` ``(..., m, d)``; the
-    result is ``(..., n, d)`` sorted best first, with its fitness.
-    """
-    n = population.shape[-2]
-    x = np.concatenate([population, candidates], axis=-2)
-    f = np.concatenate([fitness, candidate_fitness], axis=-1)
-    order = np.argsort(f, axis=-1, kind="stable")[..., :n]
-    return np.take_along_axis(x, order[..., None], axis=-2), np.take_along_axis(f, order, axis=-1)
