@@ -25,13 +25,15 @@ from .benchmarks import BENCHMARKS, get_benchmark
 from .island import Strategy
 from .methods import METHODS, Method
 from .problem import Problem
-from .strategies import AOA
+from .strategies import ACOR, AOA, GA, PSO
 
 if TYPE_CHECKING:
     from . import backends, pathplanning  # noqa: F401 (imported on first access)
-    from .backends import IslandPool, WorkerDied, WorkerError
+    from .backends import Backend, IslandPool, PoolStartError, WorkerDied, WorkerError
+    from .migration import MigrationPolicy
     from .optimize import DEFAULT_MIGRATION_INTERVAL, minimize
     from .optimizer import CheckpointError, IslandOptimizer
+    from .settings import RunSettings
 
 #: public names imported on first access (PEP 562), and the module each comes from;
 #: a new public name from a heavy module goes here (and in ``__all__``), a light one
@@ -41,24 +43,35 @@ _LAZY = {
     "minimize": ".optimize",
     "IslandOptimizer": ".optimizer",
     "CheckpointError": ".optimizer",
+    "RunSettings": ".settings",
+    "MigrationPolicy": ".migration",
+    "Backend": ".backends.base",
     "IslandPool": ".backends",
-    "WorkerDied": ".backends",
-    "WorkerError": ".backends",
+    "PoolStartError": ".backends.base",
+    "WorkerDied": ".backends.base",
+    "WorkerError": ".backends.base",
 }
 #: subpackages imported on first access as ``island_aoa.<name>``
 _LAZY_MODULES = ("backends", "pathplanning")
 
 __all__ = [
+    "ACOR",
     "AOA",
     "BENCHMARKS",
     "DEFAULT_MIGRATION_INTERVAL",
+    "GA",
     "METHODS",
+    "PSO",
     "AOAParams",
+    "Backend",
     "CheckpointError",
     "IslandOptimizer",
     "IslandPool",
     "Method",
+    "MigrationPolicy",
+    "PoolStartError",
     "Problem",
+    "RunSettings",
     "Strategy",
     "WorkerDied",
     "WorkerError",

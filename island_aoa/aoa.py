@@ -3,8 +3,11 @@
 Abualigah et al., "The Arithmetic Optimization Algorithm", Computer Methods in
 Applied Mechanics and Engineering 376 (2021) 113609, and the adaptive alpha of
 the APAOA paper (eqs. 5-6).  Every function works on arrays with any leading
-batch shape (``(n, d)`` for one island, ``(islands, n, d)`` for a stack), takes
-its random numbers as arguments and touches no global state.
+batch shape (``(n, d)`` for one island, ``(islands, n, d)`` for a stack) and
+takes its random numbers as arguments.  The one module-level state is
+:func:`step_scale`'s cache of the step scale per read-only bounds (at most 16
+entries, holding the bounds it is keyed by); it changes no result, only how
+often the scale is computed.
 
 The choices made where the sources disagree are in ``docs/algorithm.md``.
 """

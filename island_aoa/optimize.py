@@ -139,9 +139,9 @@ def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **opt
         uninterrupted one.  A file of another run (other objective name,
         bounds, method, seed, population, budget, ...) is refused with a
         :class:`~island_aoa.CheckpointError`, as is a malformed one.  With
-        ``seed=None`` the saved seed is used.  Needs the islands in this
-        process (``workers=1`` or a map-like callable) until the process and
-        Dask backends implement ``Backend.snapshot``.
+        ``seed=None`` the saved seed is used.  Every backend of the package
+        can be checkpointed (``workers=1``, a map-like callable, worker
+        processes, an ``IslandPool``, Dask), with the same result.
 
     Returns
     -------
