@@ -30,7 +30,6 @@ __all__ = [
     "Strategy",
     "advance_stack",
     "apply_immigrants",
-    "draw_stack",
     "evaluate_islands",
     "init_stack",
     "island_reports",
@@ -147,6 +146,8 @@ def init_stack(
     island_size: int,
     maxiter: int,
     initial: np.ndarray | None = None,
+    *,
+    evaluated: bool = True,
 ) -> IslandStack:
     """Draw and evaluate each island's initial population from its own stream.
 
@@ -169,6 +170,9 @@ def init_stack(
         Replaces the drawn members of its finite rows; its NaN rows keep their
         draw.  The draw happens either way, so an island's stream is the same
         with or without ``initial``.
+    evaluated : bool
+        False: the population is drawn but not evaluated (``fitness`` is NaN
+        until :func:`start_stack` gives it the values, as ask/tell does).
 
     Examples
     --------
@@ -179,30 +183,13 @@ def init_stack(
     >>> stack.population.shape, stack.nfev.tolist()
     ((2, 5, 3), [5, 5])
     """
-    stack = draw_stack(problem, ids, seeds, island_size, maxiter, initial)
-    start_stack(stack, strategy, evaluate(stack, stack.population, LocalValues(problem)))
-    return stack
-
-
-def draw_stack(
-    problem: Problem,
-    ids: Sequence[int],
-    seeds: Sequence[np.random.SeedSequence],
-    island_size: int,
-    maxiter: int,
-    initial: np.ndarray | None = None,
-) -> IslandStack:
-    """The islands of :func:`init_stack` with their initial population drawn but not yet evaluated.
-
-    ``fitness`` is NaN until :func:`start_stack` gives it the population's values.
-    """
     lower, upper = problem.bounds
     rngs = [np.random.default_rng(s) for s in seeds]
     population = np.stack([lower + rng.random((island_size, problem.dim)) * (upper - lower) for rng in rngs])
     if initial is not None:
         given = ~np.isnan(initial).any(axis=-1)
         population[given] = initial[given]
-    return IslandStack(
+    stack = IslandStack(
         ids=tuple(int(i) for i in ids),
         population=population,
         fitness=np.full(population.shape[:2], np.nan),
@@ -215,6 +202,9 @@ def draw_stack(
         lower=lower,
         upper=upper,
     )
+    if evaluated:
+        start_stack(stack, strategy, evaluate(stack, stack.population, LocalValues(problem)))
+    return stack
 
 
 def start_stack(stack: IslandStack, strategy: Strategy, fitness: np.ndarray) -> None:

@@ -6,6 +6,7 @@ function of a 1-D array is adapted once, at the edge, by :func:`as_problem`.
 
 from __future__ import annotations
 
+import dataclasses
 import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -358,16 +359,7 @@ def as_problem(fun: Any, bounds: Any = None, *, vectorized: bool | str = False, 
         lower, upper = check_bounds(bounds)
         if lower.size != fun.dim:
             raise ValueError(f"bounds has {lower.size} dimensions but the problem {fun.name!r} has {fun.dim}")
-        return Problem(
-            fun.function,
-            (lower, upper),
-            name=fun.name,
-            f_min=fun.f_min,
-            x_min=fun.x_min,
-            noisy=fun.noisy,
-            default_seed=fun.default_seed,
-            rowwise=fun.rowwise,
-        )
+        return dataclasses.replace(fun, bounds=(lower, upper))
     if not callable(fun):
         raise TypeError(f"fun must be callable or a Problem; got {type(fun).__name__}")
     if bounds is None:

@@ -21,7 +21,7 @@ from ..island import (
     Strategy,
     advance_stack,
     apply_immigrants,
-    draw_stack,
+    init_stack,
     island_reports,
     split_stack,
     stack_islands,
@@ -104,8 +104,15 @@ class SerialBackend(Backend):
             self.stack = join_state(spec.state, spec.islands)
             self._initial = False
             return
-        self.stack = draw_stack(
-            spec.problem, range(spec.islands), spec.seeds, spec.island_size, spec.maxiter, spec.initial
+        self.stack = init_stack(
+            spec.problem,
+            spec.strategy,
+            range(spec.islands),
+            spec.seeds,
+            spec.island_size,
+            spec.maxiter,
+            spec.initial,
+            evaluated=False,
         )
         self._initial = True
 
