@@ -41,10 +41,15 @@ MESSAGES = {
     2: "Maximum number of function evaluations has been reached.",
     3: "The time limit (maxtime) has been reached.",
     4: "The best value has reached f_target.",
-    5: "The callback requested a stop.",
+    5: "callback function requested stop early",
     6: "No finite objective value was found.",
 }
-SUCCESS = frozenset({0, 4, 5})
+#: the statuses of a run whose stated criterion fired: the spread test (before the schedule's
+#: end) or f_target; a budget running out, a callback's stop or no finite value is not a success
+SUCCESS = frozenset({0, 4})
+#: the ``tol`` of scipy's convergence value when the run has none (scipy's default)
+SCIPY_TOL = 0.01
+_EPS = float(np.finfo(float).eps)
 
 
 def epoch_lengths(maxiter: int, interval: int) -> list[int]:
@@ -129,7 +134,9 @@ class Coordinator:
     rng : numpy.random.Generator
         The coordinator's own stream (migration draws only).
     callback : callable, optional
-        ``callback(intermediate_result)``; True or StopIteration stops the run.
+        Called with the intermediate result (:meth:`intermediate`; wrap a
+        user's callback with :func:`~island_aoa.settings.scipy_callback`);
+        a true return value or StopIteration stops the run.
     callback_every : {"epoch", "iteration"}
         When the callback runs: after every epoch (and at the last
         iteration), or after every iteration.
@@ -229,7 +236,10 @@ class Coordinator:
         best = min(float(r.best_f[0]) for r in reports)
         if rules.f_target is not None and best <= rules.f_target:
             return STATUS["f_target"]
-        if rules.spread:
+        # the spread test counts before the schedule's end only: at t = maxiter the schedules of AOA
+        # (MOP = 0) and the other methods shrink the step to nothing, so the population collapses
+        # there whether or not the run has converged
+        if rules.spread and self.nit < rules.maxiter:
             f = np.concatenate([r.best_f for r in reports])
             with np.errstate(invalid="ignore", over="ignore"):
                 spread, level = np.std(f), abs(np.mean(f))
@@ -257,19 +267,41 @@ class Coordinator:
             raise RuntimeError(f"nfev={nfev} exceeds maxfev={self.rules.maxfev}")
 
     def intermediate(self) -> OptimizeResult:
-        """The run so far: ``x``, ``fun``, ``nfev``, ``nit``, ``history``."""
+        """The run so far, as scipy's ``differential_evolution`` passes it to a callback.
+
+        ``x``, ``fun`` (the best member), ``nfev``, ``nit``, ``history``,
+        ``population`` and ``population_energies`` (every island's members,
+        islands in order, each island's best first), ``convergence``
+        (scipy's value: ``tol / (std(f) / (|mean(f)| + eps) + eps)`` over the
+        population, 0 when a value is infinite, with scipy's ``tol = 0.01``
+        when the run has none), ``message`` ("in progress") and ``success``
+        (True).
+        """
         from scipy.optimize import OptimizeResult  # scipy.optimize costs ~0.7 s to import
 
         reports = self.reports
         home = int(np.argmin([r.best_f[0] for r in reports]))
         best = reports[home]
+        energies = np.concatenate([r.best_f for r in reports])
         return OptimizeResult(
             x=best.best_x[0].copy(),
             fun=float(best.best_f[0]),
             nfev=int(sum(r.nfev for r in reports)),
             nit=self.nit,
             history=np.concatenate(self.history) if self.history else np.empty(0),
+            population=np.concatenate([r.best_x for r in reports]),
+            population_energies=energies,
+            convergence=self._convergence(energies),
+            message="in progress",
+            success=True,
         )
+
+    def _convergence(self, energies: np.ndarray) -> float:
+        if not np.isfinite(energies).all():
+            return 0.0
+        tol = SCIPY_TOL if self.rules.tol is None else self.rules.tol
+        ratio = float(np.std(energies)) / (abs(float(np.mean(energies))) + _EPS)
+        return tol / (ratio + _EPS)
 
     def result(self) -> OptimizeResult:
         """The result as of now, with ``success``, ``status`` and ``message``."""

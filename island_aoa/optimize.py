@@ -45,7 +45,11 @@ def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **opt
         strings and complex values are a TypeError at the first evaluation
         (with ``island`` set on the exception).  NaN ranks worst.
     bounds : sequence of (low, high) pairs, or scipy.optimize.Bounds
-        One pair per dimension, finite, low < high.
+        One pair per dimension, finite, ``low <= high``, the width and the
+        midpoint finite in float64.  ``low == high`` holds that coordinate
+        at its value (scipy's way to fix a parameter): the method searches
+        the others, and ``x``, ``population`` and every callback see the
+        full vector.
     args : tuple
         Extra arguments passed to ``fun``.
     method : str or Strategy
@@ -60,8 +64,10 @@ def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **opt
         every iteration evaluates it whole, so a run of ``nit`` iterations
         spends ``pop_size * (nit + 1)`` evaluations.
     maxiter : int
-        Number of iterations; also the horizon of AOA's schedules (MOA, MOP),
-        which the other stopping rules never change: they only cut the run.
+        Number of iterations (an integral float such as ``1e3`` is taken);
+        also the horizon of AOA's schedules (MOA, MOP), which the other
+        stopping rules never change: they only cut the run.  0 evaluates
+        the initial population and stops (``nit`` 0, status 1).
     migration_interval : int
         T: a local exchange every T iterations, a global one every 2T.
     migrants : int
@@ -76,10 +82,13 @@ def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **opt
         count; island block by block for a vectorised one; a noisy
         :class:`~island_aoa.Problem` such as F7 draws its noise from the
         islands' generators and is evaluated here); the pool is not closed.
-        ``N > 1``: the islands in N worker processes started for this run
-        and shut down after it, each hosting a contiguous block of islands
-        (N may not exceed ``islands``).  -1: one worker per island, at most
-        ``os.cpu_count()``.  An :class:`~island_aoa.IslandPool` reuses its
+        ``N > 1``: N worker processes started for this run and shut down
+        after it; while ``N <= islands`` each hosts a contiguous block of
+        islands, and with more processes than islands (a one-island method
+        such as "pso", say) the islands stay here and every iteration's
+        points are shared out over the processes (a scalar or rowwise
+        objective in row chunks, another vectorised one island block by
+        island block).  -1: one process per CPU (``os.cpu_count()``).  An :class:`~island_aoa.IslandPool` reuses its
         running workers and is left open.  ``fun`` must then be picklable
         with dill (lambdas and closures are); it is checked before any
         process starts.  An exception raised by ``fun`` in a worker is
@@ -87,8 +96,10 @@ def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **opt
         ``remote_traceback`` attributes; a worker that dies raises
         :class:`~island_aoa.WorkerDied`.  See ``docs/processes.md``.  Every
         choice gives bit-identical results.
-    seed : int, SeedSequence, Generator or None
-        The same seed gives bit-identical results, whatever ``workers``.
+    seed : int, SeedSequence, Generator, RandomState or None
+        The same seed gives bit-identical results, whatever ``workers``.  A
+        Generator or a legacy ``RandomState`` gives four 63-bit integers as
+        the entropy (and is advanced by them).
     vectorized : {False, True, "rows"}
         How ``fun`` takes points: one at a time, scipy's ``(d, S)`` columns,
         or ``(n, d)`` rows.  When a block is square (``d`` equal to an
@@ -96,10 +107,18 @@ def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **opt
         square call is followed by one one-point call: a function of the
         other layout then fails instead of optimising something else.
     callback : callable, optional
-        ``callback(intermediate_result)`` with ``x``, ``fun``, ``nfev``,
-        ``nit`` and ``history``; returning True (or raising StopIteration)
-        stops the run.  scipy's old ``callback(xk, convergence)`` is refused
-        before the run.
+        Dispatched by its signature as scipy's ``differential_evolution``
+        does: a callback whose one parameter is named ``intermediate_result``
+        (positional or keyword-only) gets the run so far as an
+        ``OptimizeResult`` (``x``, ``fun``, ``nfev``, ``nit``, ``history``,
+        ``population``, ``population_energies``, ``convergence``, ``message``
+        "in progress", ``success`` True); any other is called
+        ``callback(xk, convergence)`` with a copy of the best point and
+        scipy's convergence value, ``tol / (std(f) / (|mean(f)| + eps) +
+        eps)`` over the population (``tol`` 0.01 when the run has none; 0
+        while a value is infinite).  A true return value or StopIteration
+        stops the run (status 5, ``success`` False, scipy's message); a
+        callback that fits neither form is a TypeError before the run.
     callback_every : {"epoch", "iteration"}
         Call ``callback`` after every epoch (every ``migration_interval``
         iterations, and after the last) or after every iteration.
@@ -116,8 +135,9 @@ def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **opt
         members keep their random draw.  ``m <= pop_size``, within the bounds.
     maxfev : int, optional
         Evaluations at most (``nfev <= maxfev`` always, the initial
-        population included, so ``maxfev >= pop_size``): the run stops after
-        the last whole iteration that fits, ``maxfev // pop_size - 1``.
+        population and the polish included, so ``maxfev >= pop_size``; an
+        integral float is taken): the run stops after the last whole
+        iteration that fits, ``maxfev // pop_size - 1``.
     maxtime : float, optional
         Seconds; checked after every iteration, so a run may overrun it by
         one iteration.  The only rule that is not reproducible.
@@ -142,17 +162,30 @@ def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **opt
         ``seed=None`` the saved seed is used.  Every backend of the package
         can be checkpointed (``workers=1``, a map-like callable, worker
         processes, an ``IslandPool``, Dask), with the same result.
+    polish : bool
+        False (the default, the paper's algorithm): the result is the best
+        member found.  True: then L-BFGS-B (``scipy.optimize.minimize``)
+        from the best point, inside the bounds, within what is left of
+        ``maxfev``; its evaluations are counted in ``nfev``, the message says
+        what it did, and ``x``/``fun`` are the best point it evaluated when
+        that is better (``nit``, ``status``, ``history`` and ``population``
+        are the run's).
 
     Returns
     -------
     OptimizeResult
         ``x``, ``fun`` (the value at ``x``), ``nfev``, ``nit``, ``history``
         (the best-so-far value after each iteration, length ``nit``),
-        ``status``, ``success`` and ``message``.  ``status``: 0 the
-        population spread is within ``tol``/``atol``, 4 ``f_target`` reached,
-        5 the callback stopped the run (``success`` True); 1 ``maxiter``,
-        2 ``maxfev``, 3 ``maxtime`` ran out, 6 no finite value was found
-        (``success`` False).
+        ``population`` and ``population_energies`` (every member of every
+        island, ``(pop_size, d)`` and ``(pop_size,)``, islands in order and
+        each island's best first), ``status``, ``success`` and ``message``.
+        ``success`` is True only when a stated criterion fired: status 0,
+        the population's spread is within ``tol``/``atol`` before the
+        schedule's end (at ``nit == maxiter`` the schedules shrink the step
+        to nothing and the population collapses, so the spread test is not
+        read there: that is status 1), or 4, ``f_target`` reached.  It is
+        False for 1 ``maxiter``, 2 ``maxfev``, 3 ``maxtime``, 5 the callback
+        stopped the run and 6 no finite value was found.
 
     Notes
     -----

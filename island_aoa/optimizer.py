@@ -13,7 +13,7 @@ import numpy as np
 
 from .backends.base import Backend, RunSpec
 from .backends.dask_backend import DaskBackend, is_dask_target
-from .backends.processes import IslandPool, resolve_workers
+from .backends.processes import IslandPool, PoolValues, worker_count
 from .backends.serial import SerialBackend
 from .checkpoint import (
     CheckpointError,
@@ -28,8 +28,15 @@ from .coordinator import Coordinator, CoordinatorState, StoppingRules
 from .evaluation import GivenValues, MapValues
 from .island import IslandStack, Strategy, apply_immigrants, split_stack, stack_islands
 from .migration import Immigrants, MigrationPolicy
+from .polish import Polished, polish
 from .problem import Problem, as_problem, check_lower_upper, objective_name
-from .settings import DEFAULT_MIGRATION_INTERVAL, RunSettings, saved_seed, signature_with_settings
+from .settings import (
+    DEFAULT_MIGRATION_INTERVAL,
+    RunSettings,
+    saved_seed,
+    scipy_callback,
+    signature_with_settings,
+)
 from .typing import BoundsLike
 
 if TYPE_CHECKING:
@@ -131,6 +138,7 @@ class IslandOptimizer:
         self._asked: np.ndarray | None = None
         self._bar: Any = None
         self._broken = False
+        self._polished: Polished | None = None
         self._unchecked: frozenset[str] = frozenset()  # settings load() cannot know
         self._initial_digest = _digest(self.initial)
         self._backend, self._owned = self._make_backend(settings.workers)
@@ -201,15 +209,20 @@ class IslandOptimizer:
         if isinstance(workers, Backend):
             return workers, False
         try:
-            n = resolve_workers(workers, self.islands)
+            n = worker_count(workers)
         except TypeError as exc:
             raise TypeError(f"{exc}, a Backend, a Dask client or address, or a map-like callable") from None
-        except ValueError as exc:
-            raise ValueError(
-                f"{exc}; to evaluate points in parallel whatever the island count, pass a map-like "
-                f"callable such as multiprocessing.Pool({workers}).map"
-            ) from None
-        return (SerialBackend(), True) if n == 1 else (IslandPool(n), True)
+        if n == 1:
+            return SerialBackend(), True
+        if n <= self.islands:  # the islands in n worker processes, a contiguous block each
+            return IslandPool(n), True
+        # more processes than islands: the islands stay here, each iteration's points are shared out
+        pool = IslandPool(n)
+        try:
+            return SerialBackend(PoolValues(pool, self.problem)), True
+        except BaseException:
+            pool.close()
+            raise
 
     def _new_coordinator(self) -> Coordinator:
         settings = self.settings
@@ -219,7 +232,7 @@ class IslandOptimizer:
             policy=settings.policy,
             rules=settings.rules,
             rng=np.random.default_rng(coordinator_seed),
-            callback=settings.callback,
+            callback=None if settings.callback is None else scipy_callback(settings.callback),
             callback_every=settings.callback_every,
             fine=settings.progress,
         )
@@ -326,23 +339,37 @@ class IslandOptimizer:
         return self.step()
 
     def run(self) -> OptimizeResult:
-        """Step until a stopping rule fires; the result."""
+        """Step until a stopping rule fires, polish if ``polish=True``; the result."""
         try:
             self._ensure_started()
             while not self.done:
                 self._step()  # without the intermediate result step() returns
         finally:
             self._close_bar()
+        if self.settings.polish and self._polished is None:
+            result = self._coordinator.result()
+            budget = None if self.rules.maxfev is None else self.rules.maxfev - int(result.nfev)
+            self._polished = polish(self.problem, result.x, float(result.fun), budget)
         return self.result()
 
     def result(self) -> OptimizeResult:
         """The :class:`~scipy.optimize.OptimizeResult` as of now.
 
-        With ``x``, ``fun``, ``nfev``, ``nit``, ``history``, ``success``, ``status`` and ``message``.
+        With ``x``, ``fun``, ``nfev``, ``nit``, ``history``, ``population``,
+        ``population_energies``, ``success``, ``status`` and ``message``; after
+        :meth:`run` with ``polish=True``, ``x`` and ``fun`` are the polish's,
+        its evaluations are in ``nfev`` and the message says what it did.
         """
         if not self._coordinator.reports:
             raise RuntimeError("result() called before the initial population was evaluated")
-        return self._coordinator.result()
+        result = self._coordinator.result()
+        polished = self._polished
+        if polished is not None:
+            if polished.improved:
+                result.x, result.fun = polished.x.copy(), polished.fun
+            result.nfev = int(result.nfev) + polished.nfev
+            result.message = f"{result.message} {polished.note}"
+        return result
 
     # -- ask / tell -------------------------------------------------------------
 

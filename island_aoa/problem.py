@@ -50,7 +50,13 @@ def check_bounds(bounds: Any, name: str = "bounds") -> tuple[np.ndarray, np.ndar
 
 
 def check_lower_upper(lower: Any, upper: Any, name: str = "bounds") -> tuple[np.ndarray, np.ndarray]:
-    """Validate a ``(lower, upper)`` pair of 1-D arrays and return read-only copies."""
+    """Validate a ``(lower, upper)`` pair of 1-D arrays and return read-only copies.
+
+    ``lower[j] == upper[j]`` holds coordinate ``j`` at that value (scipy's way
+    to fix a parameter); every strategy keeps its points within the bounds,
+    so it is never moved.  A width ``upper - lower`` or a sum ``upper + lower``
+    that overflows a float is refused: the strategies compute both.
+    """
     lower = np.array(lower, dtype=float, ndmin=1)
     upper = np.array(upper, dtype=float, ndmin=1)
     if lower.shape != upper.shape or lower.ndim != 1 or lower.size == 0:
@@ -60,12 +66,20 @@ def check_lower_upper(lower: Any, upper: Any, name: str = "bounds") -> tuple[np.
         )
     if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
         raise ValueError(f"{name} must be finite; got lower={lower}, upper={upper}")
-    bad = np.flatnonzero(lower >= upper)
+    bad = np.flatnonzero(lower > upper)
     if bad.size:
         j = int(bad[0])
         raise ValueError(
-            f"{name}: every lower bound must be < its upper bound; dimension {j} has "
-            f"lower={float(lower[j])!r} >= upper={float(upper[j])!r}"
+            f"{name}: every lower bound must be <= its upper bound (equal holds that coordinate fixed); "
+            f"dimension {j} has lower={float(lower[j])!r} > upper={float(upper[j])!r}"
+        )
+    with np.errstate(over="ignore"):
+        unbounded = ~(np.isfinite(upper - lower) & np.isfinite(upper + lower))
+    if unbounded.any():
+        j = int(np.flatnonzero(unbounded)[0])
+        raise ValueError(
+            f"{name}: dimension {j} spans [{float(lower[j])!r}, {float(upper[j])!r}], whose width or midpoint "
+            f"is beyond a 64-bit float (about 1.8e308); use bounds whose width and sum are finite"
         )
     lower.setflags(write=False)
     upper.setflags(write=False)

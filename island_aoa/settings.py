@@ -52,10 +52,16 @@ def _setting(default: Any, checkpoint: str) -> Any:
 
 
 def seed_sequence(seed: SeedLike) -> np.random.SeedSequence:
-    """``seed`` as a SeedSequence: None (fresh entropy), an int, a SeedSequence or a Generator.
+    """``seed`` as a SeedSequence: None (fresh entropy), an int, a SeedSequence, a Generator or a RandomState.
+
+    A Generator or a RandomState gives four 63-bit integers as the entropy
+    (and is advanced by those draws), so the same generator state gives the
+    same run.
 
     >>> seed_sequence(3).entropy
     3
+    >>> seed_sequence(np.random.RandomState(0)).entropy == seed_sequence(np.random.RandomState(0)).entropy
+    True
     """
     if seed is None or (isinstance(seed, numbers.Integral) and not isinstance(seed, bool)):
         if seed is not None and int(seed) < 0:
@@ -67,8 +73,11 @@ def seed_sequence(seed: SeedLike) -> np.random.SeedSequence:
         return seed
     if isinstance(seed, np.random.Generator):
         return np.random.SeedSequence(seed.integers(0, 2**63, size=4).tolist())
+    if isinstance(seed, np.random.RandomState):  # scipy's legacy seed: four draws give the entropy
+        return np.random.SeedSequence(seed.randint(0, 2**63, size=4, dtype=np.int64).tolist())
     raise TypeError(
-        f"seed must be a non-negative integer, a numpy SeedSequence, a Generator or None; got {type(seed).__name__}"
+        "seed must be a non-negative integer, a numpy SeedSequence, a Generator, a RandomState or None; "
+        f"got {type(seed).__name__}"
     )
 
 
@@ -86,23 +95,40 @@ def resolve_method(method: str | Strategy) -> tuple[Strategy, int]:
     return spec.strategy, spec.islands
 
 
-def _check_callback(callback: Any) -> None:
-    if callback is None:
-        return
+def scipy_callback(callback: Callable[..., Any]) -> Callable[[Any], Any]:
+    """``callback`` as a function of the intermediate result, dispatched by its signature as scipy does.
+
+    As scipy 1.17's ``differential_evolution``: a callback whose parameters
+    are exactly ``intermediate_result`` (positional or keyword-only) is
+    called as ``callback(intermediate_result=res)``; any other is called as
+    ``callback(xk, convergence)``, with a copy of the best point and the
+    result's ``convergence`` value.  A builtin without a signature is
+    called the old way too.
+
+    >>> seen = []
+    >>> scipy_callback(lambda xk, convergence=0.0: seen.append((xk.tolist(), convergence)))(
+    ...     type("R", (), {"x": np.array([1.0]), "convergence": 0.5})())
+    >>> seen
+    [([1.0], 0.5)]
+    """
     if not callable(callback):
         raise TypeError(f"callback must be callable or None; got {type(callback).__name__}")
     try:
-        signature = inspect.signature(callback)
-    except (TypeError, ValueError):  # a builtin without a signature: nothing to check
-        return
-    try:
-        signature.bind(object())
-    except TypeError:
-        raise TypeError(
-            f"callback{signature} cannot be called as callback(intermediate_result): island_aoa passes one "
-            "OptimizeResult (x, fun, nfev, nit, history); scipy's old form callback(xk, convergence) is "
-            "not supported; write def callback(intermediate_result): ..."
-        ) from None
+        signature: inspect.Signature | None = inspect.signature(callback)
+    except (TypeError, ValueError):  # a builtin without a signature
+        signature = None
+    if signature is not None and set(signature.parameters) == {"intermediate_result"}:
+        return lambda result: callback(intermediate_result=result)
+    if signature is not None:
+        try:
+            signature.bind(None, None)
+        except TypeError:
+            raise TypeError(
+                f"callback{signature} cannot be called either way scipy calls a callback: name its one "
+                "parameter intermediate_result to get the OptimizeResult (def callback(intermediate_result): "
+                "...), or take two, callback(xk, convergence), for the best point and the convergence value"
+            ) from None
+    return lambda result: callback(np.copy(result.x), result.convergence)
 
 
 @dataclass(frozen=True)
@@ -141,6 +167,7 @@ class RunSettings:
     atol: float | None = _setting(None, "match")
     progress: bool = _setting(False, "free")
     checkpoint: PathLike | None = _setting(None, "free")
+    polish: bool = _setting(False, "free")
 
     def __post_init__(self) -> None:
         strategy, default_islands = resolve_method(self.method)
@@ -154,7 +181,14 @@ class RunSettings:
             )
         # nfev = pop_size * (nit + 1) must fit the islands' int64 counters
         why = f" (pop_size * (maxiter + 1) evaluations must fit a 64-bit counter, pop_size={pop_size})"
-        maxiter = check_int("maxiter", self.maxiter, minimum=1, maximum=MAX_COUNT // pop_size - 1, why=why)
+        maxiter = check_int(
+            "maxiter",
+            self.maxiter,
+            minimum=0,
+            maximum=MAX_COUNT // pop_size - 1,
+            why=why,
+            integral_float=True,
+        )
         migrants = check_int("migrants", self.migrants, minimum=1)
         if islands > 1 and migrants >= pop_size // islands:
             raise ValueError(
@@ -172,9 +206,11 @@ class RunSettings:
             maxfev=self._checked_maxfev(pop_size),
             callback_every=check_choice("callback_every", self.callback_every, ("epoch", "iteration")),
             progress=check_bool("progress", self.progress),
+            polish=check_bool("polish", self.polish),
             checkpoint=None if self.checkpoint is None else self._checked_path(self.checkpoint),
         )
-        _check_callback(self.callback)
+        if self.callback is not None:
+            scipy_callback(self.callback)  # checked now, not at the first epoch
         self._check_progress()
         self._check_rules()
         object.__setattr__(self, "_strategy", strategy)
@@ -185,17 +221,16 @@ class RunSettings:
             object.__setattr__(self, name, value)
 
     def _checked_maxfev(self, pop_size: int) -> int | None:
-        maxfev = self.maxfev
-        if maxfev is None:
+        if self.maxfev is None:
             return None
-        if isinstance(maxfev, numbers.Integral) and not isinstance(maxfev, bool) and maxfev < pop_size:
+        why = " (a 64-bit evaluation counter)"
+        maxfev = check_int("maxfev", self.maxfev, minimum=1, maximum=MAX_COUNT, why=why, integral_float=True)
+        if maxfev < pop_size:
             raise ValueError(
                 f"maxfev must be at least pop_size={pop_size} (the initial population is evaluated "
-                f"whole); got {maxfev}"
+                f"whole); got {self.maxfev}"
             )
-        return check_int(
-            "maxfev", maxfev, minimum=pop_size, maximum=MAX_COUNT, why=" (a 64-bit evaluation counter)"
-        )
+        return maxfev
 
     @staticmethod
     def _checked_path(path: PathLike) -> Path:
@@ -265,8 +300,8 @@ class RunSettings:
 
     @property
     def report_size(self) -> int:
-        """How many best members each island reports: all of them for the spread test, else the migrants."""
-        return self.island_size if self.rules.spread else self.migrants
+        """How many best members each island reports: all of them (the result's ``population``)."""
+        return self.island_size
 
     def seed_sequence(self) -> np.random.SeedSequence:
         """A copy of the run's SeedSequence (spawning from it leaves the settings as they were)."""

@@ -119,7 +119,7 @@ def test_callback_every_epoch_and_early_stop():
     )
     assert [s[0] for s in seen] == [10, 20]
     assert res.nit == 20 and res.history.shape == (20,) and res.nfev == 40 * 21
-    assert res.success and res.status == 5 and "callback" in res.message
+    assert not res.success and res.status == 5 and res.message == "callback function requested stop early"
     assert seen[-1][1] == res.fun
 
 
@@ -130,7 +130,7 @@ def test_callback_stop_iteration():
     res = minimize(
         sphere_rows, BOUNDS, maxiter=100, migration_interval=10, callback=callback, vectorized="rows", seed=0
     )
-    assert res.nit == 10 and res.success
+    assert res.nit == 10 and not res.success and res.status == 5
 
 
 def test_nan_and_inf_do_not_poison_the_run():
@@ -174,8 +174,8 @@ def test_exception_in_objective_reaches_caller_with_island():
     [
         ([(-1, 1, 2)] * 3, r"shape \(d, 2\)"),
         ([], r"shape \(d, 2\)"),
-        ([(1.0, -1.0), (0, 1)], "lower bound must be < its upper bound; dimension 0"),
-        ([(0.0, 1.0), (2.0, 2.0)], "dimension 1"),
+        ([(1.0, -1.0), (0, 1)], r"lower bound must be <= its upper bound \(equal holds .*\); dimension 0"),
+        ([(0.0, 1.0), (3.0, 2.0)], "dimension 1"),
         ([(0.0, np.inf)], "finite"),
         ([(np.nan, 1.0)], "finite"),
         ("abc", "bounds"),
@@ -197,9 +197,10 @@ def test_missing_bounds_for_a_function():
         (dict(pop_size=6), ValueError, "pop_size must be a multiple of islands with at least 2"),
         (dict(pop_size=42), ValueError, r"pop_size=42 for islands=4 \(try pop_size=40 or 44\)"),
         (dict(pop_size=1, islands=1), ValueError, "pop_size must be an integer >= 2"),
-        (dict(maxiter=0), ValueError, "maxiter must be an integer >= 1"),
+        (dict(maxiter=-1), ValueError, "maxiter must be an integer >= 0"),
         (dict(maxiter=-3), ValueError, "maxiter"),
-        (dict(maxiter=2.5), TypeError, "maxiter must be an integer"),
+        (dict(maxiter=2.5), ValueError, "maxiter must be an integer >= 0 .*not a whole number"),
+        (dict(maxiter="2"), TypeError, "maxiter must be an integer"),
         (dict(migration_interval=0), ValueError, "migration_interval must be an integer >= 1"),
         (dict(migrants=10), ValueError, r"migrants must be smaller than the island size \(10"),
         (dict(migrants=0), ValueError, "migrants must be an integer >= 1"),
@@ -248,7 +249,7 @@ def test_init_is_the_initial_population_island_by_island():
             res, minimize(sphere, BOUNDS, init=init, maxiter=1, seed=0, migration_interval=1, workers=backend)
         )
     # the given members are evaluated: at iteration 0 the best is the best of init
-    first = minimize(sphere, BOUNDS, init=init, maxiter=1, seed=0, callback=lambda r: True)
+    first = minimize(sphere, BOUNDS, init=init, maxiter=1, seed=0, callback=lambda intermediate_result: True)
     assert first.history[0] <= sphere(init[17])
 
 

@@ -133,7 +133,12 @@ def test_f_target_reached_by_the_initial_population_stops_at_once():
         (dict(maxiter=2**62), ValueError, "maxiter"),
         (dict(maxfev=10**30), ValueError, "maxfev must be an integer <="),
         (dict(maxfev=39), ValueError, "maxfev must be at least pop_size=40"),
-        (dict(maxfev=1.5), TypeError, "maxfev must be an integer"),
+        (
+            dict(maxfev=1.5),
+            ValueError,
+            "maxfev must be an integer >= 1 .*; got 1.5, which is not a whole number",
+        ),
+        (dict(maxfev="9"), TypeError, "maxfev must be an integer"),
         (dict(maxtime=0), ValueError, "maxtime must be a real number > 0; got 0"),
         (dict(maxtime="1"), TypeError, "maxtime must be a real number"),
         (dict(f_target=float("nan")), ValueError, "f_target"),
@@ -176,11 +181,21 @@ def test_x0_points_are_spread_across_the_islands():
 
 
 def test_x0_single_point_is_evaluated_and_can_win():
-    res = minimize(shifted_sphere, BOUNDS, x0=[1.5] * 4, maxiter=1, seed=0, callback=lambda r: True)
+    res = minimize(
+        shifted_sphere, BOUNDS, x0=[1.5] * 4, maxiter=1, seed=0, callback=lambda intermediate_result: True
+    )
     assert res.fun == 0.0 and np.array_equal(res.x, [1.5] * 4)
     same_result(
         res,
-        minimize(shifted_sphere, BOUNDS, x0=[1.5] * 4, maxiter=1, seed=0, workers=2, callback=lambda r: True),
+        minimize(
+            shifted_sphere,
+            BOUNDS,
+            x0=[1.5] * 4,
+            maxiter=1,
+            seed=0,
+            workers=2,
+            callback=lambda intermediate_result: True,
+        ),
     )
 
 
@@ -312,28 +327,30 @@ def test_ask_tell_needs_the_islands_here():
 def test_callback_every_iteration():
     seen = []
     res = minimize(
-        sphere, BOUNDS, maxiter=12, seed=0, callback=lambda r: seen.append(r.nit), callback_every="iteration"
+        sphere,
+        BOUNDS,
+        maxiter=12,
+        seed=0,
+        callback=lambda intermediate_result: seen.append(intermediate_result.nit),
+        callback_every="iteration",
     )
     assert seen == list(range(1, 13))
     same_result(res, minimize(sphere, BOUNDS, maxiter=12, seed=0))
 
 
-def test_scipy_old_style_callback_is_refused_before_the_run():
+def test_a_callback_neither_form_fits_is_refused_before_the_run():
     calls = []
 
     def counted(x):
         calls.append(1)
         return sphere(x)
 
-    def old(xk, convergence):
+    def neither(result):
         return False
 
-    with pytest.raises(
-        TypeError, match=r"callback\(xk, convergence\) cannot be called as callback\(intermediate_result\)"
-    ):
-        minimize(counted, BOUNDS, callback=old, maxiter=5)
+    with pytest.raises(TypeError, match=r"callback\(result\) cannot be called either way scipy calls"):
+        minimize(counted, BOUNDS, callback=neither, maxiter=5)
     assert calls == []
-    minimize(sphere, BOUNDS, callback=lambda intermediate_result, extra=1: None, maxiter=2)  # accepted
 
 
 def test_progress_bar_on_stderr(capsys):

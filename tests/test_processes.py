@@ -480,9 +480,8 @@ def test_advance_before_start_and_repr():
 @pytest.mark.parametrize(
     "workers, exc, match",
     [
-        (0, ValueError, r"workers must be 1 to 4 \(the number of islands\), or -1 .*; got 0"),
-        (-2, ValueError, r"workers must be 1 to 4 .*got -2"),
-        (5, ValueError, r"workers=5 is more than islands=4: each worker process hosts at least one island"),
+        (0, ValueError, r"workers must be an integer >= 1, or -1 for one process per CPU \(\d+\); got 0"),
+        (-2, ValueError, r"workers must be an integer >= 1, or -1 .*got -2"),
         (2.0, TypeError, r"workers must be an integer .*got 2.0 \(float\)"),
         ("2", TypeError, r"workers must be an integer .*\(str\)"),
         (True, TypeError, r"workers must be an integer .*got True \(bool\)"),
@@ -605,7 +604,7 @@ LONG_RUN = (
     "def slow(x):\n"
     "    time.sleep(0.001)\n"
     "    return float(np.sum(x ** 2))\n"
-    "def tell(res):\n"
+    "def tell(intermediate_result):\n"
     "    print('running', flush=True)\n"
     "if __name__ == '__main__':\n"
     "    island_aoa.minimize(slow, [(-1, 1)] * 3, maxiter=100000, workers=2, callback=tell, seed=0)\n"

@@ -46,7 +46,7 @@ def test_settings_are_frozen_and_checked_once():
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.maxiter = 8
     assert s.replace(maxiter=9).maxiter == 9 and s.maxiter == 7
-    with pytest.raises(ValueError, match="maxiter must be an integer >= 1"):
-        s.replace(maxiter=0)
+    with pytest.raises(ValueError, match="maxiter must be an integer >= 0"):
+        s.replace(maxiter=-1)
     # the seed is taken once: spawning from the settings' copy leaves them as they were
     assert s.seed_sequence().spawn(2)[0].spawn_key == s.seed_sequence().spawn(2)[0].spawn_key

@@ -32,8 +32,10 @@ import numpy as np
 from multiprocess.connection import wait
 
 from .. import island as isl
+from ..evaluation import EvaluatedIslands, LocalValues, ObjectiveError, tag_island
 from ..island import IslandReport, IslandStack
 from ..migration import Immigrants
+from ..problem import Problem, ScalarObjective
 from ..threads import blas_threads_limited, cores_per_worker
 from .base import Backend, PoolStartError, RunSpec, WorkerDied, WorkerError
 from .pickling import dumps_run, exception_classes, loads_run
@@ -41,11 +43,13 @@ from .pickling import dumps_run, exception_classes, loads_run
 __all__ = [
     "IslandPool",
     "PoolStartError",
+    "PoolValues",
     "WorkerDied",
     "WorkerError",
     "rebuild_exception",
     "resolve_workers",
     "split_islands",
+    "worker_count",
 ]
 
 DEFAULT_START_METHOD = "forkserver" if "forkserver" in multiprocess.get_all_start_methods() else "spawn"
@@ -93,6 +97,20 @@ def _describe(exc: BaseException, iteration: int) -> dict:
     )
 
 
+def _chunk_values(problem: Problem, island: int, rows: np.ndarray) -> np.ndarray:
+    """The values of ``rows`` of island ``island``, one call, checked to be one per row; errors tagged."""
+    try:
+        f = np.asarray(problem.evaluate(rows), dtype=float)
+        if f.shape != (rows.shape[0],):
+            raise ObjectiveError(
+                f"the objective returned shape {f.shape} for {rows.shape[0]} points; expected ({rows.shape[0]},)"
+            )
+    except Exception as exc:
+        tag_island(exc, island)
+        raise
+    return f
+
+
 def _worker_main(conn: Any, blas_threads: int = 1) -> None:
     """A worker: hold one stack of islands and answer the caller's requests until told to stop.
 
@@ -105,6 +123,8 @@ def _worker_main(conn: Any, blas_threads: int = 1) -> None:
     stack: IslandStack | None = None
     problem: Any = None
     strategy: Any = None
+    bound: Problem | None = None  # the problem whose points "evaluate" asks for (the islands stay there)
+    evaluating = 0  # the iteration whose points "evaluate" holds
     k = 1
     while True:
         try:
@@ -113,8 +133,19 @@ def _worker_main(conn: Any, blas_threads: int = 1) -> None:
             return
         if kind == "stop":
             return
+        reply: Any = None
+        message: tuple[str, Any]
         try:
-            if kind == "start":
+            if kind == "bind":
+                stack, bound = None, loads_run(args[0])[0]
+                blas_threads_limited(blas_threads)
+                reply = []
+            elif kind == "evaluate":
+                chunks, evaluating = args
+                if bound is None:
+                    raise RuntimeError("evaluate requested before a problem was bound")
+                reply = [_chunk_values(bound, island, rows) for island, rows in chunks]
+            elif kind == "start":
                 stack = None
                 payload, ids, seeds, island_size, maxiter, k, initial, state = args
                 problem, strategy = loads_run(payload)
@@ -124,7 +155,7 @@ def _worker_main(conn: Any, blas_threads: int = 1) -> None:
                     stack = isl.stack_islands(state)
                 else:
                     stack = isl.init_stack(problem, strategy, ids, seeds, island_size, maxiter, initial)
-                reply: Any = isl.island_reports(stack, np.empty((len(ids), 0)), k)
+                reply = isl.island_reports(stack, np.empty((len(ids), 0)), k)
             elif stack is None:
                 raise RuntimeError(f"{kind} requested before a successful start")
             elif kind == "advance":
@@ -134,7 +165,7 @@ def _worker_main(conn: Any, blas_threads: int = 1) -> None:
             message = ("ok", reply)
         except BaseException as exc:
             # the iteration that failed (0: the start, whose stack is None until it is built)
-            iteration = 0 if stack is None else stack.iteration + 1
+            iteration = evaluating if kind == "evaluate" else 0 if stack is None else stack.iteration + 1
             stack = None
             message = ("error", _describe(exc, iteration))
         try:
@@ -451,6 +482,32 @@ class IslandPool(Backend):
         """The islands' full states, one single-island stack each, in island order."""
         return self._exchange({w: ("snapshot",) for w in self._live()})
 
+    # -- evaluating points for islands that live in the caller -------------------------
+
+    def bind(self, problem: Problem) -> None:
+        """Give every worker ``problem`` (pickled here first), for :meth:`evaluate_chunks`."""
+        self._check_open()
+        payload = dumps_run(problem, None, "the worker processes")  # before any process exists
+        self._start_workers()
+        self._classes = exception_classes(problem)
+        self._active = []
+        self._exchange({w: ("bind", payload) for w in self._workers})
+
+    def evaluate_chunks(self, chunks: list[tuple[int, np.ndarray]], iteration: int) -> list[np.ndarray]:
+        """The values of each ``(island, rows)`` chunk, the chunks shared out in contiguous runs over the workers."""
+        self._check_open()
+        runs = split_islands(len(chunks), min(self.size, len(chunks)))
+        requests = {
+            w: ("evaluate", [chunks[c] for c in run], iteration)
+            for w, run in zip(self._workers, runs, strict=False)
+        }
+        values = self._exchange(requests)
+        if len(values) != len(chunks):
+            raise RuntimeError(
+                f"the workers returned {len(values)} blocks of values for {len(chunks)} chunks"
+            )
+        return values
+
     def _live(self) -> list[_Worker]:
         self._check_open()
         if not self._active:
@@ -542,3 +599,73 @@ class IslandPool(Backend):
     def __repr__(self) -> str:
         state = "closed" if self.closed else ("running" if self._workers else "not started")
         return f"IslandPool({self.size}, start_method={self.start_method!r}, {state})"
+
+
+def worker_count(workers: Any) -> int:
+    """The number of worker processes an integer ``workers`` asks for: N >= 1, or -1 for every CPU.
+
+    Any N works whatever the island count: up to the number of islands they
+    are the islands' processes, beyond it they share out each iteration's
+    points (:class:`PoolValues`).
+
+    >>> worker_count(3), worker_count(-1) == (os.cpu_count() or 1)
+    (3, True)
+    """
+    cpus = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, numbers.Integral):
+        raise TypeError(
+            f"workers must be an integer (1 for this process, N > 1 for N worker processes, -1 for one per "
+            f"CPU, {cpus} here) or an IslandPool; got {workers!r} ({type(workers).__name__})"
+        )
+    if int(workers) == -1:
+        return cpus
+    if workers < 1:
+        raise ValueError(
+            f"workers must be an integer >= 1, or -1 for one process per CPU ({cpus}); got {workers}"
+        )
+    return int(workers)
+
+
+class PoolValues:
+    """Each iteration's points evaluated by the workers of an :class:`IslandPool`; the islands stay here.
+
+    The source :func:`~island_aoa.minimize` uses when ``workers`` asks for
+    more processes than there are islands.  A scalar objective, or a
+    :attr:`~island_aoa.problem.Problem.rowwise` one, has each island's block
+    split into row chunks (its values do not depend on which rows share a
+    call); any other vectorised objective is sent island block by island
+    block, so its parallelism is the island count.  A noisy problem is
+    evaluated here (its noise comes from the islands' generators).  Values
+    are the same, bit for bit, as in this process; an exception names the
+    island that raised it.
+    """
+
+    def __init__(self, pool: IslandPool, problem: Problem) -> None:
+        self.pool = pool
+        self.problem = problem
+        self.iteration = 0
+        self._splits = isinstance(problem.function, ScalarObjective) or problem.rowwise
+        if not problem.noisy:
+            pool.bind(problem)
+
+    def __call__(self, X: np.ndarray, islands: EvaluatedIslands) -> np.ndarray:
+        """The ``(I, m)`` values of ``X``."""
+        if self.problem.noisy:
+            return LocalValues(self.problem)(X, islands)
+        count, m = X.shape[:2]
+        parts = max(1, -(-self.pool.size // count)) if self._splits else 1  # chunks per island
+        bounds = [m * j // parts for j in range(parts + 1)]
+        chunks = [
+            (island, X[i, a:b])
+            for i, island in enumerate(islands.ids)
+            for a, b in itertools.pairwise(bounds)
+            if b > a
+        ]
+        values = self.pool.evaluate_chunks(chunks, self.iteration)
+        self.iteration += 1
+        out = np.concatenate(values).reshape(count, m)
+        return np.array(out, dtype=float)
+
+    def close(self) -> None:
+        """Shut the pool down."""
+        self.pool.close()

@@ -89,6 +89,12 @@ class SerialBackend(Backend):
             raise RuntimeError("snapshot() called before the initial population was evaluated")
         return split_stack(copy.deepcopy(self.stack))
 
+    def close(self) -> None:
+        """Close the source of values if it holds anything (the worker processes of a PoolValues)."""
+        close = getattr(self.source, "close", None)
+        if close is not None:
+            close()
+
     # -- ask/tell primitives ---------------------------------------------------
 
     def _set_spec(self, spec: RunSpec) -> None:
