@@ -258,3 +258,14 @@ def test_the_polish_study_quick_writes_its_page(tmp_path):
     assert main(["--quick", "--out", str(tmp_path)]) == 0
     page = (tmp_path / "polish.md").read_text()
     assert page.count("| apaoa |") == 4 and page.count("| pso |") == 4 and (tmp_path / "polish.json").exists()
+
+
+def test_the_committed_polish_page_is_the_rendering_of_its_data():
+    import json
+    from pathlib import Path
+
+    from reproduction.polish_study import render
+
+    docs = Path(__file__).resolve().parent.parent / "docs"
+    study = json.loads((docs / "polish.json").read_text())
+    assert (docs / "polish.md").read_text() == render(study, "python -m reproduction.polish_study")
