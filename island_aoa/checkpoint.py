@@ -17,6 +17,7 @@ The objective is not stored: it is bound again when the file is loaded.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import os
@@ -197,3 +198,52 @@ def stack_from_arrays(
         upper=bounds[1],
         extra=extra,
     )
+
+
+def state_checksum(header: dict, arrays: dict[str, np.ndarray]) -> str:
+    """SHA-256 of a checkpoint's header (but its ``checksum``) and arrays: a file changed after writing fails it."""
+    digest = hashlib.sha256()
+    digest.update(json.dumps({k: v for k, v in header.items() if k != "checksum"}, sort_keys=True).encode())
+    for name in sorted(arrays):
+        value = np.ascontiguousarray(arrays[name])
+        digest.update(f"{name}:{value.dtype.str}:{value.shape}".encode())
+        digest.update(value.tobytes())
+    return digest.hexdigest()
+
+
+def check_checksum(header: dict, arrays: dict[str, np.ndarray], path: Path) -> None:
+    """CheckpointError naming ``path`` unless its checksum matches what it holds."""
+    saved = header.get("checksum")
+    if not isinstance(saved, str):
+        raise CheckpointError(f"{path}: the checkpoint has no checksum")
+    header_part = {k: v for k, v in header.items() if k not in ("format", "version")}
+    if state_checksum(header_part, arrays) != saved:
+        raise CheckpointError(
+            f"{path} was changed after it was written (its checksum does not match what it holds); "
+            "it cannot be resumed"
+        )
+
+
+def implausible_state(stack: IslandStack, history: np.ndarray, island_size: int) -> str:
+    """Why ``stack`` and ``history`` cannot be a run's state ('' when they can): the invariants every step keeps."""
+    lower, upper = stack.lower, stack.upper
+    for name, x in (("population", stack.population), ("best_ever_x", stack.best_ever_x)):
+        if not np.isfinite(x).all():
+            return f"{name} holds a value that is not finite"
+        if ((x < lower) | (x > upper)).any():
+            return f"{name} holds a point outside the bounds"
+    for name, f in (("fitness", stack.fitness), ("best_ever_f", stack.best_ever_f)):
+        if np.isnan(f).any():
+            return f"{name} holds NaN (NaN is stored as +inf)"
+    if (stack.best_ever_f > stack.fitness.min(axis=1)).any():
+        return "an island's best ever value is worse than one of its members"
+    if (stack.nfev != island_size * (stack.iteration + 1)).any():
+        return f"an island's evaluation count is not {island_size} x (iterations + 1)"
+    if np.isnan(history).any() or (np.diff(history) > 0).any():
+        return "the best-so-far history is not a non-increasing series of numbers"
+    if history.size and history[-1] != stack.best_ever_f.min():
+        return "the history's last value is not the best value the islands hold"
+    for name, value in stack.extra.items():
+        if value.dtype.kind == "f" and not np.isfinite(value).all():
+            return f"the strategy array {name!r} holds a value that is not finite"
+    return ""

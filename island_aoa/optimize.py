@@ -161,7 +161,16 @@ def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **opt
         :class:`~island_aoa.CheckpointError`, as is a malformed one.  With
         ``seed=None`` the saved seed is used.  Every backend of the package
         can be checkpointed (``workers=1``, a map-like callable, worker
-        processes, an ``IslandPool``, Dask), with the same result.
+        processes, an ``IslandPool``, Dask), with the same result.  The
+        objective is identified by its name and its fingerprint (its code,
+        constants, defaults, closure values and ``args``; see
+        :mod:`island_aoa.fingerprint`), so two lambdas do not share a file.
+        A finished run's file is returned from, never written again.
+    checkpoint_key : str, optional
+        Names the objective for checkpoints, in place of its fingerprint:
+        for an objective that cannot be fingerprinted (a warning says so),
+        or to resume with an objective whose code changed but that you know
+        to be the same function.
     polish : bool
         False (the default, the paper's algorithm): the result is the best
         member found.  True: then L-BFGS-B (``scipy.optimize.minimize``)

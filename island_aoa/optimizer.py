@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import os
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -17,15 +18,19 @@ from .backends.processes import IslandPool, PoolValues, worker_count
 from .backends.serial import SerialBackend
 from .checkpoint import (
     CheckpointError,
+    check_checksum,
     generator_from_state,
     generator_state,
+    implausible_state,
     read_checkpoint,
     stack_arrays,
     stack_from_arrays,
+    state_checksum,
     write_checkpoint,
 )
 from .coordinator import Coordinator, CoordinatorState, StoppingRules
 from .evaluation import GivenValues, MapValues
+from .fingerprint import fingerprint
 from .island import IslandStack, Strategy, apply_immigrants, split_stack, stack_islands
 from .migration import Immigrants, MigrationPolicy
 from .polish import Polished, polish
@@ -141,12 +146,27 @@ class IslandOptimizer:
         self._polished: Polished | None = None
         self._unchecked: frozenset[str] = frozenset()  # settings load() cannot know
         self._initial_digest = _digest(self.initial)
+        self._fingerprint = self._objective_fingerprint(fun)
         self._backend, self._owned = self._make_backend(settings.workers)
         try:
             self._resume_if_saved()
         except BaseException:
             self.close()
             raise
+
+    def _objective_fingerprint(self, fun: object) -> str | None:
+        """The objective's fingerprint for checkpoints; None (with a warning when it matters) if it has none."""
+        if fun is None:
+            return None
+        digest, reason = fingerprint(self.problem)
+        if digest is None and self.checkpoint is not None and self.settings.checkpoint_key is None:
+            warnings.warn(
+                f"the objective {self.problem.name!r} cannot be fingerprinted ({reason}), so the checkpoint "
+                f"{self.checkpoint} is matched to it by name only; pass checkpoint_key='...' to name it",
+                UserWarning,
+                stacklevel=4,
+            )
+        return digest
 
     def _resume_if_saved(self) -> None:
         checkpoint = self.checkpoint
@@ -263,6 +283,8 @@ class IslandOptimizer:
             "upper": problem.upper.tolist(),
             **self.settings.saved(),
             "initial population (init, x0)": self._initial_digest,
+            # last: a change of bounds or settings is named as such, not as a new fingerprint
+            "objective fingerprint": self._fingerprint,
         }
 
     # -- state ----------------------------------------------------------------
@@ -279,6 +301,10 @@ class IslandOptimizer:
 
     def _ensure_started(self) -> None:
         if self._started:
+            return
+        if self._state is not None and self._coordinator.done:
+            # a finished checkpoint: its result is already whole; nothing runs and nothing is written
+            self._started = True
             return
         if isinstance(self.problem.function, _Unbound):
             raise RuntimeError(
@@ -455,12 +481,13 @@ class IslandOptimizer:
             apply_immigrants(stack, self.strategy, incoming)
         state = self._coordinator.state()
         islands_header, arrays = stack_arrays(stack)
-        header = {
+        header: dict[str, Any] = {
             "settings": self.header_settings(),
             "coordinator": {"nit": state.nit, "status": state.status, "rng": generator_state(state.rng)},
             "islands": islands_header,
         }
         arrays["history"] = state.history
+        header["checksum"] = state_checksum(header, arrays)
         return write_checkpoint(path, header, arrays)
 
     def _check_saved_settings(self, saved: dict, path: Path) -> None:
@@ -474,6 +501,12 @@ class IslandOptimizer:
                 continue  # seed=None: continue the saved stream
             if key == "objective" and "" in (value, theirs):
                 continue  # an optimiser without an objective matches any name
+            if key == "objective fingerprint" and (
+                None in (value, theirs)
+                or self.settings.checkpoint_key is not None
+                or "" in (self.problem.name,)
+            ):
+                continue  # matched by name (and checkpoint_key) only: see island_aoa.fingerprint
             if theirs != value:
                 raise CheckpointError(
                     f"{path} was written by a run with other settings: {key} is {theirs!r} there and "
@@ -516,6 +549,10 @@ class IslandOptimizer:
             raise CheckpointError(f"{path}: the islands are at iteration {stack.iteration}, the run at {nit}")
         if int(stack.nfev.sum()) != self.pop_size * (nit + 1):
             raise CheckpointError(f"{path}: the saved evaluation counts do not match the iteration count")
+        check_checksum(header, arrays, path)  # after the checks that say what is wrong, when they can
+        reason = implausible_state(stack, self._coordinator.state().history, self.island_size)
+        if reason:
+            raise CheckpointError(f"{path}: the saved state cannot come from a run: {reason}")
         self._state = tuple(split_stack(stack))
         if self._coordinator.done:  # a finished run: its result needs only the reports
             backend = SerialBackend()
@@ -562,8 +599,10 @@ class IslandOptimizer:
                 f"{path} was written for the objective {saved['objective']!r}; got {objective_name(fun)!r}"
             )
         opt = cls.from_settings(fun, list(zip(lower.tolist(), upper.tolist(), strict=True)), settings)
+        if saved.get("objective") == "":  # written by an optimiser without an objective: any matches
+            opt._unchecked = frozenset({"objective fingerprint"})
         # the initial population is past (the islands hold its outcome); its digest cannot be checked
-        opt._unchecked = frozenset({"initial population (init, x0)"})
+        opt._unchecked = opt._unchecked | {"initial population (init, x0)"}
         opt._restore(header, arrays, path)
         opt._initial_digest = saved.get("initial population (init, x0)")
         checkpoint = options.get("checkpoint")

@@ -149,6 +149,11 @@ class Problem:
             object.__setattr__(self, "x_min", x_min)
         object.__setattr__(self, "_default_rng", np.random.default_rng(self.default_seed))
 
+    def __fingerprint__(self) -> tuple:
+        """What identifies the problem for a checkpoint (:mod:`island_aoa.fingerprint`): not its generator's state."""
+        flags = (self.name, self.f_min, self.x_min, self.noisy, self.default_seed, self.rowwise)
+        return (self.function, self.bounds, flags)
+
     @property
     def dim(self) -> int:
         """Number of decision variables."""
@@ -238,6 +243,10 @@ class ScalarObjective:
         self.args = args
         self.name = name
 
+    def __fingerprint__(self) -> tuple:
+        """What identifies the objective for a checkpoint: the function and its extra arguments."""
+        return (self.fun, self.args)
+
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """The values of the rows of ``X`` ``(n, d)``, shape ``(n,)``."""
         fun, args, name, plain = self.fun, self.args, self.name, _PLAIN_FLOATS
@@ -310,6 +319,10 @@ class VectorObjective:
         self.layout = layout
         self.name = name
         self.probed = False
+
+    def __fingerprint__(self) -> tuple:
+        """What identifies the objective for a checkpoint: the function, its arguments and layout."""
+        return (self.fun, self.args, self.layout)
 
     def _describe(self) -> str:
         if self.layout == "columns":

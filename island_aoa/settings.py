@@ -167,6 +167,7 @@ class RunSettings:
     atol: float | None = _setting(None, "match")
     progress: bool = _setting(False, "free")
     checkpoint: PathLike | None = _setting(None, "free")
+    checkpoint_key: str | None = _setting(None, "match")
     polish: bool = _setting(False, "free")
 
     def __post_init__(self) -> None:
@@ -207,6 +208,7 @@ class RunSettings:
             callback_every=check_choice("callback_every", self.callback_every, ("epoch", "iteration")),
             progress=check_bool("progress", self.progress),
             polish=check_bool("polish", self.polish),
+            checkpoint_key=self._checked_key(),
             checkpoint=None if self.checkpoint is None else self._checked_path(self.checkpoint),
         )
         if self.callback is not None:
@@ -231,6 +233,14 @@ class RunSettings:
                 f"whole); got {self.maxfev}"
             )
         return maxfev
+
+    def _checked_key(self) -> str | None:
+        key = self.checkpoint_key
+        if key is not None and not (isinstance(key, str) and 0 < len(key) <= 256 and key.isprintable()):
+            raise (ValueError if isinstance(key, str) else TypeError)(
+                f"checkpoint_key must be None or a printable string of 1 to 256 characters; got {key!r}"
+            )
+        return key
 
     @staticmethod
     def _checked_path(path: PathLike) -> Path:

@@ -93,8 +93,10 @@ RUNNER = textwrap.dedent(
     import numpy as np
     from island_aoa import minimize
 
-    def slow_sphere(x):
-        time.sleep(0.002)
+    PAUSE = 0.002
+
+    def slow_sphere(x):  # the test's slow_sphere, to the byte (its fingerprint is the same)
+        time.sleep(PAUSE)
         return float(np.sum((x - 1.0) ** 2))
 
     minimize(slow_sphere, [(-5.0, 5.0)] * 4, method="pso", maxiter=60, migration_interval=3,
@@ -103,7 +105,11 @@ RUNNER = textwrap.dedent(
 )
 
 
-def slow_sphere(x):
+PAUSE = 0.0  # a global: the runner's pause is not part of the objective's fingerprint
+
+
+def slow_sphere(x):  # the runner's slow_sphere, to the byte (its fingerprint is the same)
+    time.sleep(PAUSE)
     return float(np.sum((x - 1.0) ** 2))
 
 
