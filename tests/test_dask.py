@@ -4,6 +4,7 @@ import http.server
 import os
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import threading
@@ -419,6 +420,139 @@ def test_a_failed_connection_does_not_hold_up_the_exit():
     assert "Traceback" not in proc.stderr
     # the interpreter's own start and exit come on top of the ~1 s of the silent server's timeout
     assert total - float(proc.stdout.split()[3]) < 3.0
+
+
+class FakeEndpoint:
+    """A TCP server in a thread that answers every connection with ``reply(conn)`` and then holds it open."""
+
+    def __init__(self, reply):
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen()
+        self.address = f"tcp://127.0.0.1:{self.sock.getsockname()[1]}"
+        self.accepted, self.reply = [], reply
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self):
+        while True:
+            try:
+                conn = self.sock.accept()[0]
+            except OSError:
+                return
+            self.accepted.append(conn)
+            threading.Thread(target=self._answer, args=(conn,), daemon=True).start()
+
+    def _answer(self, conn):
+        try:
+            self.reply(conn)
+        except OSError:
+            pass
+
+    def close(self):
+        self.sock.close()
+        for conn in self.accepted:
+            conn.close()
+
+
+def half_frame(conn):
+    conn.sendall(struct.pack("<Q", 100))  # a plausible length, then nothing
+
+
+def length_then_junk(conn):
+    conn.sendall(struct.pack("<Q", 40) + b"\x07" * 40)
+
+
+def slow_handshake(conn):
+    for byte in struct.pack("<Q", 100) + b"\x00" * 100:  # one byte every 0.1 s: the whole takes 11 s
+        conn.sendall(bytes([byte]))
+        time.sleep(0.1)
+
+
+ENDPOINTS = {"half frame": half_frame, "length then junk": length_then_junk, "slow handshake": slow_handshake}
+
+
+def io_loop_threads():
+    return [t for t in threading.enumerate() if t.name == "IO loop"]
+
+
+@pytest.mark.parametrize("behaviour", sorted(ENDPOINTS))
+def test_an_endpoint_that_breaks_the_handshake_fails_within_the_timeout(behaviour):
+    server = FakeEndpoint(ENDPOINTS[behaviour])
+    before = len(io_loop_threads())
+    try:
+        start = time.monotonic()
+        with pytest.raises(ConnectionError, match=rf"{server.address}.* within 2 s"):
+            DaskBackend(server.address, timeout=2)
+        assert time.monotonic() - start < 2 + 1.5  # timeout + 1 s, and a margin for a loaded machine
+    finally:
+        server.close()
+    wait_until(lambda: len(io_loop_threads()) <= before, timeout=5)  # no IO-loop thread left running
+
+
+EXIT_AFTER_A_BROKEN_HANDSHAKE = """
+import struct, sys, threading, time
+sys.path.insert(0, sys.argv[1])
+from test_dask import ENDPOINTS, FakeEndpoint
+from island_aoa.backends.dask_backend import DaskBackend
+server = FakeEndpoint(ENDPOINTS[sys.argv[2]])
+start = time.monotonic()
+try:
+    DaskBackend(server.address, timeout=1)
+except ConnectionError as exc:
+    print("ConnectionError", round(time.monotonic() - start, 2))
+print(*sorted(t.name for t in threading.enumerate() if t.name == "IO loop"))
+"""
+
+
+@pytest.mark.parametrize("behaviour", sorted(ENDPOINTS))
+def test_a_broken_handshake_does_not_hold_up_the_exit(behaviour):
+    start = time.monotonic()
+    proc = subprocess.run(
+        [sys.executable, "-c", EXIT_AFTER_A_BROKEN_HANDSHAKE, os.path.dirname(__file__), behaviour],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    total = time.monotonic() - start
+    assert proc.returncode == 0, proc.stderr
+    outcome, took = proc.stdout.split()[:2]
+    assert outcome == "ConnectionError" and float(took) < 1 + 1.5
+    assert proc.stdout.splitlines()[1:] == [""], "an IO-loop thread outlived the failed connection"
+    assert "Exception ignored" not in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert total - float(took) < 10  # the interpreter's own start and exit, not a wait for a Client
+
+
+def test_a_scheduler_without_workers_is_an_error_that_says_so():
+    with LocalCluster(
+        n_workers=0, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=":0"
+    ) as empty:
+        start = time.monotonic()
+        with pytest.raises(
+            ConnectionError, match=r"has no workers: none joined within 1 s \(start some with: dask worker"
+        ):
+            DaskBackend(empty.scheduler_address, timeout=1)
+        with (
+            Client(empty, set_as_default=False) as given,
+            pytest.raises(ConnectionError, match="has no workers"),
+        ):
+            DaskBackend(given, timeout=1)
+        assert time.monotonic() - start < 10
+
+
+def test_a_worker_that_joins_within_the_timeout_is_waited_for():
+    with LocalCluster(
+        n_workers=0, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=":0"
+    ) as cluster:
+        timer = threading.Timer(0.5, cluster.scale, args=(1,))
+        timer.start()
+        try:
+            backend = DaskBackend(cluster.scheduler_address, timeout=30)
+            try:
+                assert minimize(sphere, BOUNDS, maxiter=3, seed=0, workers=backend).nit == 3
+            finally:
+                backend.close()
+        finally:
+            timer.join()
 
 
 # ---- many runs ----------------------------------------------------------------------

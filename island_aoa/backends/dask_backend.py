@@ -20,6 +20,7 @@ replay.  Dask itself is imported only when a :class:`DaskBackend` is made.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import importlib
 import re
@@ -51,6 +52,7 @@ __all__ = [
     "import_distributed",
     "is_dask_target",
     "island_task",
+    "wait_for_a_worker",
 ]
 
 #: How long to try to reach a scheduler before giving up, in seconds
@@ -92,15 +94,20 @@ def is_dask_target(workers: Any) -> bool:
     return isinstance(workers, (distributed.Client, distributed.deploy.Cluster))
 
 
-def connect(target: Any, timeout: float = DEFAULT_TIMEOUT):
+def connect(target: Any, timeout: float = DEFAULT_TIMEOUT) -> Any:
     """A new ``distributed.Client`` of ``target``: a ``tcp://`` scheduler address, ``host:port``, or a cluster.
 
-    An address is first checked with a plain socket, every step bounded by
-    ``timeout``: nothing listening, an endpoint that stays silent and one
-    that is not a Dask scheduler (an HTTP port) all raise ConnectionError
-    naming the address, and no Client is left behind to block the exit.
+    Every step of the connection runs under one deadline, ``timeout``
+    seconds from the call: for an address, a plain-socket check (nothing
+    listening, an endpoint that stays silent, one that is not a Dask
+    scheduler, such as an HTTP port), then the Client's whole start
+    (connection, handshake, registration).  Any failure or overrun raises
+    ConnectionError naming the address; the half-made Client is closed and
+    its IO-loop thread stopped, so nothing is left to hold up the exit.
     """
     distributed = import_distributed()
+    deadline = time.monotonic() + timeout
+    shown = target
     if isinstance(target, str):
         address = target.strip()
         scheme, _, rest = address.rpartition("://")
@@ -113,22 +120,71 @@ def connect(target: Any, timeout: float = DEFAULT_TIMEOUT):
         host, _, port = rest.rpartition(":")
         if not host or not port.isdigit():
             raise ValueError(f"{address!r} is not a Dask scheduler address such as 'tcp://10.0.0.5:8786'")
-        _probe(address, host.strip("[]"), int(port), timeout)
-        target = f"tcp://{rest}"
+        _probe(address, host.strip("[]"), int(port), timeout, deadline)
+        target, shown = f"tcp://{rest}", address
+    return _start_client(distributed, target, timeout, deadline, f"{shown!r}")
+
+
+def _start_client(distributed: Any, target: Any, timeout: float, deadline: float, shown: str) -> Any:
+    """``distributed.Client(target)`` started on an IO loop of its own, the whole start bounded by ``deadline``.
+
+    ``Client(...)`` in its synchronous form gives ``timeout`` to each step of
+    its start separately and has no bound on the whole: an endpoint that sends
+    half a frame holds it for minutes.  So the Client is made in its
+    asynchronous form inside a loop thread of ours and awaited under
+    ``wait_for``.  Used from this thread it then works synchronously (as a
+    Client made inside a worker task does); its loop runner shares our loop
+    (``LoopRunner`` counts its users), so ``client.close()`` stops the thread.
+    """
+    from distributed.utils import LoopRunner, sync
+
+    runner = LoopRunner(asynchronous=False)
+    runner.start()
+    made: list[Any] = []
+
+    async def start() -> Any:
+        client = distributed.Client(target, asynchronous=True, timeout=timeout, set_as_default=False)
+        made.append(client)
+        return await client
+
     try:
-        return distributed.Client(target, timeout=timeout, set_as_default=False)
-    except OSError as exc:  # TimeoutError and connection errors
+        client = sync(runner.loop, start, callback_timeout=max(0.001, deadline - time.monotonic()))
+    except BaseException as exc:
+        for half_made in made:
+            _abandon(half_made)
+        with contextlib.suppress(Exception):
+            runner.stop(timeout=1)
+        if not isinstance(exc, Exception):
+            raise
+        kind = (
+            type(exc).__name__
+            if type(exc).__module__ == "builtins"
+            else f"{type(exc).__module__}.{type(exc).__name__}"
+        )
+        why = "no complete answer in time" if isinstance(exc, TimeoutError) else f"{kind.lstrip('_')}: {exc}"
         raise ConnectionError(
-            f"could not reach the Dask scheduler at {target!r} within {timeout:g} s: {exc}"
-        ) from exc
+            f"could not connect to the Dask scheduler at {shown} within {timeout:g} s ({why}); is it a "
+            f"Dask scheduler, of a compatible version?"
+        ) from None
+    runner.stop()  # hands the loop to the client's own runner: client.close() stops it
+    return client
 
 
-def _probe(address: str, host: str, port: int, timeout: float) -> None:
+def _abandon(client: Any) -> None:
+    """Close a Client whose start failed, briefly; never let its ``__del__`` try again at exit."""
+    try:
+        client.close(timeout=0.25)  # from this thread: closes on the loop, then releases its hold on it
+    except Exception:
+        client.status = "closed"  # a close that did not finish: __del__ would wait for it again
+        with contextlib.suppress(Exception):
+            client._loop_runner.stop(timeout=0.5)  # its hold on the loop, which close() did not reach
+
+
+def _probe(address: str, host: str, port: int, timeout: float, deadline: float) -> None:
     """Check that a Dask scheduler answers at ``host:port``: it greets first, with its message's length."""
-    deadline = time.monotonic() + timeout
     failed = f"could not reach the Dask scheduler at {address!r} within {timeout:g} s"
     try:
-        sock = socket.create_connection((host, port), timeout=timeout)
+        sock = socket.create_connection((host, port), timeout=max(0.001, deadline - time.monotonic()))
     except OSError as exc:
         raise ConnectionError(f"{failed}: {exc}") from exc
     greeting = b""
@@ -152,6 +208,23 @@ def _probe(address: str, host: str, port: int, timeout: float) -> None:
         raise ConnectionError(
             f"{address!r} answered, but not as a Dask scheduler does (it sent {greeting!r})"
         )
+
+
+def wait_for_a_worker(client: Any, timeout: float) -> None:
+    """Wait up to ``timeout`` s for the cluster of ``client`` to have a worker; ConnectionError if none comes.
+
+    Tasks sent to a scheduler without workers wait for ever, silently.
+    """
+    if client.scheduler_info().get("workers"):
+        return
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except (TimeoutError, OSError) as exc:
+        address = getattr(client.scheduler, "address", "?")
+        raise ConnectionError(
+            f"the Dask scheduler at {address!r} has no workers: none joined within {timeout:g} s "
+            f"(start some with: dask worker {address})"
+        ) from exc
 
 
 # ---- on the workers: the store and the task -----------------------------------------
@@ -318,6 +391,12 @@ class DaskBackend(Backend):
         self._run = ""
         self._epoch = 0
         self._where: list[str | None] = []
+        try:
+            wait_for_a_worker(self.client, self.timeout)
+        except BaseException:
+            if self._owns_client:
+                self.client.close()
+            raise
 
     # -- Backend interface -------------------------------------------------------------
 
