@@ -12,20 +12,31 @@ status (with the clearance), the largest curvature and the time, and writes
 ``--out``).  Exit status: 0 for a collision-free path, 1 when the best path
 found is not, 2 for a bad argument or scene file (one line on stderr naming
 it), 3 when the scene has no collision-free path at all.
+
+Every option is checked before any work: numbers against the smallest (and
+largest) value allowed, ``--out`` for being, or being creatable as, a
+writable directory, and ``minimize``'s memory estimate against the memory
+the machine has available.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
+import os
 import re
 import sys
+import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, NoReturn, cast
 
 import numpy as np
 
-__all__ = ["EXIT_NO_PATH", "EXIT_USAGE", "main", "safe_stem"]
+from .validation import check_int, check_real
+
+__all__ = ["EXIT_NO_PATH", "EXIT_USAGE", "available_memory", "main", "memory_estimate", "safe_stem"]
 
 EXIT_USAGE = 2
 EXIT_NO_PATH = 3
@@ -56,19 +67,186 @@ def safe_stem(name: str, max_length: int = MAX_SLUG) -> str:
 class _Parser(argparse.ArgumentParser):
     """argparse, but an error is one line on stderr and exit status 2."""
 
-    def error(self, message: str):
+    def error(self, message: str) -> NoReturn:
         _fail(f"{self.prog}: error: {message}", EXIT_USAGE)
 
 
-def _fail(message: str, status: int):
+def _fail(message: str, status: int) -> NoReturn:
     print(" ".join(str(message).split()), file=sys.stderr)  # one line, whatever the message holds
     sys.exit(status)
 
 
-def _progress(maxiter: int, every: int):
+# ---- checks made before any work ---------------------------------------------------
+
+#: bytes per point and dimension a run holds at once: population, candidates, the step's draws
+#: and temporaries (measured: 8 to 11 float64 arrays of the population's shape)
+_ARRAYS_PER_POINT = 12
+#: arrays of the island size's length per point, beyond those (ACO's pairwise distances, k x k x d)
+_ARRAYS_PER_ISLAND_POINT = {"aco": 2}
+
+
+def memory_estimate(method: str, pop_size: int, dim: int, islands: int) -> int:
+    """Bytes a run of ``method`` with ``pop_size`` points in ``dim`` dimensions holds at its peak (an estimate).
+
+    Twelve float64 arrays of the population's shape, plus, for ACO, two of
+    shape (island size, island size, dim) per island.
+
+    >>> memory_estimate("apaoa", 40, 100_000_000, 4) / 2**30  # GiB
+    357.62786865234375
+    """
+    island_size = pop_size // islands
+    per_point = _ARRAYS_PER_POINT + _ARRAYS_PER_ISLAND_POINT.get(method, 0) * island_size
+    return 8 * pop_size * dim * per_point
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to this process now, or None when it cannot be told.
+
+    Linux's ``MemAvailable`` (``/proc/meminfo``), lowered to the room left
+    under a cgroup v2 memory limit; elsewhere the free physical pages
+    (``os.sysconf``).
+    """
+    available = None
+    try:
+        with open("/proc/meminfo", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    available = int(line.split()[1]) * 1024
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    if available is None:
+        try:
+            available = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        except (OSError, ValueError, AttributeError):
+            return None
+    try:
+        limit = Path("/sys/fs/cgroup/memory.max").read_text().strip()
+        used = int(Path("/sys/fs/cgroup/memory.current").read_text())
+        if limit != "max":
+            available = min(available, int(limit) - used)
+    except (OSError, ValueError):
+        pass
+    return max(0, available)
+
+
+def _gib(n: int) -> str:
+    return f"{n / 2**30:.3g} GiB" if n >= 2**30 else f"{n / 2**20:.3g} MiB"
+
+
+def _writable_directory_problem(out: Path) -> str | None:
+    """Why ``out`` is not, and cannot be made, a writable directory; None if it is or can be."""
+    existing = out
+    while not (existing.exists() or existing.is_symlink()):
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if not existing.is_dir():
+        if existing == out:
+            return f"{out} exists and is not a directory"
+        return f"{out} cannot be created: {existing} is not a directory"
+    try:
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as exc:
+        where = "" if existing == out else f" (it would be created in {existing})"
+        return f"{out} is not writable{where}: {exc.strerror or exc}"
+    return None
+
+
+def _usage_error(prog: str, message: str) -> NoReturn:
+    _fail(f"{prog}: error: {message}", EXIT_USAGE)
+
+
+def _check(prog: str, check: Callable[[], Any], reason: str = "") -> Any:
+    """``check()``'s value; its TypeError or ValueError (which names the option) as one line, exit status 2."""
+    try:
+        return check()
+    except (TypeError, ValueError) as exc:
+        _usage_error(prog, f"{exc}{reason}")
+
+
+def _check_pop_size(prog: str, value: int | None, islands: int, what: str) -> None:
+    """``--pop-size``: at least 2 points on each of ``islands`` islands, a multiple of ``islands``."""
+    if value is None:
+        return
+    smallest = 2 * islands
+    _check(prog, lambda: check_int("--pop-size", value, minimum=smallest), f" ({what})")
+    if value % islands:
+        lower = value // islands * islands
+        _usage_error(
+            prog,
+            f"--pop-size must be a multiple of {islands} ({what}); got {value} "
+            f"(try {max(lower, smallest)} or {lower + islands})",
+        )
+
+
+def _check_workers(prog: str, value: int, islands: int | None) -> None:
+    if value == -1:
+        return
+    most = "" if islands is None else f" and <= {islands}, the number of islands"
+    if value < 1 or (islands is not None and value > islands):
+        _usage_error(
+            prog, f"--workers must be -1 (one process per island) or an integer >= 1{most}; got {value}"
+        )
+
+
+def _check_plan_args(args: argparse.Namespace, prog: str) -> None:
+    from .methods import METHODS
+    from .pathplanning.planner import DEFAULT_CLASSES
+
+    _check(prog, lambda: check_int("--seed", args.seed, minimum=0))
+    _check_workers(prog, args.workers, None)
+    for k in args.waypoints or ():
+        _check(prog, functools.partial(check_int, "--waypoints", k, minimum=1))
+    _check(prog, lambda: check_real("--robot-radius", args.robot_radius, minimum=0.0))
+    if args.max_curvature is not None:
+        _check(prog, lambda: check_real("--max-curvature", args.max_curvature, positive=True))
+    if args.maxiter is not None:
+        _check(prog, lambda: check_int("--maxiter", args.maxiter, minimum=1))
+    if args.pop_size is not None:
+        if args.seeding == "random":
+            islands = METHODS[args.method].islands
+            _check_pop_size(
+                prog, args.pop_size, islands, f"2 points on each of {args.method}'s {islands} islands"
+            )
+        else:  # one island per homotopy class; how many the scene has is known only once it is seeded
+            _check_pop_size(
+                prog,
+                args.pop_size if args.pop_size < 2 * DEFAULT_CLASSES else None,
+                DEFAULT_CLASSES,
+                f"2 points on each of up to {DEFAULT_CLASSES} homotopy-class islands",
+            )
+    if not args.no_plot:
+        problem = _writable_directory_problem(Path(args.out))
+        if problem is not None:
+            _usage_error(prog, f"--out: {problem}")
+
+
+def _check_minimize_args(args: argparse.Namespace, prog: str) -> None:
+    from .methods import METHODS
+
+    islands = METHODS[args.method].islands
+    if args.dim is not None:
+        _check(prog, lambda: check_int("--dim", args.dim, minimum=1))
+    _check(prog, lambda: check_int("--maxiter", args.maxiter, minimum=1))
+    _check_pop_size(prog, args.pop_size, islands, f"2 points on each of {args.method}'s {islands} islands")
+    _check_workers(prog, args.workers, islands)
+    _check(prog, lambda: check_int("--seed", args.seed, minimum=0))
+    dim = 30 if args.dim is None else args.dim
+    need, have = memory_estimate(args.method, args.pop_size, dim, islands), available_memory()
+    if have is not None and need > have:
+        _usage_error(
+            prog,
+            f"a run of {args.method} with --pop-size {args.pop_size} and --dim {dim} needs about "
+            f"{_gib(need)} of memory; {_gib(have)} is available (lower --dim or --pop-size)",
+        )
+
+
+def _progress(maxiter: int, every: int) -> Callable[[Any], bool]:
     state = {"next": every, "start": time.perf_counter()}
 
-    def callback(intermediate_result):
+    def callback(intermediate_result: Any) -> bool:
         if intermediate_result.nit >= state["next"] or intermediate_result.nit == maxiter:
             state["next"] += every
             elapsed = time.perf_counter() - state["start"]
@@ -85,6 +263,7 @@ def _progress(maxiter: int, every: int):
 def _plan_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from .pathplanning import SCENES, NoPathError, Scene, SceneError, plan
 
+    _check_plan_args(args, parser.prog)
     if args.scene_file is not None:
         try:
             scene = Scene.load(args.scene_file)
@@ -141,11 +320,14 @@ def _plan_command(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     print(f"evaluations   {res.nfev}")
     print(f"time          {elapsed:.2f} s")
     if not args.no_plot:
-        _write_outputs(args, scene, res, elapsed)
+        try:
+            _write_outputs(args, scene, res, elapsed)
+        except OSError as exc:  # --out was checked before planning; it changed since
+            _fail(f"{parser.prog}: error: --out: cannot write the results: {exc}", EXIT_USAGE)
     return 0 if res.success else 1
 
 
-def _write_outputs(args, scene, res, elapsed: float) -> None:
+def _write_outputs(args: argparse.Namespace, scene: Any, res: Any, elapsed: float) -> None:
     from .atomic import write_json
 
     out = Path(args.out)
@@ -206,6 +388,7 @@ def _minimize_command(args: argparse.Namespace, parser: argparse.ArgumentParser)
     from .benchmarks import get_benchmark
     from .optimize import minimize
 
+    _check_minimize_args(args, parser.prog)
     try:
         problem = get_benchmark(args.function, args.dim)
         start = time.perf_counter()

@@ -166,7 +166,7 @@ def test_plan_path_exits_3_with_one_line_when_there_is_no_path(tmp_path):
 def test_plan_path_refuses_a_bad_argument_with_one_line(tmp_path):
     proc = _plan("--robot-radius", "-1", "--out", str(tmp_path / "out"))
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
-    assert "robot_radius" in proc.stderr and not (tmp_path / "out").exists()
+    assert "--robot-radius" in proc.stderr and not (tmp_path / "out").exists()
 
 
 def test_plan_path_without_matplotlib_still_prints_the_numbers(tmp_path):
