@@ -10,9 +10,17 @@ alive after a grace period, and how long the last one took to go.
 Usage, in a test::
 
     proc = start_in_session([sys.executable, "-m", "reproduction.x"])
-    wait_for_members(proc.pid, at_least=3, timeout=60)
-    watched = kill_and_watch(proc, signal.SIGKILL, grace=2.0)
+    roles = {"spawn_main": 2, "resource_tracker": 1}  # command-line parts -> how many processes
+    wait_for_tree(proc.pid, roles, timeout=60)
+    watched = kill_and_watch(proc, signal.SIGKILL, grace=2.0, roles=roles)
     assert watched.remaining == [], watched.describe()
+
+A count of processes is not a state: a pool that is starting, or being
+replaced between two phases of a script, passes through counts made of other
+processes.  :func:`wait_for_tree` waits for the processes of each *role*
+(recognised by their command line), and :func:`kill_and_watch` given
+``roles`` kills only once the whole tree exists, so what it kills is the tree
+the test means.
 """
 
 from __future__ import annotations
@@ -21,7 +29,7 @@ import os
 import signal
 import subprocess
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,7 +42,9 @@ __all__ = [
     "session_members",
     "start_in_session",
     "stop_session",
+    "tree_ready",
     "wait_for_members",
+    "wait_for_tree",
 ]
 
 
@@ -121,6 +131,33 @@ def wait_for_members(sid: int, at_least: int, timeout: float) -> list[int]:
     return members
 
 
+def tree_ready(members: Sequence[int], roles: Mapping[str, int]) -> bool:
+    """Whether ``members`` hold, for each ``part: count`` of ``roles``, ``count`` processes whose command line has ``part``."""
+    lines = [command_line(p) for p in members]
+    return all(sum(part in line for line in lines) >= count for part, count in roles.items())
+
+
+def wait_for_tree(sid: int, roles: Mapping[str, int], timeout: float) -> list[int]:
+    """Wait until session ``sid`` (its leader still alive) has every role of ``roles``; return its members.
+
+    Raises ``RuntimeError`` if the leader ends first and ``TimeoutError``
+    (listing what there was) if the tree is not complete within ``timeout`` s.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        members = session_members(sid)
+        if sid not in members:
+            raise RuntimeError(f"the leader of session {sid} has already ended, leaving {members}")
+        if tree_ready(members, roles):
+            return members
+        if time.monotonic() > deadline:
+            raise TimeoutError(
+                f"session {sid} did not have {dict(roles)} within {timeout} s: "
+                f"{[command_line(p) for p in members]}"
+            )
+        time.sleep(0.02)
+
+
 @dataclass
 class Watched:
     """What :func:`kill_and_watch` saw."""
@@ -140,14 +177,22 @@ class Watched:
         )
 
 
-def kill_and_watch(proc: subprocess.Popen, sig: int, grace: float = 2.0) -> Watched:
+def kill_and_watch(
+    proc: subprocess.Popen,
+    sig: int,
+    grace: float = 2.0,
+    roles: Mapping[str, int] | None = None,
+    timeout: float = 120.0,
+) -> Watched:
     """Send ``sig`` to ``proc`` alone, then watch its session for ``grace`` seconds.
 
-    Every process of the session seen just before the kill, and any that
-    appeared since, must be gone within ``grace``; the result lists those that
-    were not (still running; the caller should then :func:`stop_session`).
+    With ``roles``, first wait (up to ``timeout`` s, see :func:`wait_for_tree`)
+    until the session holds every role, and kill at once then.  Every process
+    of the session seen just before the kill, and any that appeared since,
+    must be gone within ``grace``; the result lists those that were not (still
+    running; the caller should then :func:`stop_session`).
     """
-    before = session_members(proc.pid)
+    before = session_members(proc.pid) if roles is None else wait_for_tree(proc.pid, roles, timeout)
     watched = Watched(sig, before, commands={p: command_line(p) for p in before})
     start = time.monotonic()
     proc.send_signal(sig)
