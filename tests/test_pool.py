@@ -20,10 +20,10 @@ from pool_workers import (
     pid_then_sleep,
     square,
 )
-from proctree import alive, kill_and_watch, start_in_session, stop_session, wait_for_members
+from proctree import alive, kill_and_watch, start_in_session, stop_session
 
 from island_aoa import WorkerDied
-from reproduction.pool import imap_outcomes, map_in_processes
+from reproduction.pool import POOL_VARIABLE, imap_outcomes, map_in_processes
 
 
 def no_children_left():
@@ -210,8 +210,8 @@ def test_workers_and_their_children_exit_when_the_parent_is_killed(sig):
     proc = start_in_session([sys.executable, "-c", PARENT])  # PYTHONPATH: see conftest.py
     try:
         # the parent, the pool's reaper, the resource tracker, two workers and their two `sleep`s
-        wait_for_members(proc.pid, at_least=7, timeout=60)
-        watched = kill_and_watch(proc, sig, grace=2.0)
+        tree = {POOL_VARIABLE: 1, "resource_tracker": 1, "spawn_main": 2, "sleep 60": 2}
+        watched = kill_and_watch(proc, sig, grace=2.0, roles=tree, timeout=60)
     finally:
         stop_session(proc.pid)
         if proc.poll() is None:
@@ -233,8 +233,7 @@ def test_the_parent_death_test_helper_sees_what_is_left():
         ]
     )
     try:
-        wait_for_members(proc.pid, at_least=2, timeout=30)
-        watched = kill_and_watch(proc, signal.SIGKILL, grace=0.5)
+        watched = kill_and_watch(proc, signal.SIGKILL, grace=0.5, roles={"sleep 30": 1}, timeout=30)
         assert len(watched.remaining) == 1 and "sleep 30" in watched.commands[watched.remaining[0]]
     finally:
         stop_session(proc.pid)
