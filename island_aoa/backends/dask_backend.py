@@ -64,7 +64,7 @@ INSTALL_HINT = 'pip install "island_aoa[dask]"'
 _MAX_GREETING = 1 << 20
 
 
-def import_distributed():
+def import_distributed() -> Any:
     """The ``distributed`` module, or an ImportError that names the extra to install."""
     try:
         return importlib.import_module("distributed")
