@@ -189,7 +189,12 @@ class _MemberStream:
                 data = self._inflater.unconsumed_tail or self._raw(_CHUNK)
                 if not data:
                     break
-                data = self._inflater.decompress(data, want)
+                try:
+                    data = self._inflater.decompress(data, want)
+                except zlib.error as exc:
+                    raise _Malformed(
+                        f"the member {self._info.filename!r} is not valid deflate data ({exc})"
+                    ) from None
             parts.append(data)
             want -= len(data)
             self._produced += len(data)

@@ -357,17 +357,24 @@ def test_a_truncated_file_is_a_checkpoint_error_at_every_length(tmp_path):
             read_checkpoint(cut)
 
 
-def test_random_bit_flips_give_a_valid_load_or_a_checkpoint_error(tmp_path):
+@pytest.mark.parametrize("members", ["stored", "deflated"])
+def test_random_bit_flips_give_a_valid_load_or_a_checkpoint_error(tmp_path, members):
     path = small_checkpoint(tmp_path / "a.ckpt")
+    if members == "deflated":  # the same checkpoint, its members compressed as np.savez_compressed does
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {name: archive[name] for name in archive.files}
+        np.savez_compressed(tmp_path / "z.npz", **arrays)
+        os.replace(tmp_path / "z.npz", path)
     whole = bytearray(path.read_bytes())
     expected = expected_of(path)
     cap = 4 * len(whole)
     rng = np.random.default_rng(20240611)
     flipped = tmp_path / "flipped.ckpt"
     outcomes = {"loaded": 0, "refused": 0}
-    for position in rng.integers(0, 8 * len(whole), size=400):
+    for trial in range(300):
         data = bytearray(whole)
-        data[position // 8] ^= 1 << (position % 8)
+        for position in rng.integers(0, 8 * len(whole), size=1 + trial % 3):  # one to three flips
+            data[position // 8] ^= 1 << (position % 8)
         flipped.write_bytes(bytes(data))
         try:
             with open_checkpoint(flipped) as reader:
@@ -378,7 +385,7 @@ def test_random_bit_flips_give_a_valid_load_or_a_checkpoint_error(tmp_path):
         except CheckpointError as exc:
             assert str(flipped) in str(exc)
             outcomes["refused"] += 1
-    assert outcomes["refused"] > 200 and outcomes["loaded"] > 0, outcomes  # the zip's spare fields take flips
+    assert outcomes["refused"] > 150 and outcomes["loaded"] > 0, outcomes  # the zip's spare fields take flips
 
 
 # -- temporary files ------------------------------------------------------------------
