@@ -549,7 +549,10 @@ def checkpoint_lock(path: str | os.PathLike) -> Iterator[Path]:
     """
     path = Path(path)
     lock_path = path.with_name(path.name + ".lock")
-    flags = os.O_RDWR | os.O_CREAT | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0)
+    # never through a symbolic link: the lock file is truncated and written once locked
+    flags = (
+        os.O_RDWR | os.O_CREAT | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NOFOLLOW", 0)
+    )
     while True:
         try:
             fd = os.open(lock_path, flags, 0o666)

@@ -494,3 +494,13 @@ def test_the_lock_is_released_when_the_holder_finishes_and_reentry_is_refused(tm
         with pytest.raises(CheckpointLockedError):  # the same run twice: refused too
             with checkpoint_lock(path):
                 pass
+
+
+def test_a_lock_file_that_is_a_symbolic_link_is_refused_and_its_target_untouched(tmp_path):
+    target = tmp_path / "precious.txt"
+    target.write_text("keep")
+    (tmp_path / "run.ckpt.lock").symlink_to(target)
+    with pytest.raises(CheckpointError, match=r"cannot create the lock file"):
+        with checkpoint_lock(tmp_path / "run.ckpt"):
+            pass
+    assert target.read_text() == "keep"
