@@ -522,6 +522,22 @@ def test_a_broken_handshake_does_not_hold_up_the_exit(behaviour):
     assert total - float(took) < 10  # the interpreter's own start and exit, not a wait for a Client
 
 
+def test_a_connected_client_works_from_this_thread_and_its_close_stops_its_loop_thread():
+    from island_aoa.backends.dask_backend import connect
+
+    with LocalCluster(
+        n_workers=1, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=":0"
+    ) as c:
+        before = len(io_loop_threads())
+        client = connect(c.scheduler_address, timeout=10)
+        try:
+            assert len(io_loop_threads()) == before + 1
+            assert client.submit(sum, [1, 2]).result(timeout=30) == 3  # synchronous use from here
+        finally:
+            client.close()
+        wait_until(lambda: len(io_loop_threads()) == before, timeout=5)
+
+
 def test_a_scheduler_without_workers_is_an_error_that_says_so():
     with LocalCluster(
         n_workers=0, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=":0"
