@@ -134,15 +134,17 @@ def test_the_memory_available_is_read_and_positive():
     assert have <= total
 
 
+# the run's own allocations, traced (numpy reports its arrays to tracemalloc): a resident-set
+# high-water mark mixes in the interpreter's imports and the allocator's timing
 PEAK = textwrap.dedent(
     """
-    import resource, sys
+    import sys, tracemalloc
     from island_aoa import get_benchmark, minimize
     method, pop, dim = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
     problem = get_benchmark("F1", dim)
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    tracemalloc.start()
     minimize(problem, method=method, pop_size=pop, maxiter=2, seed=0)
-    print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) * 1024)
+    print(tracemalloc.get_traced_memory()[1])
     """
 )
 

@@ -408,18 +408,18 @@ def test_a_failed_connection_does_not_hold_up_the_exit():
         "    except (ConnectionError, ValueError) as exc:\n"
         "        print(type(exc).__name__)\n"
         "print(round(time.monotonic() - start, 1))\n"
+        "print(time.monotonic())\n"  # the last thing the script does: what follows is the exit
     )
     try:
-        start = time.monotonic()
         proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
-        total = time.monotonic() - start
+        exited = time.monotonic()  # CLOCK_MONOTONIC: one clock for every process of the machine
     finally:
         server.close()
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split()[:3] == ["ConnectionError", "ValueError", "ConnectionError"]
     assert "Traceback" not in proc.stderr
-    # the interpreter's own start and exit come on top of the ~1 s of the silent server's timeout
-    assert total - float(proc.stdout.split()[3]) < 3.0
+    # the exit alone, from the script's last statement: not held up by a Client left behind
+    assert exited - float(proc.stdout.split()[4]) < 3.0
 
 
 class FakeEndpoint:
@@ -501,25 +501,26 @@ try:
 except ConnectionError as exc:
     print("ConnectionError", round(time.monotonic() - start, 2))
 print(*sorted(t.name for t in threading.enumerate() if t.name == "IO loop"))
+print(time.monotonic())  # the last thing the script does: what follows is the exit
 """
 
 
 @pytest.mark.parametrize("behaviour", sorted(ENDPOINTS))
 def test_a_broken_handshake_does_not_hold_up_the_exit(behaviour):
-    start = time.monotonic()
     proc = subprocess.run(
         [sys.executable, "-c", EXIT_AFTER_A_BROKEN_HANDSHAKE, os.path.dirname(__file__), behaviour],
         capture_output=True,
         text=True,
         timeout=60,
     )
-    total = time.monotonic() - start
+    exited = time.monotonic()  # CLOCK_MONOTONIC: one clock for every process of the machine
     assert proc.returncode == 0, proc.stderr
-    outcome, took = proc.stdout.split()[:2]
+    lines = proc.stdout.splitlines()
+    outcome, took = lines[0].split()
     assert outcome == "ConnectionError" and float(took) < 1 + 1.5
-    assert proc.stdout.splitlines()[1:] == [""], "an IO-loop thread outlived the failed connection"
+    assert lines[1] == "", "an IO-loop thread outlived the failed connection"
     assert "Exception ignored" not in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
-    assert total - float(took) < 10  # the interpreter's own start and exit, not a wait for a Client
+    assert exited - float(lines[2]) < 3.0  # the exit alone, from the script's last statement
 
 
 def test_a_connected_client_works_from_this_thread_and_its_close_stops_its_loop_thread():
