@@ -141,7 +141,8 @@ class _MemberStream:
         signature, _, flags, _, _, _, _, _, _, name_length, extra_length = _LOCAL_HEADER.unpack(fixed)
         if signature != _LOCAL_SIGNATURE:
             raise _Malformed(f"the member {info.filename!r} has no local header where the directory says")
-        if handle.read(name_length) != info.orig_filename.encode("utf-8" if flags & 0x800 else "cp437"):
+        local_name = handle.read(name_length).decode("utf-8" if flags & 0x800 else "cp437", errors="replace")
+        if local_name != info.orig_filename:
             raise _Malformed(f"the member {info.filename!r} has another name in its local header")
         self._start = info.header_offset + _LOCAL_HEADER.size + name_length + extra_length
         if self._start + info.compress_size > file_size:
@@ -417,7 +418,7 @@ class CheckpointReader:
             raise CheckpointError(
                 f"{self.path}: the checkpoint has no array {missing[0]!r} (missing: {missing})"
             )
-        try:
+        with self._reading():
             declared = {name: self._declare(name, expected[name]) for name in self.names}
             total = sum(math.prod(d[1]) * d[3].itemsize for d in declared.values())
             if total > max_bytes:
@@ -425,12 +426,27 @@ class CheckpointReader:
                     f"its arrays declare {total} bytes; this run's state takes at most {max_bytes}"
                 )
             return {name: self._read(name, d) for name, d in declared.items()}
+
+    @contextlib.contextmanager
+    def _reading(self) -> Iterator[None]:
+        """Turn what reading the members raises into one CheckpointError naming the file."""
+        try:
+            yield
         except _Malformed as exc:
             raise CheckpointError(f"{self.path}: {exc}") from None
         except OSError as exc:
             raise CheckpointError(
                 f"{self.path}: cannot read the checkpoint ({exc.strerror or exc})"
             ) from None
+
+    def _declared_as_they_are(self) -> dict[str, Expected]:
+        """Each array member's own declaration as an expectation (its number of axes, any lengths)."""
+        expected: dict[str, Expected] = {}
+        with self._reading():
+            for name in self.names:
+                shape, _, _ = _npy_header(_MemberStream(self._handle, self._members[name], self._size), name)
+                expected[name] = (tuple(None for _ in shape), NUMERIC_KINDS)
+        return expected
 
     def close(self) -> None:
         """Close the file."""
@@ -488,15 +504,9 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
     knows its state's shapes reads through :func:`open_checkpoint` instead.
     """
     with open_checkpoint(path) as reader:
-        expected: dict[str, Expected] = {}
-        for name in reader.names:
-            try:
-                stream = _MemberStream(reader._handle, reader._members[name], reader._size)
-                shape, _, _ = _npy_header(stream, name)
-            except _Malformed as exc:
-                raise CheckpointError(f"{reader.path}: {exc}") from None
-            expected[name] = (tuple(None for _ in shape), NUMERIC_KINDS)
-        return reader.header, reader.arrays(expected, max_bytes=4 * reader._size + _CHUNK)
+        return reader.header, reader.arrays(
+            reader._declared_as_they_are(), max_bytes=4 * reader._size + _CHUNK
+        )
 
 
 def stack_expected(
