@@ -4,8 +4,8 @@ Each script runs in a session of its own; once its whole process tree exists
 (the script, the pool's reaper, the resource tracker and two workers: a
 script between two phases replaces its pool, so the tree is waited for again
 just before the kill) it is killed (it alone, as ``kill PID`` would), and
-every process of the session must be gone within two seconds.  The helpers
-are in ``tests/proctree.py``.
+every process of the session must be gone within two seconds.  The
+process-tree functions are in ``tests/proctree.py``.
 """
 
 import signal
