@@ -107,6 +107,10 @@ class Strategy:
     def initialize(self, stack: IslandStack) -> None:
         """Set up ``stack.extra`` after the initial population is evaluated."""
 
+    def state_shapes(self, islands: int, n: int, d: int) -> dict[str, tuple[int, ...]]:
+        """The shape of each array this strategy keeps in ``stack.extra`` (all a checkpoint may hold of it)."""
+        return {}
+
     def ask(self, stack: IslandStack, t: int) -> np.ndarray:
         """Candidates ``(I, n_candidates, d)`` for iteration ``t`` (1-based)."""
         raise NotImplementedError

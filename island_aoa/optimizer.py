@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import hashlib
+import math
 import os
 import warnings
+import weakref
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -18,12 +21,15 @@ from .backends.processes import IslandPool, PoolValues, worker_count
 from .backends.serial import SerialBackend
 from .checkpoint import (
     CheckpointError,
+    CheckpointReader,
     check_checksum,
+    checkpoint_lock,
     generator_from_state,
     generator_state,
     implausible_state,
-    read_checkpoint,
+    open_checkpoint,
     stack_arrays,
+    stack_expected,
     stack_from_arrays,
     state_checksum,
     write_checkpoint,
@@ -178,8 +184,23 @@ class IslandOptimizer:
                 f"{type(self._backend).__name__} cannot yet (Backend.snapshot): use workers=1 or a "
                 f"map-like workers callable"
             )
+        self._hold_lock(checkpoint)
         if checkpoint.exists():
-            self._restore(*read_checkpoint(checkpoint), checkpoint)
+            with open_checkpoint(checkpoint) as reader:
+                self._restore(reader)
+
+    def _hold_lock(self, checkpoint: Path) -> None:
+        """Hold ``checkpoint``'s lock until :meth:`close` (or until this optimiser is collected)."""
+        self._release_lock()
+        locks = contextlib.ExitStack()
+        locks.enter_context(checkpoint_lock(checkpoint))
+        self._lock: weakref.finalize | None = weakref.finalize(self, locks.close)
+
+    def _release_lock(self) -> None:
+        lock = getattr(self, "_lock", None)
+        if lock is not None:
+            lock()
+            self._lock = None
 
     # -- what the settings give ------------------------------------------------
 
@@ -513,7 +534,30 @@ class IslandOptimizer:
                     f"{value!r} here; use another checkpoint path or the same settings"
                 )
 
-    def _restore(self, header: dict, arrays: dict[str, np.ndarray], path: Path) -> None:
+    def _expected_arrays(self, header: dict, path: Path) -> tuple[dict, int]:
+        """What this run's state may hold (each array's shape and dtype kinds) and its byte cap."""
+        state, islands_part = header.get("coordinator"), header.get("islands")
+        nit = state.get("nit") if isinstance(state, dict) else None
+        if isinstance(nit, bool) or not isinstance(nit, int) or not 0 <= nit <= self.rules.maxiter:
+            raise CheckpointError(f"{path}: the saved iteration count {nit!r} is malformed")
+        names = islands_part.get("extra") if isinstance(islands_part, dict) else None
+        if not isinstance(names, list) or not all(isinstance(k, str) for k in names):
+            raise CheckpointError(f"{path}: the list of strategy arrays ('extra') is malformed")
+        shape = (self.islands, self.island_size, self.problem.dim)
+        declared = self.strategy.state_shapes(*shape)
+        unknown = sorted(set(names) - set(declared))
+        if unknown:
+            raise CheckpointError(
+                f"{path}: the checkpoint holds strategy arrays {unknown} that {type(self.strategy).__name__} "
+                f"does not declare (Strategy.state_shapes)"
+            )
+        extra = {name: (declared[name], "fiub") for name in names}
+        expected = {**stack_expected(shape, extra), "history": ((nit,), "f")}
+        state_bytes = 8 * sum(math.prod(n or 0 for n in s) for s, _ in expected.values())
+        return expected, 2 * state_bytes + 2**20
+
+    def _restore(self, reader: CheckpointReader) -> None:
+        header, path = reader.header, reader.path
         saved = header.get("settings")
         if not isinstance(saved, dict):
             raise CheckpointError(f"{path}: the checkpoint has no settings")
@@ -525,12 +569,11 @@ class IslandOptimizer:
                 raise CheckpointError(f"{path}: the saved seed is malformed ({exc})") from None
             self._seed_given = False
             self._coordinator = self._new_coordinator()
+        arrays = reader.arrays(*self._expected_arrays(header, path))
         state = header.get("coordinator")
         if not isinstance(state, dict):
             raise CheckpointError(f"{path}: the checkpoint has no coordinator state")
-        history = arrays.get("history")
-        if history is None:
-            raise CheckpointError(f"{path}: the checkpoint has no history")
+        history = arrays["history"]
         rng = generator_from_state(state.get("rng"), path, "the coordinator's generator")
         try:
             saved_state = CoordinatorState(state.get("nit"), state.get("status"), history, rng)  # type: ignore[arg-type]
@@ -570,7 +613,12 @@ class IslandOptimizer:
         object (it cannot be stored).
         """
         path = Path(path)
-        header, arrays = read_checkpoint(path)
+        with open_checkpoint(path) as reader:
+            return cls._load(reader, fun, options)
+
+    @classmethod
+    def _load(cls, reader: CheckpointReader, fun: Any, options: dict[str, Any]) -> IslandOptimizer:
+        header, path = reader.header, reader.path
         saved = header.get("settings")
         if not isinstance(saved, dict):
             raise CheckpointError(f"{path}: the checkpoint has no settings")
@@ -603,10 +651,12 @@ class IslandOptimizer:
             opt._unchecked = frozenset({"objective fingerprint"})
         # the initial population is past (the islands hold its outcome); its digest cannot be checked
         opt._unchecked = opt._unchecked | {"initial population (init, x0)"}
-        opt._restore(header, arrays, path)
+        opt._restore(reader)
         opt._initial_digest = saved.get("initial population (init, x0)")
         checkpoint = options.get("checkpoint")
         opt.checkpoint = None if checkpoint is None else Path(checkpoint)
+        if opt.checkpoint is not None:
+            opt._hold_lock(opt.checkpoint)
         return opt
 
     # -- progress bar -----------------------------------------------------------
@@ -641,6 +691,7 @@ class IslandOptimizer:
     def close(self) -> None:
         """Close the progress bar and whatever backend this optimiser started (not one it was given)."""
         self._close_bar()
+        self._release_lock()
         if self._owned:
             self._backend.close()
 

@@ -219,7 +219,11 @@ def tamper(path, edit_header=None, edit_arrays=None):
         (None, lambda a: a.update(population=a["population"][:, :3]), "'population' should have shape"),
         (None, lambda a: a.update(nfev=a["nfev"] + 1), "evaluation counts"),
         (None, lambda a: a.update(history=a["history"][:-1]), "history"),
-        (lambda h: h["islands"].update(extra=["velocity"]), None, "'velocity' is missing"),
+        (
+            lambda h: h["islands"].update(extra=["velocity"]),
+            None,
+            r"strategy arrays \['velocity'\] that AOA does not declare",
+        ),
     ],
 )
 def test_a_tampered_checkpoint_is_refused(tmp_path, edit_header, edit_arrays, match):

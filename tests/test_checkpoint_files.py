@@ -19,6 +19,7 @@ from island_aoa import CheckpointError, IslandOptimizer, minimize
 from island_aoa.atomic import atomic_path, write_bytes
 from island_aoa.checkpoint import (
     HEADER_MAX_BYTES,
+    VERSION,
     CheckpointLockedError,
     checkpoint_lock,
     open_checkpoint,
@@ -27,7 +28,7 @@ from island_aoa.checkpoint import (
 )
 
 BOUNDS = [(-5.0, 5.0)] * 3
-GOOD_HEADER = {"format": "island_aoa.checkpoint", "version": 1}
+GOOD_HEADER = {"format": "island_aoa.checkpoint", "version": VERSION}
 
 
 def sphere(x):
@@ -311,7 +312,7 @@ def test_a_zip_that_is_not_an_npz_is_refused(tmp_path):
     ("header", "match"),
     [
         (b"[" * 100_000 + b"]" * 100_000, "nested 100000 levels deep; at most 32"),
-        (b'{"format": "island_aoa.checkpoint", "version": 1, "n": ' + b"7" * 5000 + b"}", "5000 digits"),
+        (b'{"format": "island_aoa.checkpoint", "version": 2, "n": ' + b"7" * 5000 + b"}", "5000 digits"),
         (b'{"a": "' + b"[" * 100 + b'"}', "is not an island_aoa checkpoint"),  # brackets inside a string
         (b"\xff\xfe", "not UTF-8"),
         (b"{nope", "not valid JSON"),

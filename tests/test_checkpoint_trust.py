@@ -151,3 +151,17 @@ def test_a_finished_checkpoint_is_returned_without_being_written_again(tmp_path)
     np.testing.assert_array_equal(again.population, first.population)
     header = json.loads(bytes(np.load(path)["header"]).decode())
     assert header["version"] == 2 and len(header["checksum"]) == 64
+
+
+def test_a_second_run_on_a_checkpoint_path_in_use_is_refused_at_once(tmp_path):
+    from island_aoa.checkpoint import CheckpointLockedError
+
+    path = tmp_path / "busy.ckpt"
+    with IslandOptimizer(sphere, BOUNDS, maxiter=10, seed=0, checkpoint=path) as opt:
+        next(opt)
+        with pytest.raises(CheckpointLockedError, match="busy.ckpt"):
+            minimize(sphere, BOUNDS, maxiter=10, seed=0, checkpoint=path)
+        with pytest.raises(CheckpointLockedError):
+            IslandOptimizer.load(path, sphere, checkpoint=path)
+    assert minimize(sphere, BOUNDS, maxiter=10, seed=0, checkpoint=path).nit == 10  # released by close()
+    assert not (tmp_path / "busy.ckpt.lock").exists()

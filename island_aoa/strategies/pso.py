@@ -134,6 +134,10 @@ class PSO(Strategy):
         stack.extra["position"] = stack.population.copy()
         stack.extra["velocity"] = np.zeros_like(stack.population)
 
+    def state_shapes(self, islands: int, n: int, d: int) -> dict[str, tuple[int, ...]]:
+        """The particles' positions and velocities, ``(islands, n, d)`` each."""
+        return {"position": (islands, n, d), "velocity": (islands, n, d)}
+
     def ask(self, stack: IslandStack, t: int) -> np.ndarray:
         """Candidates ``(I, n, d)`` for iteration ``t``: the particles moved by their new velocities."""
         n, d = stack.population.shape[1:]
