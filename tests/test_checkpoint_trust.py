@@ -159,7 +159,7 @@ def test_a_second_run_on_a_checkpoint_path_in_use_is_refused_at_once(tmp_path):
     path = tmp_path / "busy.ckpt"
     with IslandOptimizer(sphere, BOUNDS, maxiter=10, seed=0, checkpoint=path) as opt:
         next(opt)
-        with pytest.raises(CheckpointLockedError, match="busy.ckpt"):
+        with pytest.raises(CheckpointLockedError, match=r"busy\.ckpt"):
             minimize(sphere, BOUNDS, maxiter=10, seed=0, checkpoint=path)
         with pytest.raises(CheckpointLockedError):
             IslandOptimizer.load(path, sphere, checkpoint=path)
