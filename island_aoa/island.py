@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -44,13 +45,13 @@ __all__ = [
 PREFETCH_NUMBERS = 1 << 15
 
 
-@dataclass(frozen=True)
-class IslandReport:
+class IslandReport(NamedTuple):
     """What the coordinator learns of one island after an epoch.
 
     Only what migration and the result need: the island's ``k`` best members
     (best first), the best-so-far value after each iteration of the epoch and
-    the island's evaluation count.
+    the island's evaluation count.  An immutable record (a named tuple: made
+    every epoch for every island, it costs a third of a frozen dataclass).
     """
 
     island: int
@@ -136,8 +137,10 @@ class Strategy:
         np.copyto(stack.population, candidates, where=better[..., None])
         np.copyto(stack.fitness, fitness, where=better)
 
-    def replace(self, stack: IslandStack, island: int, rows: np.ndarray, incoming: Immigrants) -> None:
-        """Put the ``incoming`` individuals in place of members ``rows`` of island index ``island``."""
+    def replace(
+        self, stack: IslandStack, island: int, rows: np.ndarray | slice, incoming: Immigrants
+    ) -> None:
+        """Put the ``incoming`` individuals in place of members ``rows`` (an index array or a slice) of island index ``island``."""
         stack.population[island, rows] = incoming.x
         stack.fitness[island, rows] = incoming.f
 
@@ -255,10 +258,12 @@ def apply_immigrants(
     >>> float(stack.best_ever_f[0]), stack.best_ever_x[0].tolist()
     (0.0, [0.0, 0.0])
     """
+    if not immigrants:
+        return
+    fitness, replace = stack.fitness, strategy.replace
     for i, island in enumerate(stack.ids):
         for batch in immigrants.get(island, ()):
-            rows = batch.replacement.rows(stack.fitness[i], len(batch.f))
-            strategy.replace(stack, i, rows, batch)
+            replace(stack, i, batch.replacement.rows(fitness[i], len(batch.f)), batch)
     _update_best(stack)
 
 
@@ -365,7 +370,7 @@ def island_reports(stack: IslandStack, history: np.ndarray, report_size: int) ->
     best_f = stack.fitness[islands, order]
     history = np.array(history, dtype=float)
     return [
-        IslandReport(island=island, best_x=best_x[i], best_f=best_f[i], history=history[i], nfev=int(nfev))
+        IslandReport(island, best_x[i], best_f[i], history[i], nfev)
         for i, (island, nfev) in enumerate(zip(stack.ids, stack.nfev.tolist(), strict=True))
     ]
 

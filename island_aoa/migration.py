@@ -21,8 +21,8 @@ moves.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import Protocol
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -37,6 +37,7 @@ __all__ = [
     "SelectionPolicy",
     "Topology",
     "WorstReplacement",
+    "distinct_pair",
 ]
 
 
@@ -59,20 +60,23 @@ class Reported(Protocol):
         ...
 
 
-@dataclass(frozen=True)
-class Route:
-    """``count`` individuals go from the island at index ``source`` to the one at ``target`` (report order)."""
+class Route(NamedTuple):
+    """``size`` individuals go from the island at index ``source`` to the one at ``target`` (report order)."""
 
     source: int
     target: int
-    count: int
+    size: int
 
 
 class ReplacementPolicy:
     """Which members of an island incoming individuals replace."""
 
-    def rows(self, fitness: np.ndarray, count: int) -> np.ndarray:
-        """The ``count`` rows of an island with values ``fitness`` ``(n,)`` to overwrite, in order."""
+    def rows(self, fitness: np.ndarray, count: int) -> np.ndarray | slice:
+        """The ``count`` rows of an island with values ``fitness`` ``(n,)`` to overwrite, in order.
+
+        An index array, or a slice (one row is ``slice(r, r + 1)``: basic
+        indexing writes it five times faster than an index array).
+        """
         raise NotImplementedError
 
 
@@ -85,22 +89,31 @@ class WorstReplacement(ReplacementPolicy):
 
     >>> WorstReplacement().rows(np.array([3.0, 9.0, 1.0, 9.0]), 2)
     array([3, 1])
+    >>> WorstReplacement().rows(np.array([3.0, 9.0, 1.0, 9.0]), 1)
+    slice(3, 4, None)
     """
 
-    def rows(self, fitness: np.ndarray, count: int) -> np.ndarray:
+    def rows(self, fitness: np.ndarray, count: int) -> np.ndarray | slice:
         """The ``count`` worst rows, worst first."""
         if count == 1:  # the last of the equal worst, as the reversed stable sort below puts first
-            return np.array([fitness.size - 1 - int(fitness[::-1].argmax())])
+            row = fitness.size - 1 - int(fitness[::-1].argmax())
+            return slice(row, row + 1)
         return np.argsort(fitness, kind="stable")[::-1][:count]
 
 
-@dataclass(frozen=True)
-class Immigrants:
-    """Individuals sent to one island, and the rule that picks which of its members they replace."""
+#: the paper's replacement, shared by every batch that names no other
+_WORST = WorstReplacement()
+
+
+class Immigrants(NamedTuple):
+    """Individuals sent to one island, and the rule that picks which of its members they replace.
+
+    An immutable record (a named tuple: several are made at every exchange).
+    """
 
     x: np.ndarray  # (k, d)
     f: np.ndarray  # (k,)
-    replacement: ReplacementPolicy = field(default=WorstReplacement(), compare=False)
+    replacement: ReplacementPolicy = _WORST
 
 
 class SelectionPolicy:
@@ -134,6 +147,30 @@ class Topology:
         raise NotImplementedError
 
 
+def distinct_pair(rng: np.random.Generator, n: int) -> tuple[int, int]:
+    """Two distinct indices of ``range(n)``, in random order: ``rng.choice(n, 2, replace=False)``, drawn faster.
+
+    The same numbers, and the generator left in the same state, as numpy's
+    ``Generator.choice(n, size=2, replace=False)``, which draws them by
+    Floyd's algorithm (a bounded integer in ``[0, n - 2]``, then one in
+    ``[0, n - 1]`` that becomes ``n - 1`` if it repeats the first) and then
+    shuffles the two (one bounded integer in ``[0, 1]``); three
+    ``Generator.integers`` calls cost half of ``choice``'s argument handling
+    (``tests/test_migration.py`` checks the equality for every ``n`` up to 60).
+
+    >>> rng = np.random.default_rng(3)
+    >>> distinct_pair(rng, 4) == tuple(np.random.default_rng(3).choice(4, size=2, replace=False).tolist())
+    True
+    """
+    first = int(rng.integers(0, n - 2, endpoint=True))
+    second = int(rng.integers(0, n - 1, endpoint=True))
+    if second == first:
+        second = n - 1
+    if int(rng.integers(0, 1, endpoint=True)) == 0:  # the shuffle swaps the two
+        first, second = second, first
+    return first, second
+
+
 @dataclass(frozen=True)
 class PaperTopology(Topology):
     """The paper's: a random ordered pair every ``interval``; from the best island to all others every ``2 * interval``.
@@ -141,7 +178,7 @@ class PaperTopology(Topology):
     >>> from types import SimpleNamespace as R
     >>> reports = [R(island=i, best_f=np.array([v])) for i, v in enumerate([3.0, 1.0, 2.0])]
     >>> PaperTopology().routes(10, 5, 1, reports, np.random.default_rng(0))[1:]
-    [Route(source=1, target=0, count=1), Route(source=1, target=2, count=1)]
+    [Route(source=1, target=0, size=1), Route(source=1, target=2, size=1)]
     """
 
     def routes(
@@ -150,10 +187,11 @@ class PaperTopology(Topology):
         """The local route (``migrants`` individuals) and, every ``2 * interval``, the global ones (1 each)."""
         if len(reports) < 2 or t % interval:
             return []
-        source, target = rng.choice(len(reports), size=2, replace=False)
-        routes = [Route(int(source), int(target), migrants)]
+        source, target = distinct_pair(rng, len(reports))
+        routes = [Route(source, target, migrants)]
         if t % (2 * interval) == 0:
-            home = int(np.argmin([r.best_f[0] for r in reports]))
+            bests = [r.best_f[0] for r in reports]
+            home = min(range(len(bests)), key=bests.__getitem__)  # the first of equal bests, as argmin
             routes += [Route(home, i, 1) for i in range(len(reports)) if i != home]
         return routes
 
@@ -194,8 +232,8 @@ class MigrationPolicy:
         immigrants: dict[int, list[Immigrants]] = {}
         if not self.due(t):
             return immigrants
-        for route in self.topology.routes(t, self.interval, self.migrants, reports, rng):
-            x, f = self.selection.select(reports[route.source], route.count)
-            batch = Immigrants(x, f, self.replacement)
-            immigrants.setdefault(reports[route.target].island, []).append(batch)
+        select, replacement = self.selection.select, self.replacement
+        for source, target, size in self.topology.routes(t, self.interval, self.migrants, reports, rng):
+            x, f = select(reports[source], size)
+            immigrants.setdefault(reports[target].island, []).append(Immigrants(x, f, replacement))
         return immigrants

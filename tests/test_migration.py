@@ -108,4 +108,14 @@ def test_the_three_parts_compose_and_a_custom_replacement_travels_with_the_immig
     assert stack.fitness[0].tolist() == [*batch.f.tolist(), 9.0, 9.0]  # the first rows, not the worst
     # a topology is who sends to whom: the paper's routes at a global exchange
     routes = PaperTopology().routes(10, 5, 2, reports([3.0, 1.0, 2.0]), np.random.default_rng(1))
-    assert routes[0].count == 2 and routes[1:] == [Route(1, 0, 1), Route(1, 2, 1)]
+    assert routes[0].size == 2 and routes[1:] == [Route(1, 0, 1), Route(1, 2, 1)]
+
+
+def test_the_pair_is_numpys_choice_without_replacement_to_the_bit():
+    from island_aoa.migration import distinct_pair
+
+    for n in range(2, 61):
+        a, b = np.random.default_rng(n), np.random.default_rng(n)
+        for _ in range(30):
+            assert distinct_pair(a, n) == tuple(b.choice(n, size=2, replace=False).tolist())
+        assert a.random() == b.random()  # both generators left in the same state

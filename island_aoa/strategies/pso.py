@@ -165,7 +165,9 @@ class PSO(Strategy):
         stack.extra["velocity"] = v
         return x
 
-    def replace(self, stack: IslandStack, island: int, rows: np.ndarray, migrants: Immigrants) -> None:
+    def replace(
+        self, stack: IslandStack, island: int, rows: np.ndarray | slice, migrants: Immigrants
+    ) -> None:
         """A migrant becomes a particle at rest whose personal best is where it stands."""
         super().replace(stack, island, rows, migrants)
         stack.extra["position"][island, rows] = migrants.x
