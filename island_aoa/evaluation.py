@@ -103,6 +103,11 @@ def tag_island(exc: BaseException, island: int) -> None:
 class LocalValues:
     """The problem called here: once per island (a noisy one with the island's generator).
 
+    A scalar objective (:class:`~island_aoa.problem.ScalarObjective`) is
+    called point by point over every island's points in one pass, in island
+    order, which is the order of the per-island calls; an exception names the
+    island of the point that raised it.
+
     A :attr:`~island_aoa.problem.Problem.rowwise` problem is called once on
     every island's points (its values do not depend on which rows share a
     call, so they are those of one call per island).  If that call raises or
@@ -117,6 +122,16 @@ class LocalValues:
         """The ``(I, m)`` values of ``X``; an exception tagged with the island that raised it."""
         problem = self.problem
         count, m = X.shape[:2]
+        if count > 1 and not problem.noisy and isinstance(problem.function, ScalarObjective):
+            # a scalar objective is called point by point in island order either way: one pass over
+            # every island's points makes the same calls, and a failing point names its island
+            try:
+                return problem.function(X.reshape(count * m, X.shape[2])).reshape(count, m)
+            except Exception as exc:
+                point = getattr(exc, "point", None)
+                if isinstance(point, int) and 0 <= point < count * m:
+                    tag_island(exc, islands.ids[point // m])
+                raise
         if problem.rowwise and count > 1:
             try:
                 f = np.array(problem.evaluate(X.reshape(count * m, X.shape[2])), dtype=float)

@@ -6,6 +6,7 @@ function of a 1-D array is adapted once, at the edge, by :func:`as_problem`.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import numbers
 from collections.abc import Callable, Sequence
@@ -248,12 +249,24 @@ class ScalarObjective:
         return (self.fun, self.args)
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
-        """The values of the rows of ``X`` ``(n, d)``, shape ``(n,)``."""
+        """The values of the rows of ``X`` ``(n, d)``, shape ``(n,)``.
+
+        An exception from ``fun`` (or from the check of its value) carries
+        the index of the row it was raised at as ``exc.point``, where the
+        exception takes attributes.
+        """
         fun, args, name, plain = self.fun, self.args, self.name, _PLAIN_FLOATS
-        values = []
-        for x in X:
-            value = fun(x, *args)
-            values.append(value if type(value) in plain else scalar_value(value, name))
+        values: list[Any] = []
+        append = values.append
+        try:
+            for x in X:
+                value = fun(x, *args)
+                append(value if type(value) in plain else scalar_value(value, name))
+        except Exception as exc:
+            if not hasattr(exc, "point"):  # an attribute the exception has of its own stays
+                with contextlib.suppress(AttributeError):  # some built-in exceptions take no attributes
+                    setattr(exc, "point", len(values))  # noqa: B010
+            raise
         return np.array(values, dtype=float)
 
     def checked(self, values: Sequence[Any]) -> np.ndarray:

@@ -106,3 +106,26 @@ def test_an_integer_beyond_a_float_is_an_overflow_error_naming_the_objective():
         assert info.value.island == 0
     with pytest.raises(OverflowError, match=r"returned an integer of 401 digits"):
         minimize(lambda X: [10**400] * X.shape[0], BOUNDS, vectorized="rows", maxiter=3, seed=0)
+
+
+def test_a_scalar_objective_is_called_once_per_point_in_island_order_and_an_error_names_its_island():
+    seen = []
+
+    def logged(x):
+        seen.append(x.copy())
+        return float(np.dot(x, x))
+
+    minimize(logged, BOUNDS, maxiter=2, seed=3)
+    again = minimize(get_benchmark("F1", dim=3), maxiter=2, seed=3)
+    assert len(seen) == again.nfev == 120  # once per point, none twice
+
+    def fails_in_island_2(x):
+        fails_in_island_2.calls += 1
+        if fails_in_island_2.calls == 25:  # the 25th point: island 2's fifth (islands of 10)
+            raise ArithmeticError("boom")
+        return float(np.dot(x, x))
+
+    fails_in_island_2.calls = 0
+    with pytest.raises(ArithmeticError) as info:
+        minimize(fails_in_island_2, BOUNDS, maxiter=2, seed=3)
+    assert info.value.island == 2 and fails_in_island_2.calls == 25  # nothing evaluated again
