@@ -259,9 +259,14 @@ class ScalarObjective:
         values: list[Any] = []
         append = values.append
         try:
-            for x in X:
-                value = fun(x, *args)
-                append(value if type(value) in plain else scalar_value(value, name))
+            if args:
+                for x in X:
+                    value = fun(x, *args)
+                    append(value if type(value) in plain else scalar_value(value, name))
+            else:  # the usual case, without the unpacking of an empty tuple at every call
+                for x in X:
+                    value = fun(x)
+                    append(value if type(value) in plain else scalar_value(value, name))
         except Exception as exc:
             if not hasattr(exc, "point"):  # an attribute the exception has of its own stays
                 with contextlib.suppress(AttributeError):  # some built-in exceptions take no attributes
