@@ -455,14 +455,19 @@ LOCK_HOLDER = textwrap.dedent(
 )
 
 
-def test_a_second_process_on_a_locked_checkpoint_fails_at_once(tmp_path):
-    path = tmp_path / "run.ckpt"
-    holder = subprocess.Popen(
+def start_holder(path):
+    """A process that holds ``path``'s lock until its stdin closes."""
+    return subprocess.Popen(
         [sys.executable, "-c", LOCK_HOLDER, str(path)],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,
     )
+
+
+def test_a_second_process_on_a_locked_checkpoint_fails_at_once(tmp_path):
+    path = tmp_path / "run.ckpt"
+    holder = start_holder(path)
     try:
         assert holder.stdout.readline() == "locked\n"
         start = time.monotonic()
@@ -482,12 +487,7 @@ def test_a_second_process_on_a_locked_checkpoint_fails_at_once(tmp_path):
 
 def test_the_lock_is_released_when_the_holder_finishes_and_reentry_is_refused(tmp_path):
     path = tmp_path / "run.ckpt"
-    holder = subprocess.Popen(
-        [sys.executable, "-c", LOCK_HOLDER, str(path)],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-    )
+    holder = start_holder(path)
     assert holder.stdout.readline() == "locked\n"
     holder.communicate("", timeout=30)
     assert holder.returncode == 0 and not (tmp_path / "run.ckpt.lock").exists()
