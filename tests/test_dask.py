@@ -635,3 +635,13 @@ def test_cluster_scaling_quick(cluster, tmp_path):
         assert (tmp_path / f"cluster-scaling.{suffix}").stat().st_size > 0
     assert (tmp_path / "cluster-scaling.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not list(tmp_path.glob(".*.tmp"))  # written atomically, nothing left behind
+
+
+@pytest.mark.parametrize(
+    "address", ["tcp://localhost:8²", "tcp://localhost:99999", "tcp://localhost:0", "tcp://:80"]
+)
+def test_an_address_whose_port_is_not_a_port_is_refused_naming_it(address):
+    from island_aoa.backends.dask_backend import connect
+
+    with pytest.raises(ValueError, match=r"is not a Dask scheduler address .* a port from 1 to 65535"):
+        connect(address, timeout=1.0)

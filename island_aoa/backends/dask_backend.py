@@ -118,8 +118,12 @@ def connect(target: Any, timeout: float = DEFAULT_TIMEOUT) -> Any:
                 f"and pass it as workers="
             )
         host, _, port = rest.rpartition(":")
-        if not host or not port.isdigit():
-            raise ValueError(f"{address!r} is not a Dask scheduler address such as 'tcp://10.0.0.5:8786'")
+        # ASCII digits only ("8²" passes str.isdigit), and a port a socket can have
+        if not host or not (port.isascii() and port.isdigit() and 0 < int(port) < 65536):
+            raise ValueError(
+                f"{address!r} is not a Dask scheduler address such as 'tcp://10.0.0.5:8786' (a host, then a "
+                f"port from 1 to 65535)"
+            )
         _probe(address, host.strip("[]"), int(port), timeout, deadline)
         target, shown = f"tcp://{rest}", address
     return _start_client(distributed, target, timeout, deadline, f"{shown!r}")
