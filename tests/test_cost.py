@@ -77,7 +77,9 @@ def test_the_exact_flag_agrees_with_the_geometry_on_discs_polygons_and_overlaps(
     inside = np.all((paths >= scene.lower) & (paths <= scene.upper), axis=(1, 2))
     infeasible = collides | ~inside
     length, obstacle, outside = cost.terms(Z)
-    base = length * (1 + cost.omega * (obstacle + outside))
+    terms = cost.penalties(Z)
+    np.testing.assert_array_equal(terms["infeasible"], infeasible)
+    base = length * (1 + cost.omega * (obstacle + outside + terms["speed"]))
     np.testing.assert_allclose(cost(Z), np.where(infeasible, INFEASIBLE_FACTOR * base, base), rtol=1e-12)
     assert infeasible.any() and (~infeasible).any()
     # Zero penalty means clear of every obstacle grown by radius + margin.

@@ -268,8 +268,9 @@ class TestOverlapsAndWalls:
         assert not result.bounds_active
 
     def test_bad_robot_radius(self):
-        for bad in (-0.1, float("nan"), "wide"):
-            with pytest.raises(ValueError, match="robot_radius must be a finite number >= 0"):
+        # One rule across the package: a bad value is a ValueError, a wrong type a TypeError.
+        for bad, error in ((-0.1, ValueError), (float("nan"), ValueError), ("wide", TypeError)):
+            with pytest.raises(error, match="robot_radius must be a finite real number >= 0; got"):
                 shortest_path(SCENES["paper4"], robot_radius=bad)
 
 

@@ -480,7 +480,8 @@ class TestCost:
             assert outside.max() > 0
             full = cost(Z)
             infeasible = ~paths_collision_free(cost.sample_paths(Z), sc.obstacles) | (outside > 0)
-            expected = length * (1 + 7.0 * (obstacle + outside)) * np.where(infeasible, 2.0, 1.0)
+            speed = cost.penalties(Z)["speed"]
+            expected = length * (1 + 7.0 * (obstacle + outside + speed)) * np.where(infeasible, 2.0, 1.0)
             np.testing.assert_allclose(full, expected, rtol=1e-13)
             one_by_one = np.array([cost(z[None])[0] for z in Z])
             np.testing.assert_allclose(full, one_by_one, rtol=1e-13)
@@ -529,7 +530,7 @@ class TestCost:
 
 
 def test_narrow_passages_between_discs_polygons_and_walls():
-    from island_aoa.pathplanning.geometry import narrow_passages
+    from island_aoa.pathplanning.exact import narrow_passages
 
     # A square and a disc 0.3 apart, a triangle 0.2 from the top wall.
     scene = Scene(
@@ -563,10 +564,10 @@ def test_narrow_passages_between_discs_polygons_and_walls():
 
 
 def test_segments_on_one_line_meet_only_where_they_overlap():
-    from island_aoa.pathplanning.geometry import _segments_intersect
+    from island_aoa.pathplanning.geometry import segments_intersect
 
     P, Q = np.array([[0.0, 0.0]]), np.array([[1.0, 0.0]])
     A = np.array([[10.0, 0.0], [0.5, 0.0], [1.0, 0.0], [0.5, -1.0], [2.0, -1.0]])
     B = np.array([[12.0, 0.0], [3.0, 0.0], [2.0, 0.0], [0.5, 1.0], [2.0, 1.0]])
     # collinear and apart, collinear and overlapping, touching at an end, crossing, apart
-    assert _segments_intersect(P, Q, A, B).tolist() == [[False, True, True, True, False]]
+    assert segments_intersect(P, Q, A, B).tolist() == [[False, True, True, True, False]]

@@ -21,6 +21,21 @@ from island_aoa.pathplanning.geometry import paths_collision_free
 from island_aoa.pathplanning.planner import feasible_seed, fit_waypoints, homotopy_candidates
 
 
+def dense_spline(pieces, samples):
+    """The spline of Bezier ``pieces`` ``(n, 4, 2)`` at ``samples`` equally spaced parameters."""
+    n = len(pieces)
+    t = np.linspace(0.0, n, samples)
+    i = np.minimum(t.astype(int), n - 1)
+    u = (t - i)[:, None]
+    P = pieces[i]
+    return (
+        (1 - u) ** 3 * P[:, 0]
+        + 3 * (1 - u) ** 2 * u * P[:, 1]
+        + 3 * (1 - u) * u**2 * P[:, 2]
+        + u**3 * P[:, 3]
+    )
+
+
 @pytest.mark.parametrize("name", sorted(SCENES))
 def test_plan_defaults_give_a_collision_free_path_within_one_percent(name):
     res = plan(name, seed=0)
@@ -33,7 +48,11 @@ def test_plan_defaults_give_a_collision_free_path_within_one_percent(name):
     assert res.optimum == pytest.approx(shortest_path(scene).length)
     assert 1.0 <= res.ratio < 1.01
     assert res.length == pytest.approx(res.ratio * res.optimum)
-    assert res.min_clearance == pytest.approx(scene_clearance(res.points, scene))
+    # The certified clearance is a lower bound on the whole spline's, within 1e-9 of the scene's scale.
+    dense = dense_spline(res.pieces, 20_001)
+    assert res.min_clearance <= scene_clearance(dense, scene) <= res.min_clearance + 1e-6
+    assert res.min_clearance <= res.clearance_upper <= res.min_clearance + 1e-8
+    assert res.cusp_free and res.min_speed_ratio >= 0.05
     # The margin keeps the converged path off the discs, but only just.
     assert 0 < res.min_clearance < 0.02
     assert np.isfinite(res.max_curvature) and res.max_curvature > 0
@@ -168,18 +187,46 @@ def test_max_curvature_is_the_spline_curvature_and_a_limit_is_kept():
 def test_bad_arguments_are_refused_before_any_work():
     with pytest.raises(ValueError, match="scene must be a Scene or one of paper4, paper7, yarpiz3"):
         plan("nowhere")
-    with pytest.raises(ValueError, match="seeding must be one of homotopy, random"):
+    with pytest.raises(ValueError, match="seeding must be one of 'homotopy', 'random'; got 'clever'"):
         plan("paper4", seeding="clever")
-    with pytest.raises(ValueError, match="waypoints"):
+    with pytest.raises(ValueError, match="waypoints must be an integer >= 1; got 0"):
         plan("paper4", waypoints=[5, 0])
-    with pytest.raises(ValueError, match="robot_radius"):
+    with pytest.raises(ValueError, match="robot_radius must be a finite real number >= 0; got -0.1"):
         plan("paper4", robot_radius=-0.1)
-    with pytest.raises(ValueError, match="max_curvature"):
+    with pytest.raises(ValueError, match="max_curvature must be a finite real number > 0; got 0"):
         plan("paper4", max_curvature=0)
-    with pytest.raises(ValueError, match="unknown method"):
+    with pytest.raises(ValueError, match="method must be one of .*'apaoa'.*; got 'simplex'"):
         plan("paper4", method="simplex")
-    with pytest.raises(ValueError, match="encoding must be one of hull, workspace"):
+    with pytest.raises(ValueError, match="encoding must be one of 'hull', 'workspace'; got 'polar'"):
         plan("paper4", encoding="polar")
+
+
+def test_one_rule_for_argument_errors_across_pathplanning():
+    # A wrong type is a TypeError, a bad value a ValueError, in the cost, the solver and the planner alike.
+    scene = SCENES["paper4"]
+    for call in (
+        lambda v: PathCost(scene, robot_radius=v),
+        lambda v: shortest_path(scene, robot_radius=v),
+        lambda v: path_collides(scene.start[None], scene, robot_radius=v),
+        lambda v: plan(scene, robot_radius=v),
+    ):
+        with pytest.raises(
+            TypeError, match=r"robot_radius must be a finite real number >= 0; got 'x' \(str\)"
+        ):
+            call("x")
+        for bad in (float("nan"), -1.0, float("inf")):
+            with pytest.raises(ValueError, match="robot_radius must be a finite real number >= 0; got"):
+                call(bad)
+    with pytest.raises(ValueError, match="target_ratio must be a finite real number >= 1; got nan"):
+        plan(scene, target_ratio=float("nan"))
+    with pytest.raises(TypeError, match=r"target_ratio must be a finite real number >= 1; got 'x' \(str\)"):
+        plan(scene, target_ratio="x")
+    with pytest.raises(TypeError, match=r"refine must be True or False; got 1 \(int\)"):
+        plan(scene, refine=1)
+    with pytest.raises(TypeError, match=r"classes must be an integer >= 1; got 2.5 \(float\)"):
+        plan(scene, classes=2.5)
+    with pytest.raises(TypeError, match=r"waypoints must be an integer >= 1; got True \(bool\)"):
+        plan(scene, waypoints=[True])
 
 
 def test_random_seeding_is_the_paper_experiment():
@@ -263,7 +310,7 @@ def test_a_violation_however_slight_doubles_the_cost():
     Z = rng.random((300, 6))
     length, obstacle, outside = cost.terms(Z)
     feasible = paths_collision_free(cost.sample_paths(Z), scene.obstacles) & (outside == 0)
-    base = length * (1 + 10.0 * (obstacle + outside))
+    base = length * (1 + 10.0 * (obstacle + outside + cost.penalties(Z)["speed"]))
     np.testing.assert_allclose(cost(Z), np.where(feasible, base, 2 * base), rtol=1e-13)
     assert feasible.any() and (~feasible).any()
 

@@ -16,7 +16,7 @@ Path
     second derivatives, which give its analytic curvature.
 
 Cost (eq. 11)
-    ``L * (1 + omega * (obstacle_penalty + workspace_penalty + curvature_penalty))``
+    ``L * (1 + omega * (obstacle_penalty + workspace_penalty + speed_penalty + curvature_penalty))``
     with ``L`` the length of the sampled polyline (eq. 8) and
 
     * ``obstacle_penalty`` -- the obstacles are grown by ``robot_radius +
@@ -35,6 +35,11 @@ Cost (eq. 11)
       outside the workspace, per axis as a fraction of the workspace size.
       The workspace is convex, so a polyline whose points are inside it lies
       inside it: checking the samples is exact.
+    * ``speed_penalty`` -- the mean over the samples of ``max(SPEED_SOFT -
+      v / L, 0) / SPEED_SOFT``, ``v`` the spline's speed along its parameter
+      (its mean over ``t`` is the curve's length): zero unless the speed
+      collapses somewhere, as it does where the spline forms a hook or a
+      cusp;
     * ``curvature_penalty`` -- only with ``max_curvature``: the mean over the
       curvature samples of ``max(kappa / kappa_pen - 1, 0)``, ``kappa_pen``
       the limit less ``CURVATURE_MARGIN``.
@@ -56,6 +61,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ..problem import Problem
+from ..validation import check_choice, check_int, check_real
+from .certify import PathCertificate, bezier_matrix, certify
 from .geometry import segment_sq_distances
 from .scene import Scene
 
@@ -167,6 +174,8 @@ MARGIN_FRACTION = 1e-3
 INFEASIBLE_FACTOR = 2.0
 #: The curvature penalty starts this fraction below ``max_curvature``.
 CURVATURE_MARGIN = 0.01
+#: The speed penalty starts where the spline's speed along its parameter falls below this fraction of its mean.
+SPEED_SOFT = 0.1
 #: Margin added around the hull box, as a fraction of its size on each axis.
 HULL_MARGIN = 0.05
 ENCODINGS = ("hull", "workspace")
@@ -397,6 +406,9 @@ class PathEvaluation:
     curvature_ok : bool
         True without a curvature limit; with one, the cost's curvature
         samples keep to it.
+    speed_penalty : float
+        Where the speed along the parameter falls below ``SPEED_SOFT`` of
+        its mean (a hook or a cusp forming).
     """
 
     points: np.ndarray
@@ -411,6 +423,7 @@ class PathEvaluation:
     min_clearance: float
     max_curvature: float
     curvature_ok: bool
+    speed_penalty: float = 0.0
 
     @property
     def feasible(self) -> bool:
@@ -485,21 +498,24 @@ class PathCost:
     ):
         if not isinstance(scene, Scene):
             raise TypeError(f"scene must be a Scene; got {type(scene).__name__}")
-        omega = _finite_number("omega", omega, minimum=0.0)
-        robot_radius = _finite_number("robot_radius", robot_radius, minimum=0.0)
+        waypoints = check_int("waypoints", waypoints, minimum=1)
+        samples = check_int("samples", samples, minimum=2)
+        omega = check_real("omega", omega, minimum=0.0)
+        robot_radius = check_real("robot_radius", robot_radius, minimum=0.0)
         if max_curvature is not None:
-            max_curvature = _finite_number("max_curvature", max_curvature, minimum=0.0)
-            if max_curvature <= 0:
-                raise ValueError(f"max_curvature must be > 0 (or None for no limit); got {max_curvature!r}")
-        infeasible_factor = _finite_number("infeasible_factor", infeasible_factor, minimum=1.0)
+            max_curvature = check_real("max_curvature", max_curvature, positive=True)
+        infeasible_factor = check_real("infeasible_factor", infeasible_factor, minimum=1.0)
+        encoding = check_choice("encoding", encoding, ENCODINGS)
         self.scene = scene
-        self.n_waypoints = int(waypoints)
-        self.samples = int(samples)
+        self.n_waypoints = waypoints
+        self.samples = samples
         self.omega = omega
         self.robot_radius = robot_radius
         self.encoding = encoding
         self.box = encoding_box(scene, encoding, robot_radius)
-        self.margin = default_margin(self.box) if margin is None else _finite_number("margin", margin, 0.0)
+        self.margin = (
+            default_margin(self.box) if margin is None else check_real("margin", margin, minimum=0.0)
+        )
         self.max_curvature = max_curvature
         self.infeasible_factor = infeasible_factor
         basis = spline_basis(waypoints, samples)
@@ -515,6 +531,10 @@ class PathCost:
             B1, B2 = spline_curvature_bases(k, 2 * m - 1)
             self._d1 = self._linear_map(B1, pin_ends=False)
             self._d2 = self._linear_map(B2, pin_ends=False)
+        # The speed along the parameter at the samples, for the speed penalty.
+        self._speed_map = self._linear_map(spline_curvature_bases(k, m)[0], pin_ends=False)
+        # Bezier control points of the spline's pieces, for the certificate.
+        self._bezier = bezier_matrix(k)
         obstacles = scene.obstacles
         self._cx = obstacles[:, 0].copy()
         self._cy = obstacles[:, 1].copy()
@@ -676,7 +696,19 @@ class PathCost:
         Z = self._check(Z)
         return self._terms(Z, self._coordinates(Z))[:3]
 
-    def _terms(self, Z: np.ndarray, XY: np.ndarray):
+    def penalties(self, Z: np.ndarray) -> dict[str, np.ndarray]:
+        """Every term of the cost of ``Z`` ``(n, 2k)``, each ``(n,)``, and the exact infeasibility flag.
+
+        Keys: ``length``, ``obstacle``, ``workspace``, ``curvature``,
+        ``speed`` and ``infeasible``; the cost is ``length * (1 + omega *
+        (obstacle + workspace + curvature + speed))``, times
+        ``infeasible_factor`` where ``infeasible``.
+        """
+        Z = self._check(Z)
+        names = ("length", "obstacle", "workspace", "curvature", "speed", "infeasible")
+        return dict(zip(names, self._terms(Z, self._coordinates(Z)), strict=True))
+
+    def _terms(self, Z: np.ndarray, XY: np.ndarray) -> tuple[np.ndarray, ...]:
         n = XY.shape[0]
         m = self.samples
         s = m - 1
@@ -772,6 +804,12 @@ class PathCost:
         outside = np.maximum(self._lower_xy - XY, XY - self._upper_xy)
         np.maximum(outside, 0.0, out=outside)
         workspace_penalty = outside @ self._outside_weights
+        # A hook or cusp is where the speed along the parameter collapses; the
+        # mean speed over t in [0, 1] is the curve's length (about the polyline's).
+        speed_xy = Z @ self._speed_map[0] + self._speed_map[1]
+        speed = np.hypot(speed_xy[:, :m], speed_xy[:, m:])
+        slow = SPEED_SOFT - speed / np.maximum(length, np.finfo(float).tiny)[:, None]
+        speed_penalty = np.maximum(slow, 0.0).mean(axis=1) / SPEED_SOFT
         curvature_penalty = np.zeros(n)
         infeasible = collides | (workspace_penalty > 0)
         if self.max_curvature is not None:
@@ -781,16 +819,38 @@ class PathCost:
             over = np.minimum(np.maximum(kappa / soft - 1.0, 0.0), 1e6)  # a cusp counts, but finitely
             curvature_penalty = over.mean(axis=1)
             infeasible |= ~(kappa <= limit).all(axis=1)
-        return length, obstacle_penalty, workspace_penalty, curvature_penalty, infeasible
+        return length, obstacle_penalty, workspace_penalty, curvature_penalty, speed_penalty, infeasible
 
     def __call__(self, Z) -> np.ndarray:
         """Costs ``(n,)`` of decision vectors ``(n, 2k)`` (eq. 11, corrected penalty)."""
         Z = self._check(Z)
         return self._cost(*self._terms(Z, self._coordinates(Z)))
 
-    def _cost(self, length, obstacle_penalty, workspace_penalty, curvature_penalty, infeasible):
-        cost = length * (1.0 + self.omega * (obstacle_penalty + workspace_penalty + curvature_penalty))
+    def _cost(
+        self,
+        length: np.ndarray,
+        obstacle_penalty: np.ndarray,
+        workspace_penalty: np.ndarray,
+        curvature_penalty: np.ndarray,
+        speed_penalty: np.ndarray,
+        infeasible: np.ndarray,
+    ) -> np.ndarray:
+        penalty = obstacle_penalty + workspace_penalty + curvature_penalty + speed_penalty
+        cost = length * (1.0 + self.omega * penalty)
         return np.where(infeasible, self.infeasible_factor * cost, cost)
+
+    def pieces(self, z: np.ndarray) -> np.ndarray:
+        """Bezier control points ``(k + 1, 4, 2)`` of the spline of one decision vector ``(2k,)``."""
+        z = self._check(z, allow_1d=True)
+        knots = np.vstack([self.scene.start, decode_waypoints(z, self.box), self.scene.goal])
+        return np.einsum("ipj,jc->ipc", self._bezier, knots)
+
+    def certificate(self, z: np.ndarray) -> PathCertificate:
+        """What is proven about the whole spline of ``z``: clearance, speed, length, curvature.
+
+        See :mod:`~island_aoa.pathplanning.certify`.
+        """
+        return certify(self.pieces(z), self.scene)
 
     def path(self, z) -> PathEvaluation:
         """Decode and evaluate one decision vector ``(2k,)``.
@@ -810,7 +870,9 @@ class PathCost:
         XY = self._coordinates(Z)
         terms = self._terms(Z, XY)
         cost = float(self._cost(*terms)[0])
-        length, obstacle_penalty, workspace_penalty, curvature_penalty = (float(v[0]) for v in terms[:4])
+        length, obstacle_penalty, workspace_penalty, curvature_penalty, speed_penalty = (
+            float(v[0]) for v in terms[:5]
+        )
         points = np.stack([XY[0, : self.samples], XY[0, self.samples :]], axis=-1)
         inside = bool(np.all((points >= self._lower) & (points <= self._upper)))
         clearance = path_clearance(points, self.scene)
@@ -826,22 +888,13 @@ class PathCost:
             obstacle_penalty=obstacle_penalty,
             workspace_penalty=workspace_penalty,
             curvature_penalty=curvature_penalty,
+            speed_penalty=speed_penalty,
             collides=bool(clearance < self.robot_radius),
             inside_workspace=inside,
             min_clearance=clearance,
             max_curvature=float(kappa.max()),
             curvature_ok=curvature_ok,
         )
-
-
-def _finite_number(name: str, value, minimum: float) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a number; got {value!r}") from exc
-    if not (np.isfinite(number) and number >= minimum):
-        raise ValueError(f"{name} must be a finite number >= {minimum:g}; got {value!r}")
-    return number
 
 
 def path_problem(
@@ -859,7 +912,7 @@ def path_problem(
     Bounds are ``[0, 1]^(2k)`` (see the module notes for the encoding); the
     function is a :class:`PathCost`, picklable with the standard ``pickle``.
     ``f_min`` is left unset: the exact shortest path
-    (:func:`~island_aoa.pathplanning.geometry.shortest_path_length`) is a
+    (:func:`~island_aoa.pathplanning.exact.shortest_path_length`) is a
     lower bound on the cost of every feasible path, but a k-waypoint spline
     cannot reach it exactly.
 

@@ -39,9 +39,12 @@ from ..backends.processes import resolve_workers
 from ..methods import METHODS
 from ..optimize import minimize, seed_sequence
 from ..threads import blas_threads_limited
-from . import geometry
-from .cost import PathCost
-from .geometry import NoPathError
+from ..validation import check_bool, check_choice, check_int, check_real, describe
+from . import exact, geometry
+from .certify import PathCertificate
+from .cost import PathCost, PathEvaluation
+from .exact import NoPathError, ShortestPath
+from .geometry import scene_clearance
 from .scene import SCENES, Scene
 
 __all__ = ["DEFAULT_WAYPOINTS", "SEEDINGS", "NoPathError", "plan", "resolve_scene"]
@@ -81,10 +84,10 @@ def resolve_scene(scene: Scene | str) -> Scene:
 def homotopy_candidates(scene: Scene, robot_radius: float = 0.0, max_classes: int = DEFAULT_CLASSES) -> list:
     """Exact shortest paths of up to ``max_classes`` distinct homotopy classes, shortest first.
 
-    :func:`~island_aoa.pathplanning.geometry.homotopy_paths`, among the
+    :func:`~island_aoa.pathplanning.exact.homotopy_paths`, among the
     obstacles grown by ``robot_radius``.
     """
-    return list(geometry.homotopy_paths(scene, robot_radius=robot_radius, max_classes=max_classes))
+    return list(exact.homotopy_paths(scene, robot_radius=robot_radius, max_classes=max_classes))
 
 
 def class_margin(scene: Scene, candidate, robot_radius: float, margin: float) -> float:
@@ -94,13 +97,13 @@ def class_margin(scene: Scene, candidate, robot_radius: float, margin: float) ->
     so it closes a passage narrower than twice that (or, beside a wall,
     than ``margin``) and no path of the class could cost less than an
     infeasible one.  Where the class's exact path goes through such a
-    passage (:func:`~island_aoa.pathplanning.geometry.narrow_passages`),
+    passage (:func:`~island_aoa.pathplanning.exact.narrow_passages`),
     the margin is cut to a quarter of the passage's width (half of it
     beside a wall), which leaves half the passage open.
     """
     if len(candidate.points) < 2 or margin == 0:
         return margin
-    pair, wall = geometry.narrow_passages(candidate.points, scene, robot_radius, below=4.0 * margin)
+    pair, wall = exact.narrow_passages(candidate.points, scene, robot_radius, below=4.0 * margin)
     return float(min(margin, 0.25 * pair, 0.5 * wall))
 
 
@@ -339,28 +342,108 @@ def polish(cost: PathCost, z: np.ndarray, maxiter: int = POLISH_MAXITER) -> tupl
     return best, nfev
 
 
+# ---- certificate and repair ----------------------------------------------------------
+
+#: Candidates certified per waypoint count before the best uncertified one is kept.
+CERTIFY_TRIES = 3
+#: Repairs of a candidate whose certificate fails (a denser, wider penalty, then a polish).
+REPAIRS = 2
+
+
+@dataclass(frozen=True)
+class _Run:
+    """The path chosen for one waypoint count, with what is proven about it."""
+
+    k: int
+    z: np.ndarray
+    evaluation: PathEvaluation
+    certificate: PathCertificate
+    history: np.ndarray
+    nit: int
+    message: str
+
+
+def _certified_ok(certificate: PathCertificate, cost: PathCost) -> bool:
+    """Proven clear of the grown obstacles, inside the workspace, cusp-free and within the curvature limit."""
+    curvature_ok = cost.max_curvature is None or certificate.max_curvature <= cost.max_curvature
+    return (
+        certificate.collision_free(cost.robot_radius)
+        and certificate.inside_workspace
+        and certificate.cusp_free
+        and curvature_ok
+    )
+
+
+def _repair(
+    cost: PathCost, class_cost: PathCost, z: np.ndarray, certificate: PathCertificate
+) -> tuple[np.ndarray, PathCertificate, int]:
+    """Polish again where the whole spline is not proven free: twice the samples, the margin widened.
+
+    The penalty is exact for the sampled polyline; between samples the
+    spline can dip by about ``kappa l^2 / 8`` toward an obstacle.  Doubling
+    the samples cuts that four-fold, and the margin grows by twice the
+    shortfall the certificate measured.  Returns ``(z, certificate, nfev)``.
+    """
+    nfev = 0
+    for _ in range(REPAIRS):
+        shortfall = max(cost.robot_radius - certificate.min_clearance, 0.0)
+        wider = class_cost.replace(
+            margin=class_cost.margin + 2.0 * shortfall, samples=min(2 * class_cost.samples, 800)
+        )
+        z, spent = polish(wider, z)
+        nfev += spent
+        certificate = cost.certificate(z)
+        if _certified_ok(certificate, cost):
+            break
+        class_cost = wider
+    return z, certificate, nfev
+
+
+def _choose_certified(
+    cost: PathCost, candidates: list[tuple[np.ndarray, PathEvaluation, PathCost]]
+) -> tuple[np.ndarray, PathEvaluation, PathCertificate, int]:
+    """The best candidate (by :func:`_rank`) whose whole spline is proven feasible, repairing if needed.
+
+    Up to ``CERTIFY_TRIES`` candidates are certified in order; if none is
+    proven feasible, the first, as it was.  Returns ``(z, evaluation,
+    certificate, nfev)``.
+    """
+    ordered = sorted(candidates, key=lambda c: _rank(c[1]))
+    nfev = 0
+    first: tuple[np.ndarray, PathEvaluation, PathCertificate] | None = None
+    for z, evaluation, class_cost in ordered[:CERTIFY_TRIES]:
+        certificate = cost.certificate(z)
+        if not _certified_ok(certificate, cost):
+            if first is None:
+                first = (z, evaluation, certificate)
+            z, certificate, spent = _repair(cost, class_cost, z, certificate)
+            nfev += spent
+            evaluation = cost.path(z)
+        if _certified_ok(certificate, cost):
+            return z, evaluation, certificate, nfev
+    if first is None:  # no candidate at all cannot happen: every class gives a seed
+        z, evaluation, _ = ordered[0]
+        first = (z, evaluation, cost.certificate(z))
+    return (*first, nfev)
+
+
 # ---- plan ---------------------------------------------------------------------------
 
 
-def _check_waypoints(waypoints, seeding: str) -> tuple[int, ...]:
+def _check_waypoints(waypoints: int | Sequence[int] | None, seeding: str) -> tuple[int, ...]:
     if waypoints is None:
         return DEFAULT_WAYPOINTS if seeding == "homotopy" else (PAPER_WAYPOINTS,)
-    values = (waypoints,) if isinstance(waypoints, numbers.Integral) else tuple(waypoints)
-    if not values or any(isinstance(k, bool) or not isinstance(k, numbers.Integral) or k < 1 for k in values):
-        raise ValueError(
-            f"waypoints must be an integer >= 1 or a non-empty sequence of them; got {waypoints!r}"
+    if isinstance(waypoints, numbers.Integral) and not isinstance(waypoints, bool):
+        return (check_int("waypoints", waypoints, minimum=1),)
+    if isinstance(waypoints, (str, bytes)) or not isinstance(waypoints, Sequence) or not waypoints:
+        raise TypeError(
+            f"waypoints must be an integer >= 1 or a non-empty sequence of them; got {describe(waypoints)}"
         )
-    return tuple(int(k) for k in values)
+    return tuple(check_int("waypoints", k, minimum=1) for k in waypoints)
 
 
-def _check_number(name: str, value, *, minimum: float = 0.0, allow_none: bool = False, positive=False):
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(float(value)):
-        raise TypeError(f"{name} must be a finite number; got {value!r}")
-    if value < minimum or (positive and value <= 0):
-        raise ValueError(f"{name} must be {'> 0' if positive else f'>= {minimum:g}'}; got {value!r}")
-    return float(value)
+def _optional_real(name: str, value: Any, **bounds: Any) -> float | None:
+    return None if value is None else check_real(name, value, **bounds)
 
 
 def plan(
@@ -382,7 +465,7 @@ def plan(
     encoding: str = "hull",
     **minimize_options: Any,
 ) -> OptimizeResult:
-    """Plan a collision-free spline path from ``scene.start`` to ``scene.goal``.
+    """Plan a spline path from ``scene.start`` to ``scene.goal`` that is proven collision-free.
 
     Parameters
     ----------
@@ -418,7 +501,7 @@ def plan(
         Homotopy classes seeded (at most; default 4).
     target_ratio : float
         With homotopy seeding the waypoint counts are tried in order, and the
-        rest are skipped once a collision-free path is no longer than
+        rest are skipped once a path proven feasible is no longer than
         ``target_ratio`` times the exact optimum (a lower bound on every
         path's length, so the others could gain at most that much).  Default
         1.002; 1 tries every count.
@@ -435,19 +518,26 @@ def plan(
     Returns
     -------
     OptimizeResult
-        ``points`` (the sampled path, start to goal), ``waypoints``,
-        ``length``, ``collision_free`` (the exact clearance from the true
-        obstacles is at least ``robot_radius``), ``min_clearance`` (that
-        clearance), ``max_curvature`` (of the spline, sampled finely),
-        ``inside_workspace``, ``optimum`` (the exact shortest length among
-        the obstacles grown by ``robot_radius``), ``ratio`` (``length /
-        optimum``), ``optimal_points``, ``cost``, ``history``, ``nfev``,
-        ``nit``, ``x`` (the decision vector), ``n_waypoints``,
-        ``class_lengths`` (the seeded classes' exact optima), ``success``,
-        ``message``, ``seconds``.  ``success`` is False when the path found
-        is not clear of the obstacles, leaves the workspace or breaks the
-        curvature limit.  When start equals goal the path is that point,
-        of length 0 and ratio 1, and nothing is optimised.
+        ``points`` (the spline sampled at ``samples`` parameters, start to
+        goal), ``pieces`` (the spline's cubic Bezier control points, ``(k +
+        1, 4, 2)``: the path itself), ``waypoints``, ``length`` (the
+        spline's arc length), ``collision_free`` (proven over the whole
+        spline: its certified clearance from the true obstacles is at least
+        ``robot_radius``), ``min_clearance`` (that certified lower bound)
+        and ``clearance_upper`` (the clearance of a point of the curve; the
+        truth lies between), ``min_speed_ratio`` (a proven lower bound on
+        the speed along the parameter over its mean) and ``cusp_free``
+        (it is at least ``SPEED_FLOOR``), ``max_curvature`` (of the
+        spline), ``inside_workspace`` (the whole spline), ``optimum`` (the
+        exact shortest length among the obstacles grown by
+        ``robot_radius``), ``ratio`` (``length / optimum``),
+        ``optimal_points``, ``cost``, ``history``, ``nfev``, ``nit``, ``x``
+        (the decision vector), ``n_waypoints``, ``class_lengths`` (the
+        seeded classes' exact optima), ``success``, ``message``,
+        ``seconds``.  ``success`` is True exactly when the path is proven
+        collision-free, inside the workspace, cusp-free and (with a limit)
+        within ``max_curvature``.  When start equals goal the path is that
+        point, of length 0 and ratio 1, and nothing is optimised.
 
     Raises
     ------
@@ -461,29 +551,35 @@ def plan(
     --------
     >>> from island_aoa.pathplanning import plan
     >>> res = plan("yarpiz3", seed=1)
-    >>> res.collision_free, res.points.shape, res.ratio < 1.01
-    (True, (100, 2), True)
+    >>> res.collision_free, res.cusp_free, res.points.shape, res.ratio < 1.01
+    (True, True, (100, 2), True)
     """
     t0 = time.perf_counter()
     scene = resolve_scene(scene)
-    if not isinstance(method, str) or method.lower() not in METHODS:
-        raise ValueError(f"unknown method {method!r}; known methods: {', '.join(sorted(METHODS))}")
-    if seeding not in SEEDINGS:
-        raise ValueError(f"seeding must be one of {', '.join(SEEDINGS)}; got {seeding!r}")
+    if not isinstance(method, str):
+        raise TypeError(f"method must be one of {', '.join(sorted(METHODS))}; got {describe(method)}")
+    check_choice("method", method.lower(), tuple(sorted(METHODS)))
+    seeding = check_choice("seeding", seeding, SEEDINGS)
     ks = _check_waypoints(waypoints, seeding)
-    robot_radius = _check_number("robot_radius", robot_radius)
-    margin = _check_number("margin", margin, allow_none=True)
-    max_curvature = _check_number("max_curvature", max_curvature, allow_none=True, positive=True)
-    if isinstance(classes, bool) or not isinstance(classes, numbers.Integral) or classes < 1:
-        raise ValueError(f"classes must be an integer >= 1; got {classes!r}")
-    target_ratio = _check_number("target_ratio", target_ratio, minimum=1.0)
+    settings = _Settings(
+        method=method,
+        ks=ks,
+        seeding=seeding,
+        refine=check_bool("refine", refine),
+        robot_radius=check_real("robot_radius", robot_radius, minimum=0.0),
+        classes=check_int("classes", classes, minimum=1),
+        target_ratio=check_real("target_ratio", target_ratio, minimum=1.0),
+        minimize_options=minimize_options,
+    )
+    margin = _optional_real("margin", margin, minimum=0.0)
+    max_curvature = _optional_real("max_curvature", max_curvature, positive=True)
     costs = {
         k: PathCost(
             scene,
             waypoints=k,
             samples=samples,
             omega=omega,
-            robot_radius=robot_radius,
+            robot_radius=settings.robot_radius,
             margin=margin,
             encoding=encoding,
             max_curvature=max_curvature,
@@ -491,39 +587,35 @@ def plan(
         for k in ks
     }
     # NoPathError before any optimisation.
-    best_possible = geometry.shortest_path(scene, robot_radius=robot_radius)
+    best_possible = exact.shortest_path(scene, robot_radius=settings.robot_radius)
     seed_seq = seed_sequence(seed)
     if np.array_equal(scene.start, scene.goal):
         return _point_result(scene, costs[ks[0]], best_possible, method, seeding, t0)
-
-    # Worker processes are started once for every waypoint count (and closed after).
-    pool = None
-    if isinstance(workers, numbers.Integral) and not isinstance(workers, bool) and workers != 1:
-        if "islands" in minimize_options:
-            wanted = int(minimize_options["islands"])
-        else:
-            wanted = METHODS[method.lower()].islands if seeding == "random" else classes
-        count = resolve_workers(workers, wanted)
-        if count > 1:
-            pool = IslandPool(count)
-            workers = pool
+    pool = _start_pool(workers, settings)
     try:
-        settings = _Settings(
-            method=method,
-            ks=ks,
-            seeding=seeding,
-            refine=bool(refine),
-            robot_radius=robot_radius,
-            classes=int(classes),
-            target_ratio=target_ratio,
-            minimize_options=minimize_options,
-        )
         # Thousands of small products: one BLAS thread (see island_aoa.threads).
         with blas_threads_limited(1):
-            return _plan(scene, settings, costs, best_possible, seed_seq, workers, t0)
+            runs, nfev, class_lengths = _plan(
+                scene, settings, costs, best_possible, seed_seq, pool or workers
+            )
+            return _result(scene, settings, costs, best_possible, runs, nfev, class_lengths, t0)
     finally:
         if pool is not None:
             pool.close()
+
+
+def _start_pool(workers: Any, settings: _Settings) -> IslandPool | None:
+    """One worker pool for every waypoint count (closed by the caller), or None for in-process runs."""
+    if not isinstance(workers, numbers.Integral) or isinstance(workers, bool) or workers == 1:
+        return None
+    if "islands" in settings.minimize_options:
+        wanted = int(settings.minimize_options["islands"])
+    elif settings.seeding == "random":
+        wanted = METHODS[settings.method.lower()].islands
+    else:
+        wanted = settings.classes
+    count = resolve_workers(workers, wanted)
+    return IslandPool(count) if count > 1 else None
 
 
 @dataclass(frozen=True)
@@ -537,127 +629,193 @@ class _Settings:
     robot_radius: float
     classes: int
     target_ratio: float
-    minimize_options: dict
+    minimize_options: dict[str, Any]
 
 
-def _plan(scene, settings: _Settings, costs, best_possible, seed_seq, workers, t0) -> OptimizeResult:
-    method, ks, seeding, refine = settings.method, settings.ks, settings.seeding, settings.refine
-    robot_radius, minimize_options = settings.robot_radius, settings.minimize_options
-    runs = []  # (k, z, its evaluation, history, nit, message) per waypoint count
-    total_nfev = 0
-    class_lengths: list[float] = []
-    if seeding == "random":
-        for k, child in zip(ks, seed_seq.spawn(len(ks))):
-            cost = costs[k]
-            options = {"pop_size": 40, "maxiter": 500, **minimize_options}
-            res = minimize(
-                cost,
-                [(0.0, 1.0)] * cost.dim,
-                method=method,
-                vectorized="rows",
-                seed=child,
-                workers=workers,
-                **options,
-            )
-            runs.append((k, res.x, cost.path(res.x), res.history, res.nit, res.message))
-            total_nfev += res.nfev
-    else:
-        candidates = homotopy_candidates(scene, robot_radius, settings.classes)
-        class_lengths = [float(c.length) for c in candidates]
-        default_margin = costs[ks[0]].margin
-        margins = [class_margin(scene, c, robot_radius, default_margin) for c in candidates]
-        best_length = np.inf
-        for k, child in zip(ks, seed_seq.spawn(len(ks))):
-            cost = costs[k]
-            class_costs = [cost if m == cost.margin else cost.replace(margin=m) for m in margins]
-            nfev = 0
-            seeds = []
-            for cand, class_cost in zip(candidates, class_costs):
-                z, spent = feasible_seed(class_cost, np.asarray(cand.points), cand.signature)
-                seeds.append(z)
-                nfev += spent
-            starts, start_costs = list(seeds), list(class_costs)
-            history = np.array([float(np.min(cost(np.array(seeds))))])
-            nit, message = 0, "seeded from the homotopy classes and polished"
-            if refine:
-                res = _refine(cost, seeds, method, child, workers, dict(minimize_options))
-                starts, start_costs = [res.x, *starts], [cost, *start_costs]
-                history, nfev, nit = res.history, nfev + res.nfev, res.nit
-                message = f"seeded from the homotopy classes, refined by {method} and polished"
-            # A path of a class is never shorter than the class's exact optimum, so
-            # a class whose optimum is not below the best length found is skipped.
-            bounds_ = [0.0] * (len(starts) - len(seeds)) + class_lengths
-            values = cost(np.array(starts))
-            nfev += len(starts)
-            best: tuple | None = None  # (z, its evaluation)
-            for i in np.argsort(values, kind="stable"):
-                if bounds_[i] >= best_length:
-                    continue
-                polished, spent = polish(start_costs[i], starts[i])
-                nfev += spent + 2
-                for cand_z in (starts[i], polished):
-                    evaluation = cost.path(cand_z)
-                    if best is None or _rank(evaluation) < _rank(best[1]):
-                        best = (cand_z, evaluation)
-                    if evaluation.feasible:
-                        best_length = min(best_length, evaluation.length)
-            total_nfev += nfev
-            if best is not None:  # None: every class was skipped, none could beat the paths found
-                runs.append((k, *best, history, nit, message))
-            if best_length <= settings.target_ratio * best_possible.length:
-                break  # no other waypoint count could gain more than target_ratio
+def _plan(
+    scene: Scene,
+    settings: _Settings,
+    costs: dict[int, PathCost],
+    best_possible: ShortestPath,
+    seed_seq: np.random.SeedSequence,
+    workers: Any,
+) -> tuple[list[_Run], int, list[float]]:
+    """The run of every waypoint count tried, the evaluations spent and the classes' exact optima."""
+    children = seed_seq.spawn(len(settings.ks))
+    if settings.seeding == "random":
+        runs = [
+            _plan_random(costs[k], settings, child, workers)
+            for k, child in zip(settings.ks, children, strict=True)
+        ]
+        return [run for run, _ in runs], sum(n for _, n in runs), []
+    candidates = homotopy_candidates(scene, settings.robot_radius, settings.classes)
+    class_lengths = [float(c.length) for c in candidates]
+    default_margin = costs[settings.ks[0]].margin
+    margins = [class_margin(scene, c, settings.robot_radius, default_margin) for c in candidates]
+    out: list[_Run] = []
+    total = 0
+    best_length = np.inf
+    for k, child in zip(settings.ks, children, strict=True):
+        run, nfev = _plan_homotopy(costs[k], candidates, margins, settings, child, workers, best_length)
+        total += nfev
+        if run is None:  # every class was skipped: none could beat the paths found
+            continue
+        out.append(run)
+        if _certified_ok(run.certificate, costs[k]):
+            best_length = min(best_length, run.certificate.length)
+        if best_length <= settings.target_ratio * best_possible.length:
+            break  # no other waypoint count could gain more than target_ratio
+    return out, total, class_lengths
 
-    # The best over k: the shortest feasible path, else the least cost.
-    k, x, path, history, nit, message = min(runs, key=lambda run: _rank(run[2]))
-    cost = costs[k]
-    clearance = float(geometry.scene_clearance(path.points, scene))
-    collision_free = not geometry.path_collides(path.points, scene, robot_radius)
-    feasible = collision_free and path.inside_workspace and path.curvature_ok
+
+def _plan_random(
+    cost: PathCost, settings: _Settings, child: np.random.SeedSequence, workers: Any
+) -> tuple[_Run, int]:
+    """The paper's experiment for one waypoint count: the method alone from a random population."""
+    options = {"pop_size": 40, "maxiter": 500, **settings.minimize_options}
+    res = minimize(
+        cost,
+        [(0.0, 1.0)] * cost.dim,
+        method=settings.method,
+        vectorized="rows",
+        seed=child,
+        workers=workers,
+        **options,
+    )
+    run = _Run(
+        cost.n_waypoints, res.x, cost.path(res.x), cost.certificate(res.x), res.history, res.nit, res.message
+    )
+    return run, int(res.nfev)
+
+
+def _plan_homotopy(
+    cost: PathCost,
+    candidates: list[ShortestPath],
+    margins: list[float],
+    settings: _Settings,
+    child: np.random.SeedSequence,
+    workers: Any,
+    best_length: float,
+) -> tuple[_Run | None, int]:
+    """Seed every class, refine, polish and certify for one waypoint count."""
+    class_costs = [cost if m == cost.margin else cost.replace(margin=m) for m in margins]
+    nfev = 0
+    seeds = []
+    for cand, class_cost in zip(candidates, class_costs, strict=True):
+        z, spent = feasible_seed(class_cost, np.asarray(cand.points), cand.signature)
+        seeds.append(z)
+        nfev += spent
+    starts, start_costs = list(seeds), list(class_costs)
+    history = np.array([float(np.min(cost(np.array(seeds))))])
+    nit, message = 0, "seeded from the homotopy classes and polished"
+    if settings.refine:
+        res = _refine(cost, seeds, settings.method, child, workers, dict(settings.minimize_options))
+        starts, start_costs = [res.x, *starts], [cost, *start_costs]
+        history, nfev, nit = res.history, nfev + res.nfev, res.nit
+        message = f"seeded from the homotopy classes, refined by {settings.method} and polished"
+    # A path of a class is never shorter than the class's exact optimum, so
+    # a class whose optimum is not below the best length found is skipped.
+    lower_bounds = [0.0] * (len(starts) - len(seeds)) + [float(c.length) for c in candidates]
+    values = cost(np.array(starts))
+    nfev += len(starts)
+    found: list[tuple[np.ndarray, PathEvaluation, PathCost]] = []
+    for i in np.argsort(values, kind="stable"):
+        if lower_bounds[i] >= best_length:
+            continue
+        polished, spent = polish(start_costs[i], starts[i])
+        nfev += spent + 2
+        for z in (starts[i], polished):
+            evaluation = cost.path(z)
+            found.append((z, evaluation, start_costs[i]))
+            if evaluation.feasible:
+                best_length = min(best_length, evaluation.length)
+    if not found:
+        return None, nfev
+    z, evaluation, certificate, spent = _choose_certified(cost, found)
+    return _Run(cost.n_waypoints, z, evaluation, certificate, history, nit, message), nfev + spent
+
+
+def _result(
+    scene: Scene,
+    settings: _Settings,
+    costs: dict[int, PathCost],
+    best_possible: ShortestPath,
+    runs: list[_Run],
+    nfev: int,
+    class_lengths: list[float],
+    t0: float,
+) -> OptimizeResult:
+    """The best run over the waypoint counts, proven feasible first, then by length or cost."""
+
+    def order(run: _Run) -> tuple[int, float]:
+        if _certified_ok(run.certificate, costs[run.k]):
+            return (0, run.certificate.length)
+        return (1, *_rank(run.evaluation)[1:])
+
+    run = min(runs, key=order)
+    cost, path, certificate = costs[run.k], run.evaluation, run.certificate
+    collision_free = certificate.collision_free(settings.robot_radius)
+    feasible = _certified_ok(certificate, cost)
+    message = run.message
     if not feasible:
-        message = "The best path found collides, leaves the workspace or breaks the curvature limit."
+        message = (
+            "The best path found is not proven collision-free, inside the workspace, cusp-free "
+            "and within the curvature limit."
+        )
     return OptimizeResult(
-        x=np.asarray(x),
+        x=np.asarray(run.z),
         points=path.points,
+        pieces=cost.pieces(run.z),
         waypoints=path.waypoints,
-        n_waypoints=k,
-        length=path.length,
+        n_waypoints=run.k,
+        length=certificate.length,
         collision_free=collision_free,
-        min_clearance=clearance,
-        max_curvature=path.max_curvature,
-        inside_workspace=path.inside_workspace,
+        min_clearance=certificate.min_clearance,
+        clearance_upper=certificate.clearance_upper,
+        min_speed_ratio=certificate.min_speed_ratio,
+        cusp_free=certificate.cusp_free,
+        max_curvature=certificate.max_curvature,
+        inside_workspace=certificate.inside_workspace,
         optimum=best_possible.length,
-        ratio=path.length / best_possible.length,
+        ratio=certificate.length / best_possible.length,
         optimal_points=np.asarray(best_possible.points),
         class_lengths=class_lengths,
         cost=path.cost,
         fun=path.cost,
-        history=np.asarray(history),
-        nfev=int(total_nfev),
-        nit=int(nit),
+        history=np.asarray(run.history),
+        nfev=int(nfev),
+        nit=int(run.nit),
         success=bool(feasible),
         message=message,
-        method=method,
-        seeding=seeding,
-        refine=bool(refine) if seeding == "homotopy" else True,
-        robot_radius=robot_radius,
+        method=settings.method,
+        seeding=settings.seeding,
+        refine=settings.refine if settings.seeding == "homotopy" else True,
+        robot_radius=settings.robot_radius,
         margin=cost.margin,
         scene=scene,
         seconds=time.perf_counter() - t0,
     )
 
 
-def _point_result(scene, cost, best_possible, method, seeding, t0) -> OptimizeResult:
+def _point_result(
+    scene: Scene, cost: PathCost, best_possible: ShortestPath, method: str, seeding: str, t0: float
+) -> OptimizeResult:
     """Start == goal: the path is that point, length 0, ratio 1; nothing to optimise."""
     points = np.repeat(scene.start[None, :], cost.samples, axis=0)
-    clearance = float(geometry.scene_clearance(points, scene))
+    clearance = float(scene_clearance(points, scene))
+    free = bool(clearance >= cost.robot_radius)
     return OptimizeResult(
         x=cost.encode(np.repeat(scene.start[None, :], cost.n_waypoints, axis=0)),
         points=points,
+        pieces=np.repeat(scene.start[None, None, :], 4, axis=1),
         waypoints=np.repeat(scene.start[None, :], cost.n_waypoints, axis=0),
         n_waypoints=cost.n_waypoints,
         length=0.0,
-        collision_free=bool(clearance >= cost.robot_radius),
+        collision_free=free,
         min_clearance=clearance,
+        clearance_upper=clearance,
+        min_speed_ratio=1.0,
+        cusp_free=True,
         max_curvature=0.0,
         inside_workspace=True,
         optimum=float(best_possible.length),
@@ -669,7 +827,7 @@ def _point_result(scene, cost, best_possible, method, seeding, t0) -> OptimizeRe
         history=np.zeros(0),
         nfev=0,
         nit=0,
-        success=bool(clearance >= cost.robot_radius),
+        success=free,
         message="start equals goal: the path is that point",
         method=method,
         seeding=seeding,

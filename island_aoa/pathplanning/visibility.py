@@ -44,19 +44,14 @@ rounds.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .geometry import (
-    NoPathError,
-    ShortestPath,
-    _ccw_polygon,
-    _segments_intersect,
-    winding_signature,
-)
+from .geometry import ccw_polygon, segments_intersect, winding_signature
 
 if TYPE_CHECKING:  # pragma: no cover
     from .scene import Scene
@@ -70,6 +65,56 @@ _SEGMENT_CHUNK = 400_000
 _RTOL = 1e-10
 # How far the drawn path's tangent points sit outside their circles, relative to the scene's size.
 _PUSH = 1e-12
+
+
+class NoPathError(ValueError):
+    """No collision-free path joins start and goal; the message says why.
+
+    Raised by :func:`shortest_path` (and by the planner, which calls it before
+    any optimisation) when overlapping obstacles wall the goal or the start in,
+    when obstacles crossing the workspace walls seal it, or when the start or
+    goal lies inside an obstacle grown by the robot radius.
+    """
+
+
+@dataclass(frozen=True, eq=False)
+class ShortestPath:
+    """The exact shortest collision-free path of a scene (for a robot of some radius).
+
+    Attributes
+    ----------
+    length : float
+        Exact length: tangent segments plus exact arc lengths; 0 when start == goal.
+    points : ndarray, shape (m, 2)
+        The path as a polyline for drawing: tangent segments, with every arc
+        drawn as a circumscribed polygon whose edges touch the circle, so the
+        polyline keeps at least ``robot_radius`` from every obstacle and is
+        slightly longer than ``length``.  ``[start]`` when start == goal.
+    nodes : ndarray, shape (p, 2)
+        Start, the tangent points where the path switches between a
+        segment and an arc (or turns at a polygon vertex), in order, and goal.
+    bounds_active : bool
+        True if the shortest path among the obstacles alone leaves the workspace,
+        so the workspace walls changed the answer (``length`` is then the
+        optimum inside the workspace).
+    unconstrained_length : float
+        Shortest length among the obstacles when the workspace walls are ignored.
+    signature : tuple of int
+        :func:`winding_signature` of the path: one winding number per
+        obstacle (discs, then polygons); paths with different signatures are
+        in different homotopy classes.
+    robot_radius : float
+        The robot radius the path was planned for (its clearance from every
+        obstacle is at least this).
+    """
+
+    length: float
+    points: np.ndarray
+    nodes: np.ndarray
+    bounds_active: bool
+    unconstrained_length: float
+    signature: tuple[int, ...] = ()
+    robot_radius: float = 0.0
 
 
 def _offset_hull(V: np.ndarray, R: float) -> np.ndarray:
@@ -92,7 +137,7 @@ class _Obstacles:
         radii = [obstacles[:, 2] + R]
         cores = []
         for polygon in scene.polygons:
-            V = _ccw_polygon(polygon)
+            V = ccw_polygon(polygon)
             if R > 0:
                 centres.append(V)
                 radii.append(np.full(len(V), R))
@@ -352,7 +397,7 @@ class TangentGraph:
         circle_c = [obstacles[:, :2]]
         circle_r = [obstacles[:, 2] + R]
         for polygon in scene.polygons:
-            V = _ccw_polygon(polygon)
+            V = ccw_polygon(polygon)
             circle_c.append(V)
             circle_r.append(np.full(len(V), R))
         cc = np.vstack(circle_c)
@@ -568,7 +613,7 @@ class TangentGraph:
         P, Q = barriers[:, 0], barriers[:, 1]
         xy = self.node_xy
         s = self.n_seg
-        free[:s] = ~_segments_intersect(xy[self.edge_u[:s]], xy[self.edge_v[:s]], P, Q).any(axis=1)
+        free[:s] = ~segments_intersect(xy[self.edge_u[:s]], xy[self.edge_v[:s]], P, Q).any(axis=1)
         if self.edge_u.size > s:
             free[s:] = ~_arcs_intersect(
                 self.circle_c[self.arc_circle],
@@ -609,7 +654,7 @@ class TangentGraph:
     def solve(
         self, *, respect_bounds: bool = True, barriers=None, arc_step: float = np.radians(3.0)
     ) -> ShortestPath:
-        """The shortest path on the graph (see :func:`~island_aoa.pathplanning.geometry.shortest_path`)."""
+        """The shortest path on the graph (see :func:`~island_aoa.pathplanning.exact.shortest_path`)."""
         R = self.robot_radius
         allowed = self._barrier_free(barriers)
         crossing = " that crosses none of the barriers" if barriers is not None else ""
