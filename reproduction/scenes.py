@@ -16,7 +16,14 @@ import numpy as np
 
 from island_aoa.pathplanning import NoPathError, Scene, path_collides, shortest_path
 
-__all__ = ["random_scene", "random_scenes"]
+__all__ = [
+    "FAMILIES",
+    "FAMILY_ROBOT_RADIUS",
+    "family_scene",
+    "family_scenes",
+    "random_scene",
+    "random_scenes",
+]
 
 BOUNDS = ((0.0, 10.0), (0.0, 10.0))
 
@@ -133,3 +140,152 @@ def random_scenes(seed: int, count: int, prefix: str = "random", **options) -> l
         random_scene(np.random.default_rng(c), name=f"{prefix}{seed}-{i}", **options)
         for i, c in enumerate(children)
     ]
+
+
+# ---- the four families of the planner comparison ------------------------------------
+
+#: Scene families of the comparison with OMPL: how each is drawn is in :func:`family_scene`.
+FAMILIES = ("simple", "mixed", "dense", "narrow")
+#: The robot radius every family scene must admit a path for (and the corridors are sized by).
+FAMILY_ROBOT_RADIUS = 0.2
+
+
+def _slit_pair(gen: np.random.Generator, centre: np.ndarray, direction: np.ndarray) -> list[np.ndarray]:
+    """Two convex polygons side by side across ``direction`` with a slit of 1-10 mm between them."""
+    normal = np.array([-direction[1], direction[0]])
+    gap = gen.uniform(0.001, 0.01)
+    length, depth = gen.uniform(0.8, 1.6), gen.uniform(0.3, 0.8)
+    out = []
+    for side in (-1.0, 1.0):
+        near = centre + side * 0.5 * gap * normal
+        far = near + side * length * normal
+        tilt = gen.uniform(-0.1, 0.1) * depth
+        quad = np.array(
+            [
+                near - 0.5 * depth * direction,
+                near + 0.5 * depth * direction,
+                far + (0.5 * depth + tilt) * direction,
+                far - (0.5 * depth - tilt) * direction,
+            ]
+        )
+        out.append(quad)
+    return out
+
+
+def _corridor_walls(gen: np.random.Generator, robot_radius: float) -> list[np.ndarray]:
+    """One or two walls across the workspace, each with 1-3 doors 1.5-3 robot diameters wide."""
+    walls = []
+    xs = [gen.uniform(3.5, 6.5)] if gen.random() < 0.5 else sorted(gen.uniform(2.5, 7.5, 2))
+    if len(xs) == 2 and xs[1] - xs[0] < 1.5:
+        xs = [xs[0]]
+    for x in xs:
+        thickness = gen.uniform(0.2, 0.6)
+        doors = int(gen.integers(1, 4))
+        widths = gen.uniform(1.5, 3.0, doors) * 2 * robot_radius
+        centres = np.sort(gen.uniform(1.0, 9.0, doors))
+        edges = [-0.5]
+        for c, w in zip(centres, widths, strict=True):
+            edges += [c - 0.5 * w, c + 0.5 * w]
+        edges.append(10.5)
+        for lo, hi in zip(edges[0::2], edges[1::2], strict=True):
+            if hi - lo > 0.05:
+                walls.append(np.array([[x, lo], [x + thickness, lo], [x + thickness, hi], [x, hi]]))
+    return walls
+
+
+def family_scene(family: str, rng, *, name: str | None = None, max_tries: int = 1000) -> Scene:
+    """One random scene of a family, in a 10 x 10 workspace, start near the left edge, goal near the right.
+
+    * ``simple``: 3-10 disjoint obstacles (a quarter convex polygons), radius 0.3-1.2;
+    * ``mixed``: 4-10 discs and convex polygons (half of each) that may overlap, and on
+      half of the scenes a pair of polygons across the start-goal line with a slit of
+      1-10 mm between them;
+    * ``dense``: 15-40 obstacles of radius 0.2-0.6, overlapping freely;
+    * ``narrow``: one or two walls across the workspace with 1-3 doors each, 1.5-3
+      robot diameters wide (``FAMILY_ROBOT_RADIUS``), and 0-4 discs.
+
+    Every scene blocks the straight line and admits a path for a robot of
+    radius ``FAMILY_ROBOT_RADIUS`` (checked with the exact solver).
+
+    Examples
+    --------
+    >>> [len(family_scene(f, 0).polygons) > 0 for f in ("mixed", "narrow")]
+    [True, True]
+    """
+    if family not in FAMILIES:
+        raise ValueError(f"family must be one of {', '.join(FAMILIES)}; got {family!r}")
+    gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    radius = FAMILY_ROBOT_RADIUS
+    if family == "simple":
+        return random_scene(gen, polygon_share=0.25, overlaps=False, robot_radius=radius, name=name or family)
+    if family == "dense":
+        return random_scene(
+            gen,
+            obstacles=(15, 40),
+            radius=(0.2, 0.6),
+            polygon_share=0.25,
+            robot_radius=radius,
+            name=name or family,
+        )
+    for _ in range(max_tries):
+        start = np.array([gen.uniform(0.3, 1.2), gen.uniform(0.5, 9.5)])
+        goal = np.array([gen.uniform(8.8, 9.7), gen.uniform(0.5, 9.5)])
+        direction = (goal - start) / np.hypot(*(goal - start))
+        normal = np.array([-direction[1], direction[0]])
+        discs: list[np.ndarray] = []
+        polygons: list[np.ndarray] = []
+        if family == "mixed":
+            for i in range(int(gen.integers(4, 11))):
+                size = gen.uniform(0.3, 1.2)
+                along = gen.uniform(0.3, 0.7) if i == 0 else gen.uniform(0.15, 0.85)
+                offset = gen.normal(0.0, 0.15) if i == 0 else gen.normal(0.0, 1.8)
+                centre = start + along * (goal - start) + offset * normal
+                if gen.random() < 0.5:
+                    polygons.append(_convex_polygon(gen, centre, size))
+                else:
+                    discs.append(np.array([*centre, size]))
+            if gen.random() < 0.5:
+                centre = start + gen.uniform(0.3, 0.7) * (goal - start)
+                polygons += _slit_pair(gen, centre, direction)
+        else:
+            polygons += _corridor_walls(gen, radius)
+            for _disc in range(int(gen.integers(0, 5))):
+                centre = np.array([gen.uniform(2.0, 8.0), gen.uniform(0.5, 9.5)])
+                discs.append(np.array([*centre, gen.uniform(0.3, 0.8)]))
+        try:
+            scene = Scene(
+                start=start,
+                goal=goal,
+                obstacles=np.array(discs).reshape(-1, 3),
+                bounds=BOUNDS,
+                polygons=[p.tolist() for p in polygons],
+                name=name or family,
+            )
+        except ValueError:  # start or goal inside an obstacle, or a degenerate polygon
+            continue
+        ends = np.array([[start], [goal]])
+        if np.any(path_collides(ends, scene, 0.3)) or not path_collides(np.array([start, goal]), scene):
+            continue
+        try:
+            shortest_path(scene, robot_radius=radius)
+        except NoPathError:
+            continue
+        return scene
+    raise RuntimeError(f"no valid {family} scene in {max_tries} draws")
+
+
+def family_scenes(seed: int, count: int) -> dict[str, list[Scene]]:
+    """``count`` scenes of every family from one seed (family ``f``'s scene ``i``: child ``i`` of its stream).
+
+    Examples
+    --------
+    >>> {f: [s.name for s in scenes] for f, scenes in family_scenes(3, 1).items()}["dense"]
+    ['dense3-0']
+    """
+    out = {}
+    for family, child in zip(FAMILIES, np.random.SeedSequence(seed).spawn(len(FAMILIES)), strict=True):
+        out[family] = [
+            family_scene(family, np.random.default_rng(c), name=f"{family}{seed}-{i}")
+            for i, c in enumerate(child.spawn(count))
+        ]
+    return out
