@@ -173,7 +173,7 @@ def run_ompl(
     class ExactMotion(ob.MotionValidator):  # type: ignore[misc]
         """The robot's disc swept along the whole segment, tested exactly."""
 
-        def checkMotion(self, s1: Any, s2: Any, *rest: Any) -> bool:  # noqa: N802 (OMPL's name)
+        def checkMotion(self, s1: Any, s2: Any, *rest: Any) -> bool:
             return checker.segment_free(np.array([s1[0], s1[1]]), np.array([s2[0], s2[1]]))
 
     si.setStateValidityChecker(valid)

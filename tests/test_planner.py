@@ -48,9 +48,11 @@ def test_plan_defaults_give_a_collision_free_path_within_one_percent(name):
     assert res.optimum == pytest.approx(shortest_path(scene).length)
     assert 1.0 <= res.ratio < 1.01
     assert res.length == pytest.approx(res.ratio * res.optimum)
-    # The certified clearance is a lower bound on the whole spline's, within 1e-9 of the scene's scale.
+    # The certified clearance is a lower bound on the whole spline's: no point of the curve is
+    # closer, and some point is within 1e-9 of the scene's scale of it.
     dense = dense_spline(res.pieces, 20_001)
-    assert res.min_clearance <= scene_clearance(dense, scene) <= res.min_clearance + 1e-6
+    points_clearance = scene_clearance(dense[:, None, :], scene).min()
+    assert res.min_clearance <= points_clearance <= res.min_clearance + 1e-6
     assert res.min_clearance <= res.clearance_upper <= res.min_clearance + 1e-8
     assert res.cusp_free and res.min_speed_ratio >= 0.05
     # The margin keeps the converged path off the discs, but only just.
@@ -189,11 +191,11 @@ def test_bad_arguments_are_refused_before_any_work():
         plan("nowhere")
     with pytest.raises(ValueError, match="seeding must be one of 'homotopy', 'random'; got 'clever'"):
         plan("paper4", seeding="clever")
-    with pytest.raises(ValueError, match="waypoints must be an integer >= 1; got 0"):
+    with pytest.raises(ValueError, match=r"waypoints must be an integer >= 1; got 0"):
         plan("paper4", waypoints=[5, 0])
     with pytest.raises(ValueError, match="robot_radius must be a finite real number >= 0; got -0.1"):
         plan("paper4", robot_radius=-0.1)
-    with pytest.raises(ValueError, match="max_curvature must be a finite real number > 0; got 0"):
+    with pytest.raises(ValueError, match=r"max_curvature must be a finite real number > 0; got 0"):
         plan("paper4", max_curvature=0)
     with pytest.raises(ValueError, match="method must be one of .*'apaoa'.*; got 'simplex'"):
         plan("paper4", method="simplex")

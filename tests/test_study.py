@@ -3,7 +3,6 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +11,6 @@ from island_aoa.pathplanning import path_collides, shortest_path
 from reproduction.paths_page import render_page
 from reproduction.planner_study import run_study, scene_set, summarise
 from reproduction.scenes import random_scene, random_scenes
-
 
 
 @pytest.mark.parametrize("overlaps", [False, True])

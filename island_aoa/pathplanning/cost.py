@@ -845,12 +845,14 @@ class PathCost:
         knots = np.vstack([self.scene.start, decode_waypoints(z, self.box), self.scene.goal])
         return np.einsum("ipj,jc->ipc", self._bezier, knots)
 
-    def certificate(self, z: np.ndarray) -> PathCertificate:
+    def certificate(self, z: np.ndarray, scene: Scene | None = None) -> PathCertificate:
         """What is proven about the whole spline of ``z``: clearance, speed, length, curvature.
 
-        See :mod:`~island_aoa.pathplanning.certify`.
+        Against ``scene`` (default the cost's own; the planner passes the
+        exact unit-frame copy of the user's scene when it optimises on a
+        rounded one).  See :mod:`~island_aoa.pathplanning.certify`.
         """
-        return certify(self.pieces(z), self.scene)
+        return certify(self.pieces(z), self.scene if scene is None else scene)
 
     def path(self, z) -> PathEvaluation:
         """Decode and evaluate one decision vector ``(2k,)``.

@@ -27,10 +27,14 @@ from .geometry import (
     segments_intersect,
     winding_signature,
 )
+from .scene import Frame, normalised
 from .visibility import NoPathError, ShortestPath, TangentGraph
 
 if TYPE_CHECKING:  # pragma: no cover
     from .scene import Scene
+
+#: Rounding forgiven when the start or goal touches a grown obstacle, relative to the workspace.
+ENDS_ROUNDING = 1e-12
 
 __all__ = [
     "NoPathError",
@@ -60,17 +64,44 @@ def _check_barriers(barriers):
     return arr.reshape(-1, 2, 2)
 
 
-def _check_ends_free(scene: Scene, robot_radius: float) -> None:
-    """NoPathError when start or goal is closer than ``robot_radius`` to an obstacle."""
+def _check_ends_free(scene: Scene, robot_radius: float, frame: Frame | None = None) -> None:
+    """NoPathError when start or goal is closer than ``robot_radius`` to an obstacle.
+
+    ``scene`` and ``robot_radius`` may be in a unit frame; the message is in
+    the coordinates ``frame`` maps back to.
+    """
+    scale = 1.0 if frame is None else frame.scale
+    # An end that touches a grown obstacle is allowed; moving the scene to its unit frame can
+    # round one a hair inside, so the test forgives ENDS_ROUNDING of the workspace's size.
+    allowance = ENDS_ROUNDING * float(np.max(scene.upper - scene.lower))
     for label, p in (("start", scene.start), ("goal", scene.goal)):
         point = np.asarray(p, dtype=float)[None, :]
-        if not path_collides(point, scene, robot_radius):
+        if not path_collides(point, scene, robot_radius, tol=allowance):
             continue
-        clearance = scene_clearance(point, scene)
+        clearance = scene_clearance(point, scene) * scale
+        shown = point[0] if frame is None else frame.from_unit(point[0])
         raise NoPathError(
-            f"{label} {tuple(point[0].tolist())} lies inside an obstacle grown by the robot radius "
-            f"{robot_radius:g} (its clearance is {clearance:.6g}); no path can leave it"
+            f"{label} {tuple(shown.tolist())} lies inside an obstacle grown by the robot radius "
+            f"{robot_radius * scale:g} (its clearance is {clearance:.6g}); no path can leave it"
         )
+
+
+def _from_unit(path: ShortestPath, frame: Frame, robot_radius: float) -> ShortestPath:
+    """A path found in ``frame``'s unit coordinates, in the scene's own."""
+    if frame.identity:
+        return path
+    points, nodes = frame.from_unit(path.points), frame.from_unit(path.nodes)
+    points.setflags(write=False)
+    nodes.setflags(write=False)
+    return ShortestPath(
+        length=path.length * frame.scale,
+        points=points,
+        nodes=nodes,
+        bounds_active=path.bounds_active,
+        unconstrained_length=path.unconstrained_length * frame.scale,
+        signature=path.signature,
+        robot_radius=robot_radius,
+    )
 
 
 def shortest_path(
@@ -126,11 +157,17 @@ def shortest_path(
     barriers = _check_barriers(barriers)
     if not (isinstance(arc_step, (int, float, np.floating, np.integer)) and 0 < arc_step <= np.pi):
         raise ValueError(f"arc_step must be an angle in (0, pi] radians; got {arc_step!r}")
-    _check_ends_free(scene, robot_radius)
+    # Every tolerance of the graph is relative: solve in the unit frame, answer in the scene's.
+    unit, frame = normalised(scene)
+    unit_radius = robot_radius / frame.scale
+    _check_ends_free(unit, unit_radius, frame)
     if np.array_equal(scene.start, scene.goal):
         return _trivial_path(scene, robot_radius)
-    graph = TangentGraph(scene, robot_radius)
-    return graph.solve(respect_bounds=bool(respect_bounds), barriers=barriers, arc_step=float(arc_step))
+    if barriers is not None and not frame.identity:
+        barriers = frame.to_unit(barriers)
+    graph = TangentGraph(unit, unit_radius)
+    path = graph.solve(respect_bounds=bool(respect_bounds), barriers=barriers, arc_step=float(arc_step))
+    return _from_unit(path, frame, robot_radius)
 
 
 def _trivial_path(scene: Scene, robot_radius: float) -> ShortestPath:
@@ -195,9 +232,16 @@ def homotopy_paths(scene: Scene, *, robot_radius: float = 0.0, max_classes: int 
     check_scene(scene)
     robot_radius = check_real("robot_radius", robot_radius, minimum=0.0)
     max_classes = check_int("max_classes", max_classes, minimum=1)
-    _check_ends_free(scene, robot_radius)
+    unit, frame = normalised(scene)
+    unit_radius = robot_radius / frame.scale
+    _check_ends_free(unit, unit_radius, frame)
     if np.array_equal(scene.start, scene.goal):
         return [_trivial_path(scene, robot_radius)]
+    return [_from_unit(p, frame, robot_radius) for p in _homotopy_search(unit, unit_radius, max_classes)]
+
+
+def _homotopy_search(scene: Scene, robot_radius: float, max_classes: int) -> list[ShortestPath]:
+    """:func:`homotopy_paths` on a scene already in its unit frame."""
     graph = TangentGraph(scene, robot_radius)
     best = graph.solve()
     found = {best.signature: best}

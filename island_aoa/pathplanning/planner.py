@@ -25,6 +25,8 @@ exact shortest path.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import numbers
 import time
 from collections.abc import Sequence
@@ -45,7 +47,7 @@ from .certify import PathCertificate
 from .cost import PathCost, PathEvaluation
 from .exact import NoPathError, ShortestPath
 from .geometry import scene_clearance
-from .scene import SCENES, Scene
+from .scene import SCENES, Frame, Scene, normalised
 
 __all__ = ["DEFAULT_WAYPOINTS", "SEEDINGS", "NoPathError", "plan", "resolve_scene"]
 
@@ -67,6 +69,8 @@ SEED_SPREAD = 0.005
 FIRST_STEP = 0.02
 #: Iterations of the quasi-Newton polish.
 POLISH_MAXITER = 200
+#: The planner's copy of a scene in its unit frame is rounded to multiples of this (see ``normalised``).
+UNIT_QUANTUM = 2.0**-40
 
 
 def resolve_scene(scene: Scene | str) -> Scene:
@@ -375,7 +379,7 @@ def _certified_ok(certificate: PathCertificate, cost: PathCost) -> bool:
 
 
 def _repair(
-    cost: PathCost, class_cost: PathCost, z: np.ndarray, certificate: PathCertificate
+    cost: PathCost, class_cost: PathCost, z: np.ndarray, certificate: PathCertificate, judge: Scene
 ) -> tuple[np.ndarray, PathCertificate, int]:
     """Polish again where the whole spline is not proven free: twice the samples, the margin widened.
 
@@ -392,7 +396,7 @@ def _repair(
         )
         z, spent = polish(wider, z)
         nfev += spent
-        certificate = cost.certificate(z)
+        certificate = cost.certificate(z, judge)
         if _certified_ok(certificate, cost):
             break
         class_cost = wider
@@ -400,7 +404,7 @@ def _repair(
 
 
 def _choose_certified(
-    cost: PathCost, candidates: list[tuple[np.ndarray, PathEvaluation, PathCost]]
+    cost: PathCost, candidates: list[tuple[np.ndarray, PathEvaluation, PathCost]], judge: Scene
 ) -> tuple[np.ndarray, PathEvaluation, PathCertificate, int]:
     """The best candidate (by :func:`_rank`) whose whole spline is proven feasible, repairing if needed.
 
@@ -412,18 +416,18 @@ def _choose_certified(
     nfev = 0
     first: tuple[np.ndarray, PathEvaluation, PathCertificate] | None = None
     for z, evaluation, class_cost in ordered[:CERTIFY_TRIES]:
-        certificate = cost.certificate(z)
+        certificate = cost.certificate(z, judge)
         if not _certified_ok(certificate, cost):
             if first is None:
                 first = (z, evaluation, certificate)
-            z, certificate, spent = _repair(cost, class_cost, z, certificate)
+            z, certificate, spent = _repair(cost, class_cost, z, certificate, judge)
             nfev += spent
             evaluation = cost.path(z)
         if _certified_ok(certificate, cost):
             return z, evaluation, certificate, nfev
     if first is None:  # no candidate at all cannot happen: every class gives a seed
         z, evaluation, _ = ordered[0]
-        first = (z, evaluation, cost.certificate(z))
+        first = (z, evaluation, cost.certificate(z, judge))
     return (*first, nfev)
 
 
@@ -570,38 +574,82 @@ def plan(
         classes=check_int("classes", classes, minimum=1),
         target_ratio=check_real("target_ratio", target_ratio, minimum=1.0),
         minimize_options=minimize_options,
+        judge=scene,
     )
     margin = _optional_real("margin", margin, minimum=0.0)
     max_curvature = _optional_real("max_curvature", max_curvature, positive=True)
+    # Plan in the scene's unit frame (every tolerance relative), on a copy rounded to UNIT_QUANTUM so
+    # that a scaled copy of a scene plans the same; certify against the unrounded unit scene.
+    unit, frame = normalised(scene, quantum=UNIT_QUANTUM)
+    judge = normalised(scene)[0] if not frame.identity else scene
+    # Rounded up: a path proven to keep the rounded radius keeps the true one.
+    robot_radius_unit = math.ceil(settings.robot_radius / frame.scale / UNIT_QUANTUM) * UNIT_QUANTUM
+    unit_settings = dataclasses.replace(settings, robot_radius=robot_radius_unit, judge=judge)
     costs = {
         k: PathCost(
-            scene,
+            unit,
             waypoints=k,
             samples=samples,
             omega=omega,
-            robot_radius=settings.robot_radius,
-            margin=margin,
+            robot_radius=robot_radius_unit,
+            margin=None if margin is None else round(margin / frame.scale / UNIT_QUANTUM) * UNIT_QUANTUM,
             encoding=encoding,
-            max_curvature=max_curvature,
+            max_curvature=None if max_curvature is None else _rounded(max_curvature * frame.scale),
         )
         for k in ks
     }
     # NoPathError before any optimisation.
-    best_possible = exact.shortest_path(scene, robot_radius=settings.robot_radius)
+    best_possible = exact.shortest_path(unit, robot_radius=robot_radius_unit)
     seed_seq = seed_sequence(seed)
     if np.array_equal(scene.start, scene.goal):
-        return _point_result(scene, costs[ks[0]], best_possible, method, seeding, t0)
+        result = _point_result(unit, costs[ks[0]], best_possible, method, seeding, t0)
+        return _in_scene_frame(result, scene, frame, settings.robot_radius)
     pool = _start_pool(workers, settings)
     try:
         # Thousands of small products: one BLAS thread (see island_aoa.threads).
         with blas_threads_limited(1):
             runs, nfev, class_lengths = _plan(
-                scene, settings, costs, best_possible, seed_seq, pool or workers
+                unit, unit_settings, costs, best_possible, seed_seq, pool or workers
             )
-            return _result(scene, settings, costs, best_possible, runs, nfev, class_lengths, t0)
+            result = _result(unit, unit_settings, costs, best_possible, runs, nfev, class_lengths, t0)
     finally:
         if pool is not None:
             pool.close()
+    return _in_scene_frame(result, scene, frame, settings.robot_radius)
+
+
+def _rounded(value: float) -> float:
+    """``value`` to 12 significant digits, so that scaled copies of a scene get the same number."""
+    return float(f"{value:.12g}")
+
+
+def _in_scene_frame(
+    result: OptimizeResult, scene: Scene, frame: Frame, robot_radius: float
+) -> OptimizeResult:
+    """A result planned in ``frame``'s unit coordinates, in the scene's own.
+
+    Points, lengths and clearances scale by ``frame.scale``, curvatures by
+    its inverse; the decision vector, ratios and the speed ratio do not
+    change (the encoding box scales with the scene).
+    """
+    s = frame.scale
+    for name in ("points", "pieces", "waypoints", "optimal_points"):
+        result[name] = frame.from_unit(result[name])
+    for name in ("length", "optimum", "min_clearance", "clearance_upper", "cost", "fun", "margin"):
+        result[name] = float(result[name]) * s
+    result["history"] = np.asarray(result["history"]) * s
+    result["class_lengths"] = [float(v) * s for v in result["class_lengths"]]
+    result["max_curvature"] = float(result["max_curvature"]) / s
+    # The rounded unit copy puts the ends within UNIT_QUANTUM of the scene's; they are the scene's.
+    if np.array_equal(scene.start, scene.goal):
+        for name in ("points", "pieces", "waypoints", "optimal_points"):
+            result[name][...] = scene.start
+    for name in ("points", "optimal_points"):
+        result[name][0], result[name][-1] = scene.start, scene.goal
+    result["pieces"][0, 0], result["pieces"][-1, -1] = scene.start, scene.goal
+    result["robot_radius"] = robot_radius
+    result["scene"] = scene
+    return result
 
 
 def _start_pool(workers: Any, settings: _Settings) -> IslandPool | None:
@@ -630,6 +678,8 @@ class _Settings:
     classes: int
     target_ratio: float
     minimize_options: dict[str, Any]
+    #: The scene every certificate is taken against: the user's scene in the unit frame, not rounded.
+    judge: Scene
 
 
 def _plan(
@@ -683,7 +733,13 @@ def _plan_random(
         **options,
     )
     run = _Run(
-        cost.n_waypoints, res.x, cost.path(res.x), cost.certificate(res.x), res.history, res.nit, res.message
+        cost.n_waypoints,
+        res.x,
+        cost.path(res.x),
+        cost.certificate(res.x, settings.judge),
+        res.history,
+        res.nit,
+        res.message,
     )
     return run, int(res.nfev)
 
@@ -731,7 +787,7 @@ def _plan_homotopy(
                 best_length = min(best_length, evaluation.length)
     if not found:
         return None, nfev
-    z, evaluation, certificate, spent = _choose_certified(cost, found)
+    z, evaluation, certificate, spent = _choose_certified(cost, found, settings.judge)
     return _Run(cost.n_waypoints, z, evaluation, certificate, history, nit, message), nfev + spent
 
 

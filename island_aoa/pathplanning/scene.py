@@ -24,6 +24,7 @@ import json
 import math
 import os
 import stat
+import sys
 import unicodedata
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -34,7 +35,16 @@ import numpy as np
 
 from ..atomic import write_text
 
-__all__ = ["MAX_FILE_BYTES", "MAX_NAME_LENGTH", "SCENES", "Scene", "SceneError"]
+__all__ = [
+    "MAX_FILE_BYTES",
+    "MAX_NAME_LENGTH",
+    "SCENES",
+    "Frame",
+    "Scene",
+    "SceneError",
+    "normalised",
+    "unit_frame",
+]
 
 _FIELDS = ("start", "goal", "obstacles", "bounds")
 _OPTIONAL_FIELDS = ("polygons", "name")
@@ -214,10 +224,15 @@ class Scene:
             ) from exc
         polygons = tuple(_polygon(value, k) for k, value in enumerate(raw_list))
         _check_name(self.name)
-        for axis, (low, high) in zip("xy", bounds):
+        for axis, (low, high) in zip("xy", bounds, strict=True):
             if not low < high:
                 raise SceneError(
                     f"scene field 'bounds': {axis}min must be < {axis}max; got [{low:g}, {high:g}]"
+                )
+            if not math.isfinite(float(high) - float(low)):
+                raise SceneError(
+                    f"scene field 'bounds': the workspace's {axis} span {axis}max - {axis}min must be a "
+                    f"finite number (at most {sys.float_info.max:.4g}); got [{low:g}, {high:g}]"
                 )
         bad = np.flatnonzero(obstacles[:, 2] <= 0)
         if bad.size:
@@ -433,6 +448,81 @@ class Scene:
         half-written file, and a failed write leaves any old file untouched.
         """
         write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A translation and a scale: ``unit = (x - offset) / scale``.
+
+    :func:`unit_frame` centres the workspace at the origin and scales its
+    larger side to 1, which makes every tolerance of the geometry and the
+    planner relative to the scene: a scene and its copy scaled by any
+    factor have the same unit scene, up to rounding.
+    """
+
+    offset: np.ndarray
+    scale: float
+
+    def to_unit(self, points: Any) -> np.ndarray:
+        """Points ``(..., 2)`` in the unit frame."""
+        return (np.asarray(points, dtype=float) - self.offset) / self.scale
+
+    def from_unit(self, points: Any) -> np.ndarray:
+        """Points ``(..., 2)`` of the unit frame back in the scene's coordinates."""
+        return np.asarray(points, dtype=float) * self.scale + self.offset
+
+    @property
+    def identity(self) -> bool:
+        return self.scale == 1.0 and not np.any(self.offset)
+
+
+def unit_frame(scene: Scene) -> Frame:
+    """The frame that centres ``scene``'s workspace at 0 with its larger side 1.
+
+    Examples
+    --------
+    >>> frame = unit_frame(SCENES["yarpiz3"])
+    >>> frame.offset.tolist(), frame.scale
+    ([0.0, 0.0], 20.0)
+    """
+    lower, upper = scene.lower, scene.upper
+    centre = 0.5 * lower + 0.5 * upper  # no overflow for a span near the largest float
+    return Frame(offset=centre, scale=float(np.max(upper - lower)))
+
+
+def normalised(scene: Scene, quantum: float | None = None) -> tuple[Scene, Frame]:
+    """``scene`` in its :func:`unit_frame`, and the frame; ``scene`` itself when that frame is the identity.
+
+    With ``quantum`` every unit coordinate and radius is rounded to a
+    multiple of it, so that a scene and its copy scaled by any factor give
+    the same unit scene bit for bit (their unit coordinates differ by
+    rounding, about ``1e-16``, far below the quantum) unless a coordinate
+    lies within that rounding of a rounding boundary.  A scene whose start
+    or goal touches an obstacle exactly could land a hair inside it; such a
+    scene is kept in its own coordinates (the identity frame).
+    """
+    frame = unit_frame(scene)
+    if frame.identity and quantum is None:
+        return scene, frame
+
+    def unit(values: np.ndarray) -> np.ndarray:
+        return values if quantum is None else np.round(values / quantum) * quantum
+
+    obstacles = np.asarray(scene.obstacles, dtype=float).reshape(-1, 3)
+    try:
+        moved = Scene(
+            start=unit(frame.to_unit(scene.start)),
+            goal=unit(frame.to_unit(scene.goal)),
+            obstacles=np.column_stack(
+                [unit(frame.to_unit(obstacles[:, :2])), unit(obstacles[:, 2] / frame.scale)]
+            ),
+            bounds=unit(frame.to_unit(np.asarray(scene.bounds).T)).T,
+            polygons=[unit(frame.to_unit(p)) for p in scene.polygons],
+            name=scene.name,
+        )
+    except SceneError:
+        return scene, Frame(offset=np.zeros(2), scale=1.0)
+    return moved, frame
 
 
 class _ConstantError(ValueError):
