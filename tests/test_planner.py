@@ -260,7 +260,7 @@ def test_every_class_seed_is_made_feasible(name):
         for candidate in homotopy_candidates(scene, radius, 4)[:2]:
             z, spent = feasible_seed(cost, np.asarray(candidate.points))
             evaluation = cost.path(z)
-            assert evaluation.feasible and spent == 10
+            assert evaluation.feasible and spent == len(planner_module.push_distances(cost))
             assert evaluation.length < 1.05 * candidate.length
 
 
@@ -336,8 +336,8 @@ def test_path_study_in_processes_equals_serial():
 @pytest.mark.parametrize(("gap", "radius"), [(0.004, 0.0), (0.0004, 0.0), (0.204, 0.1)])
 def test_a_passage_narrower_than_twice_the_margin_is_still_threaded(gap, radius):
     # Two discs leave a passage of width gap - 2 * radius for the robot's centre,
-    # narrower than twice the default margin (0.0044 here): the default penalty
-    # would close it, and the best path would go round a disc (about 8% longer).
+    # narrower than twice the margin (0.0044 here): that penalty would close it,
+    # and the best path would go round a disc (about 8% longer).
     scene = Scene(
         start=(0, 0.3),
         goal=(4, -0.2),
@@ -347,10 +347,10 @@ def test_a_passage_narrower_than_twice_the_margin_is_still_threaded(gap, radius)
     width = gap - 2 * radius
     best = homotopy_candidates(scene, radius)[0]
     assert planner_module.class_margin(scene, best, radius, 0.0044) == pytest.approx(width / 4)
-    res = plan(scene, seed=0, robot_radius=radius)
+    res = plan(scene, seed=0, robot_radius=radius, margin=0.0044)
     assert res.ratio < 1.01
     assert res.collision_free and res.min_clearance >= radius
-    assert 2 * res.margin > width  # the default margin, which would have closed the passage
+    assert 2 * res.margin > width  # the margin asked for, which would have closed the passage
 
 
 def test_a_wide_class_keeps_the_default_margin():

@@ -62,7 +62,7 @@ DEFAULT_CLASSES = 4
 DEFAULT_TARGET_RATIO = 1.002
 #: Members per island of the homotopy refinement, and its iterations.
 REFINE_ISLAND_SIZE = 10
-REFINE_MAXITER = 60
+REFINE_MAXITER = 20
 #: Standard deviation of the perturbations around a seed, in the decision space [0, 1]^(2k).
 SEED_SPREAD = 0.005
 #: Largest move of one coordinate in the polish's steepest-descent steps (decision space [0, 1]).
@@ -191,19 +191,31 @@ def fit_waypoints(cost: PathCost, targets: np.ndarray) -> np.ndarray:
     return np.clip(cost.encode(W), 0.0, 1.0)
 
 
+def push_distances(cost: PathCost) -> np.ndarray:
+    """How far :func:`feasible_seed` pushes a candidate's samples beyond the grown obstacles.
+
+    The first steps follow the class's margin (which is small where the
+    class threads a narrow passage); the larger ones a thousandth of the
+    encoding box, so they reach as far whatever the margin.
+    """
+    unit = max(cost.margin, 1e-3 * float((cost.box[:, 1] - cost.box[:, 0]).max()))
+    return np.concatenate([[0.0, cost.margin, 2.0 * cost.margin], unit * 2.0 ** np.arange(2, 9)])
+
+
 def feasible_seed(cost: PathCost, polyline: np.ndarray, signature=None) -> tuple[np.ndarray, int]:
     """The fitted seed of one candidate polyline, pushed out until it is feasible.
 
     The candidate's arc-length samples are moved to a growing distance
-    beyond the grown obstacles (0, then 1, 2, 4, ... 256 margins, in one
-    vectorised batch) and each is fitted.  Returned, with the number of
+    beyond the grown obstacles (``push_distances``: 0, 1 and 2 margins, then
+    4, 8, ... 256 thousandths of the encoding box, in one vectorised batch)
+    and each is fitted.  Returned, with the number of
     cost evaluations spent: the cheapest feasible fit that stays in the
     candidate's homotopy class (``signature``, when given); else the
     cheapest fit in the class, infeasible, for the polish to repair (a
     class through a gap too narrow for the pushes); else the unpushed fit.
     """
     targets = _arc_length_samples(polyline, cost.samples)
-    distances = cost.margin * np.concatenate([[0.0], 2.0 ** np.arange(9)])
+    distances = push_distances(cost)
     stack = np.stack([_push_out(targets, cost, d) for d in distances])
     Z = fit_waypoints(cost, stack)
     values = cost(Z)
@@ -496,7 +508,7 @@ def plan(
         Absolute distance every point of the path keeps from every
         obstacle (default 0).
     margin : float, optional
-        Extra absolute distance the penalty keeps (default 0.1 % of the
+        Extra absolute distance the penalty keeps (default 0.03 % of the
         encoding box's larger side); see
         :class:`~island_aoa.pathplanning.cost.PathCost`.
     max_curvature : float, optional
