@@ -193,11 +193,11 @@ def test_bad_arguments_are_refused_before_any_work():
         plan("paper4", seeding="clever")
     with pytest.raises(ValueError, match=r"waypoints must be an integer >= 1; got 0"):
         plan("paper4", waypoints=[5, 0])
-    with pytest.raises(ValueError, match="robot_radius must be a finite real number >= 0; got -0.1"):
+    with pytest.raises(ValueError, match=r"robot_radius must be a finite real number >= 0; got -0.1"):
         plan("paper4", robot_radius=-0.1)
     with pytest.raises(ValueError, match=r"max_curvature must be a finite real number > 0; got 0"):
         plan("paper4", max_curvature=0)
-    with pytest.raises(ValueError, match="method must be one of .*'apaoa'.*; got 'simplex'"):
+    with pytest.raises(ValueError, match=r"method must be one of .*'apaoa'.*; got 'simplex'"):
         plan("paper4", method="simplex")
     with pytest.raises(ValueError, match="encoding must be one of 'hull', 'workspace'; got 'polar'"):
         plan("paper4", encoding="polar")

@@ -49,7 +49,7 @@ def test_coordinates_near_1e154_plan():
 
 
 def test_a_workspace_whose_span_is_not_finite_is_refused():
-    with pytest.raises(SceneError, match="bounds.*span.*must be a finite number"):
+    with pytest.raises(SceneError, match=r"bounds.*span.*must be a finite number"):
         Scene(start=(0, 0), goal=(1, 1), obstacles=[(0.5, 0.5, 0.1)], bounds=((-1e308, 1e308), (-1, 2)))
 
 

@@ -473,6 +473,7 @@ class Frame:
 
     @property
     def identity(self) -> bool:
+        """Whether the frame changes nothing (scale 1, no offset)."""
         return self.scale == 1.0 and not np.any(self.offset)
 
 
