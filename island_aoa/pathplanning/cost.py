@@ -58,7 +58,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ..problem import Problem
 from ..validation import check_choice, check_int, check_real
@@ -115,6 +114,7 @@ def spline_basis(waypoints: int, samples: int) -> np.ndarray:
     if not isinstance(samples, (int, np.integer)) or samples < 2:
         raise ValueError(f"samples must be an integer >= 2; got {samples!r}")
     knots = np.linspace(0.0, 1.0, waypoints + 2)
+    from scipy.interpolate import CubicSpline  # scipy.interpolate loads scipy.optimize: on first use
     basis = CubicSpline(knots, np.eye(waypoints + 2), axis=0)(np.linspace(0.0, 1.0, samples))
     # The ends interpolate start and goal; pin them so the path ends exactly there.
     basis[0] = 0.0
@@ -200,6 +200,7 @@ def spline_curvature_bases(waypoints: int, samples: int) -> tuple[np.ndarray, np
     if not isinstance(samples, (int, np.integer)) or samples < 2:
         raise ValueError(f"samples must be an integer >= 2; got {samples!r}")
     knots = np.linspace(0.0, 1.0, waypoints + 2)
+    from scipy.interpolate import CubicSpline  # scipy.interpolate loads scipy.optimize: on first use
     spline = CubicSpline(knots, np.eye(waypoints + 2), axis=0)
     t = np.linspace(0.0, 1.0, samples)
     return spline(t, 1), spline(t, 2)
