@@ -80,6 +80,7 @@ def bezier_matrix(waypoints: int) -> np.ndarray:
     k = int(waypoints)
     knots = np.linspace(0.0, 1.0, k + 2)
     from scipy.interpolate import CubicSpline  # scipy.interpolate loads scipy.optimize: on first use
+
     c = CubicSpline(knots, np.eye(k + 2), axis=0).c  # (4, k + 1, k + 2): a s^3 + b s^2 + c s + d
     h = 1.0 / (k + 1)
     a, b, c1, d = c[0] * h**3, c[1] * h**2, c[2] * h, c[3]

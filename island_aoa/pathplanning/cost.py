@@ -56,8 +56,10 @@ Cost (eq. 11)
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..problem import Problem
 from ..validation import check_choice, check_int, check_real
@@ -115,6 +117,7 @@ def spline_basis(waypoints: int, samples: int) -> np.ndarray:
         raise ValueError(f"samples must be an integer >= 2; got {samples!r}")
     knots = np.linspace(0.0, 1.0, waypoints + 2)
     from scipy.interpolate import CubicSpline  # scipy.interpolate loads scipy.optimize: on first use
+
     basis = CubicSpline(knots, np.eye(waypoints + 2), axis=0)(np.linspace(0.0, 1.0, samples))
     # The ends interpolate start and goal; pin them so the path ends exactly there.
     basis[0] = 0.0
@@ -124,14 +127,14 @@ def spline_basis(waypoints: int, samples: int) -> np.ndarray:
     return basis
 
 
-def _bounds_arrays(bounds):
+def _bounds_arrays(bounds: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     bounds = np.asarray(bounds, dtype=float)
     if bounds.shape != (2, 2):
         raise ValueError(f"bounds must be ((xmin, xmax), (ymin, ymax)); got shape {bounds.shape}")
     return bounds[:, 0], bounds[:, 1] - bounds[:, 0]
 
 
-def decode_waypoints(z, bounds) -> np.ndarray:
+def decode_waypoints(z: ArrayLike, bounds: ArrayLike) -> np.ndarray:
     """Waypoints ``(..., k, 2)`` of decision vectors ``z`` ``(..., 2k)`` laid out ``[x_1..x_k, y_1..y_k]``.
 
     Waypoint ``j`` is ``lower + z * (upper - lower)``; ``z`` outside
@@ -151,7 +154,7 @@ def decode_waypoints(z, bounds) -> np.ndarray:
     return np.stack([lower[0] + z[..., :k] * span[0], lower[1] + z[..., k:] * span[1]], axis=-1)
 
 
-def encode_waypoints(waypoints, bounds) -> np.ndarray:
+def encode_waypoints(waypoints: ArrayLike, bounds: ArrayLike) -> np.ndarray:
     """Decision vectors ``(..., 2k)`` of waypoints ``(..., k, 2)``; the inverse of :func:`decode_waypoints`.
 
     Examples
@@ -201,12 +204,13 @@ def spline_curvature_bases(waypoints: int, samples: int) -> tuple[np.ndarray, np
         raise ValueError(f"samples must be an integer >= 2; got {samples!r}")
     knots = np.linspace(0.0, 1.0, waypoints + 2)
     from scipy.interpolate import CubicSpline  # scipy.interpolate loads scipy.optimize: on first use
+
     spline = CubicSpline(knots, np.eye(waypoints + 2), axis=0)
     t = np.linspace(0.0, 1.0, samples)
     return spline(t, 1), spline(t, 2)
 
 
-def _curvature(d1x, d1y, d2x, d2y) -> np.ndarray:
+def _curvature(d1x: np.ndarray, d1y: np.ndarray, d2x: np.ndarray, d2y: np.ndarray) -> np.ndarray:
     speed2 = d1x * d1x + d1y * d1y
     cross = np.abs(d1x * d2y - d1y * d2x)
     # A stationary point of the parameterisation (a cusp) has unbounded curvature.
@@ -215,7 +219,7 @@ def _curvature(d1x, d1y, d2x, d2y) -> np.ndarray:
     return np.where(speed2 > 0, kappa, np.inf)
 
 
-def _scene_polygons(scene) -> list[np.ndarray]:
+def _scene_polygons(scene: Scene) -> list[np.ndarray]:
     """The scene's convex polygons as (v, 2) counter-clockwise arrays (none for a disc-only scene)."""
     return [np.asarray(p, dtype=float) for p in getattr(scene, "polygons", ())]
 
@@ -259,7 +263,9 @@ class _PolygonStack:
         self.radius = np.array([p.radius for p in polygons])
 
 
-def _segment_polygon_signed(px, py, dx, dy, poly: _Polygon) -> np.ndarray:
+def _segment_polygon_signed(
+    px: np.ndarray, py: np.ndarray, dx: np.ndarray, dy: np.ndarray, poly: _Polygon
+) -> np.ndarray:
     """Signed distance from segments ``p + t d`` (flat arrays) to a convex polygon.
 
     Outside: the exact Euclidean distance.  A segment that crosses the
@@ -272,7 +278,16 @@ def _segment_polygon_signed(px, py, dx, dy, poly: _Polygon) -> np.ndarray:
     )
 
 
-def _segment_polygons_signed(px, py, dx, dy, V, E, N, C) -> np.ndarray:
+def _segment_polygons_signed(
+    px: ArrayLike,
+    py: ArrayLike,
+    dx: ArrayLike,
+    dy: ArrayLike,
+    V: np.ndarray,
+    E: np.ndarray,
+    N: np.ndarray,
+    C: np.ndarray,
+) -> np.ndarray:
     """:func:`_segment_polygon_signed` with one polygon per segment.
 
     ``V``, ``E``, ``N`` ``(c, m, 2)`` and ``C`` ``(c, m)`` are the vertices,
@@ -302,7 +317,7 @@ def _segment_polygons_signed(px, py, dx, dy, V, E, N, C) -> np.ndarray:
     return np.where(crosses, -depth, np.sqrt(d2))
 
 
-def path_clearance(points, scene: Scene) -> float:
+def path_clearance(points: ArrayLike, scene: Scene) -> float:
     """Smallest distance from a polyline ``(m, 2)`` to the scene's true obstacles (negative inside).
 
     For a disc it is ``d - r`` with ``d`` the exact segment-centre distance;
@@ -334,7 +349,7 @@ def path_clearance(points, scene: Scene) -> float:
     return best
 
 
-def default_margin(box) -> float:
+def default_margin(box: ArrayLike) -> float:
     """The default safety margin of a scene: ``MARGIN_FRACTION`` of the encoding box's larger side."""
     box = np.asarray(box, dtype=float)
     return MARGIN_FRACTION * float((box[:, 1] - box[:, 0]).max())
@@ -567,7 +582,7 @@ class PathCost:
                     np.full(s, 2 * r),
                 ]
             )
-            for cx, cy, r, c2 in zip(cull_x, cull_y, cull_r, centre_sq)
+            for cx, cy, r, c2 in zip(cull_x, cull_y, cull_r, centre_sq, strict=False)
         ]
         self._n_cull = len(blocks)
         self._cull_matrix = np.hstack(blocks) if blocks else np.zeros((2 * k + 2, 0))
@@ -603,7 +618,7 @@ class PathCost:
             offset[[m - 1, 2 * m - 1]] = self.scene.goal
         return matrix, offset
 
-    def replace(self, **changes) -> PathCost:
+    def replace(self, **changes: Any) -> PathCost:
         """A cost of the same scene with the same settings but ``changes`` (keyword arguments of the class).
 
         Examples
@@ -644,15 +659,15 @@ class PathCost:
         )
 
     # ---- encoding -----------------------------------------------------------
-    def decode(self, z) -> np.ndarray:
+    def decode(self, z: ArrayLike) -> np.ndarray:
         """Waypoints ``(..., k, 2)`` of decision vectors ``(..., 2k)``."""
         return decode_waypoints(self._check(z, allow_1d=True), self.box)
 
-    def encode(self, waypoints) -> np.ndarray:
+    def encode(self, waypoints: ArrayLike) -> np.ndarray:
         """Decision vectors ``(..., 2k)`` of waypoints ``(..., k, 2)``."""
         return encode_waypoints(waypoints, self.box)
 
-    def _check(self, Z, allow_1d: bool = False) -> np.ndarray:
+    def _check(self, Z: ArrayLike, allow_1d: bool = False) -> np.ndarray:
         Z = np.asarray(Z, dtype=float)
         if (Z.ndim != 2 and not (allow_1d and Z.ndim == 1)) or Z.shape[-1] != self.dim:
             want = f"(n, {self.dim})" + (f" or ({self.dim},)" if allow_1d else "")
@@ -668,13 +683,13 @@ class PathCost:
         XY += self._offset
         return XY
 
-    def sample_paths(self, Z) -> np.ndarray:
+    def sample_paths(self, Z: ArrayLike) -> np.ndarray:
         """Sampled paths ``(n, samples, 2)`` of decision vectors ``(n, 2k)``."""
         XY = self._coordinates(self._check(Z))
         m = self.samples
         return np.stack([XY[:, :m], XY[:, m:]], axis=-1)
 
-    def curvatures(self, Z, samples: int | None = None) -> np.ndarray:
+    def curvatures(self, Z: ArrayLike, samples: int | None = None) -> np.ndarray:
         """Analytic curvature ``(n, samples)`` of the splines of ``Z`` ``(n, 2k)`` at equally spaced parameters.
 
         ``samples`` defaults to the cost's curvature samples (``2 * samples -
@@ -692,12 +707,13 @@ class PathCost:
         q = D1.shape[1] // 2
         return _curvature(D1[:, :q], D1[:, q:], D2[:, :q], D2[:, q:])
 
-    def terms(self, Z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def terms(self, Z: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(length, obstacle_penalty, workspace_penalty)``, each ``(n,)``."""
         Z = self._check(Z)
-        return self._terms(Z, self._coordinates(Z))[:3]
+        length, obstacle, workspace = self._terms(Z, self._coordinates(Z))[:3]
+        return length, obstacle, workspace
 
-    def penalties(self, Z: np.ndarray) -> dict[str, np.ndarray]:
+    def penalties(self, Z: ArrayLike) -> dict[str, np.ndarray]:
         """Every term of the cost of ``Z`` ``(n, 2k)``, each ``(n,)``, and the exact infeasibility flag.
 
         Keys: ``length``, ``obstacle``, ``workspace``, ``curvature``,
@@ -822,7 +838,7 @@ class PathCost:
             infeasible |= ~(kappa <= limit).all(axis=1)
         return length, obstacle_penalty, workspace_penalty, curvature_penalty, speed_penalty, infeasible
 
-    def __call__(self, Z) -> np.ndarray:
+    def __call__(self, Z: ArrayLike) -> np.ndarray:
         """Costs ``(n,)`` of decision vectors ``(n, 2k)`` (eq. 11, corrected penalty)."""
         Z = self._check(Z)
         return self._cost(*self._terms(Z, self._coordinates(Z)))
@@ -840,13 +856,13 @@ class PathCost:
         cost = length * (1.0 + self.omega * penalty)
         return np.where(infeasible, self.infeasible_factor * cost, cost)
 
-    def pieces(self, z: np.ndarray) -> np.ndarray:
+    def pieces(self, z: ArrayLike) -> np.ndarray:
         """Bezier control points ``(k + 1, 4, 2)`` of the spline of one decision vector ``(2k,)``."""
         z = self._check(z, allow_1d=True)
         knots = np.vstack([self.scene.start, decode_waypoints(z, self.box), self.scene.goal])
         return np.einsum("ipj,jc->ipc", self._bezier, knots)
 
-    def certificate(self, z: np.ndarray, scene: Scene | None = None) -> PathCertificate:
+    def certificate(self, z: ArrayLike, scene: Scene | None = None) -> PathCertificate:
         """What is proven about the whole spline of ``z``: clearance, speed, length, curvature.
 
         Against ``scene`` (default the cost's own; the planner passes the
@@ -855,7 +871,7 @@ class PathCost:
         """
         return certify(self.pieces(z), self.scene if scene is None else scene)
 
-    def path(self, z) -> PathEvaluation:
+    def path(self, z: ArrayLike) -> PathEvaluation:
         """Decode and evaluate one decision vector ``(2k,)``.
 
         Examples
@@ -948,7 +964,7 @@ def path_problem(
     return Problem(cost, bounds=(np.zeros(cost.dim), np.ones(cost.dim)), name=f"path-{scene.name}")
 
 
-def evaluate_path(problem: Problem | PathCost, z) -> PathEvaluation:
+def evaluate_path(problem: Problem | PathCost, z: ArrayLike) -> PathEvaluation:
     """Decode and evaluate one decision vector of a :func:`path_problem` (or a :class:`PathCost`).
 
     Returns the sampled path ``(samples, 2)``, the waypoints, the length, the

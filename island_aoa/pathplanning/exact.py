@@ -11,7 +11,7 @@ They sit above the primitives of :mod:`~island_aoa.pathplanning.geometry`.
 from __future__ import annotations
 
 import heapq
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -46,7 +46,7 @@ __all__ = [
 ]
 
 
-def _check_barriers(barriers):
+def _check_barriers(barriers: Any) -> np.ndarray | None:
     if barriers is None:
         return None
     try:
@@ -109,7 +109,7 @@ def shortest_path(
     *,
     robot_radius: float = 0.0,
     respect_bounds: bool = True,
-    barriers=None,
+    barriers: Any = None,
     arc_step: float = np.radians(3.0),
 ) -> ShortestPath:
     """Exact shortest path from start to goal for a round robot among the obstacles.
@@ -281,7 +281,9 @@ def _homotopy_search(scene: Scene, robot_radius: float, max_classes: int) -> lis
     return ordered[:max_classes]
 
 
-def _side_barriers(scene: Scene, path: ShortestPath, robot_radius: float, every_obstacle: bool = False):
+def _side_barriers(
+    scene: Scene, path: ShortestPath, robot_radius: float, every_obstacle: bool = False
+) -> list[tuple[tuple[int, int], list[np.ndarray]]]:
     """``(key, ray)`` pairs, nearest obstacle first: each ray forbids the side ``path`` passes one obstacle.
 
     The obstacles are those ``path`` wraps round or passes within half their
@@ -375,12 +377,12 @@ def _shapes(scene: Scene) -> tuple[np.ndarray, np.ndarray, list]:
     shapes += [("polygon", ccw_polygon(p)) for p in scene.polygons]
     refs = reference_points(scene)
     radii = np.array(
-        [s[2] if s[0] == "disc" else float(np.max(np.hypot(*(s[1] - ref).T))) for s, ref in zip(shapes, refs)]
+        [s[2] if s[0] == "disc" else float(np.max(np.hypot(*(s[1] - ref).T))) for s, ref in zip(shapes, refs, strict=False)]
     )
     return refs, radii, shapes
 
 
-def _nearest_pair(a, b) -> tuple[float, np.ndarray, np.ndarray]:
+def _nearest_pair(a: tuple, b: tuple) -> tuple[float, np.ndarray, np.ndarray]:
     """``(distance, p, q)``: the nearest points ``p`` of shape ``a`` and ``q`` of ``b``; distance 0 if they meet."""
     if a[0] == "polygon" and b[0] == "disc":
         d, q, p = _nearest_pair(b, a)
@@ -409,7 +411,7 @@ def _nearest_pair(a, b) -> tuple[float, np.ndarray, np.ndarray]:
 
 
 def narrow_passages(
-    points, scene: Scene, robot_radius: float = 0.0, below: float = np.inf
+    points: Any, scene: Scene, robot_radius: float = 0.0, below: float = np.inf
 ) -> tuple[float, float]:
     """The narrowest passages a polyline goes through: between two obstacles, and between one and a wall.
 

@@ -24,6 +24,7 @@ import warnings
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..validation import check_real
 
@@ -57,7 +58,7 @@ _MOVED = (
 _TWO_PI = 2.0 * np.pi
 
 
-def _as_obstacles(obstacles) -> np.ndarray:
+def _as_obstacles(obstacles: ArrayLike) -> np.ndarray:
     arr = np.asarray(obstacles, dtype=float)
     if arr.ndim == 1 and arr.size == 0:
         arr = arr.reshape(0, 3)
@@ -68,7 +69,9 @@ def _as_obstacles(obstacles) -> np.ndarray:
     return arr
 
 
-def segment_sq_distances(px, py, dx, dy, cx, cy) -> np.ndarray:
+def segment_sq_distances(
+    px: ArrayLike, py: ArrayLike, dx: ArrayLike, dy: ArrayLike, cx: ArrayLike, cy: ArrayLike
+) -> np.ndarray:
     """Squared distance from points ``(cx, cy)`` to segments ``p + t d``, ``t in [0, 1]``.
 
     The one kernel behind every segment test in the package (the path cost
@@ -105,7 +108,7 @@ def segment_sq_distances(px, py, dx, dy, cx, cy) -> np.ndarray:
     return ex * ex + ey * ey
 
 
-def segment_sq_distances_to_discs(P, Q, obstacles):
+def segment_sq_distances_to_discs(P: ArrayLike, Q: ArrayLike, obstacles: np.ndarray) -> np.ndarray:
     """``(..., b)`` squared distances from every disc centre to segments ``P -> Q`` ``(..., 2)``."""
     P = np.asarray(P, dtype=float)[..., None, :]
     Q = np.asarray(Q, dtype=float)[..., None, :]
@@ -113,7 +116,7 @@ def segment_sq_distances_to_discs(P, Q, obstacles):
     return segment_sq_distances(P[..., 0], P[..., 1], d[..., 0], d[..., 1], obstacles[:, 0], obstacles[:, 1])
 
 
-def segment_disc_distances(P, Q, centres) -> np.ndarray:
+def segment_disc_distances(P: ArrayLike, Q: ArrayLike, centres: ArrayLike) -> np.ndarray:
     """Exact distance from each centre to each segment ``P -> Q``.
 
     Parameters
@@ -138,7 +141,7 @@ def segment_disc_distances(P, Q, centres) -> np.ndarray:
     return np.sqrt(segment_sq_distances_to_discs(P, Q, centres))
 
 
-def segments_hit_discs(P, Q, obstacles, tol: float = 0.0) -> np.ndarray:
+def segments_hit_discs(P: ArrayLike, Q: ArrayLike, obstacles: ArrayLike, tol: float = 0.0) -> np.ndarray:
     """Which segments enter which discs.
 
     A segment hits a disc when its exact distance to the centre is less than
@@ -176,7 +179,7 @@ def segments_hit_discs(P, Q, obstacles, tol: float = 0.0) -> np.ndarray:
     return np.sqrt(d2) < radii - tol
 
 
-def polyline_collides(points, obstacles, tol: float = 0.0) -> np.ndarray | bool:
+def polyline_collides(points: ArrayLike, obstacles: ArrayLike, tol: float = 0.0) -> np.ndarray | bool:
     """Whether a polyline (or a stack of them) enters any disc.
 
     Parameters
@@ -211,7 +214,7 @@ def polyline_collides(points, obstacles, tol: float = 0.0) -> np.ndarray | bool:
     return bool(out) if out.ndim == 0 else out
 
 
-def paths_collision_free(points, obstacles, tol: float = 0.0) -> np.ndarray:
+def paths_collision_free(points: ArrayLike, obstacles: ArrayLike, tol: float = 0.0) -> np.ndarray:
     """For a stack of polylines ``(n, m, 2)``, the ``(n,)`` mask of collision-free ones.
 
     Examples
@@ -223,7 +226,7 @@ def paths_collision_free(points, obstacles, tol: float = 0.0) -> np.ndarray:
     return np.logical_not(polyline_collides(points, obstacles, tol))
 
 
-def polyline_length(points) -> np.ndarray | float:
+def polyline_length(points: ArrayLike) -> np.ndarray | float:
     """Length of a polyline ``(..., m, 2)``: the sum of its segment lengths.
 
     Examples
@@ -237,7 +240,7 @@ def polyline_length(points) -> np.ndarray | float:
     return float(out) if out.ndim == 0 else out
 
 
-def overlapping_obstacles(obstacles) -> list[tuple[int, int]]:
+def overlapping_obstacles(obstacles: ArrayLike) -> list[tuple[int, int]]:
     """Pairs ``(i, j)``, ``i < j``, of discs that overlap or touch (centre distance <= r_i + r_j).
 
     Examples
@@ -249,7 +252,7 @@ def overlapping_obstacles(obstacles) -> list[tuple[int, int]]:
     c, r = obstacles[:, :2], obstacles[:, 2]
     gap = np.hypot(*(c[:, None, :] - c[None, :, :]).transpose(2, 0, 1)) - (r[:, None] + r[None, :])
     i, j = np.nonzero(np.triu(gap <= 0, k=1))
-    return [(int(a), int(b)) for a, b in zip(i, j)]
+    return [(int(a), int(b)) for a, b in zip(i, j, strict=False)]
 
 
 # --------------------------------------------------------------------------
@@ -257,7 +260,7 @@ def overlapping_obstacles(obstacles) -> list[tuple[int, int]]:
 # --------------------------------------------------------------------------
 
 
-def ccw_polygon(polygon) -> np.ndarray:
+def ccw_polygon(polygon: ArrayLike) -> np.ndarray:
     V = np.asarray(polygon, dtype=float)
     if V.ndim != 2 or V.shape[1] != 2 or V.shape[0] < 3:
         raise ValueError(f"polygon must have shape (v, 2) with v >= 3; got shape {V.shape}")
@@ -265,7 +268,7 @@ def ccw_polygon(polygon) -> np.ndarray:
     return V[::-1] if area2 < 0 else V
 
 
-def _segment_ends(P, Q):
+def _segment_ends(P: ArrayLike, Q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     P = np.asarray(P, dtype=float)
     Q = np.asarray(Q, dtype=float)
     P, Q = np.broadcast_arrays(P, Q)
@@ -274,7 +277,7 @@ def _segment_ends(P, Q):
     return P, Q
 
 
-def _clip_to_polygon(P, D, V):
+def _clip_to_polygon(P: np.ndarray, D: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Cyrus-Beck: ``(t_lo, t_hi)`` of the part of ``P + t D``, ``t in [0, 1]``, in the closed polygon.
 
     ``V`` is counter-clockwise; the part is empty when ``t_lo > t_hi``.
@@ -294,7 +297,7 @@ def _clip_to_polygon(P, D, V):
     return t_lo, t_hi
 
 
-def segment_polygon_sq_distances(P, Q, polygon) -> np.ndarray:
+def segment_polygon_sq_distances(P: ArrayLike, Q: ArrayLike, polygon: ArrayLike) -> np.ndarray:
     """Squared distance from each segment ``P -> Q`` to a closed convex polygon; 0 when they meet.
 
     Exact: two disjoint convex polygons are closest at a vertex of one and
@@ -334,7 +337,7 @@ def segment_polygon_sq_distances(P, Q, polygon) -> np.ndarray:
     return np.where(t_lo <= t_hi, 0.0, d2)
 
 
-def _segment_polygon_depths(P, Q, V) -> np.ndarray:
+def _segment_polygon_depths(P: np.ndarray, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
     """How deep each segment reaches into the open convex polygon ``V`` (ccw): > 0 iff it enters.
 
     The depth of a point is its distance to the nearest edge line, ``min_i
@@ -358,7 +361,7 @@ def _segment_polygon_depths(P, Q, V) -> np.ndarray:
     return depth.max(axis=-1)
 
 
-def _polyline_segments(points):
+def _polyline_segments(points: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     points = np.asarray(points, dtype=float)
     if points.ndim < 2 or points.shape[-1] != 2 or points.shape[-2] < 1:
         raise ValueError(f"points must have shape (..., m, 2) with m >= 1; got shape {points.shape}")
@@ -367,20 +370,23 @@ def _polyline_segments(points):
     return points[..., :-1, :], points[..., 1:, :]
 
 
-def _obstacle_gaps(P, Q, scene, robot_radius: float):
+def _obstacle_gaps(
+    P: np.ndarray, Q: np.ndarray, scene: Scene, robot_radius: float
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Per obstacle: (gap, collides) of the segments, reduced over the segment axis.
 
     ``gap`` is the signed clearance (distance to the true shape, negative
     inside); ``collides`` is the exact test ``gap < robot_radius`` done on
     squared distances where possible, as :func:`segments_hit_discs` does.
     """
-    gaps, hits = [], []
+    gaps: list[np.ndarray] = []
+    hits: list[np.ndarray] = []
     obstacles = np.asarray(scene.obstacles, dtype=float)
     if len(obstacles):
         d2 = segment_sq_distances_to_discs(P, Q, obstacles)  # (..., s, b)
         gaps.append((np.sqrt(d2) - obstacles[:, 2]).min(axis=-2))
         grown = obstacles[:, 2] + robot_radius
-        hits.append((d2 < grown * grown).any(axis=-2))
+        hits.append(np.asarray((d2 < grown * grown).any(axis=-2)))
     for polygon in scene.polygons:
         V = ccw_polygon(polygon)
         d2 = segment_polygon_sq_distances(P, Q, V)
@@ -392,7 +398,7 @@ def _obstacle_gaps(P, Q, scene, robot_radius: float):
     return gaps, hits
 
 
-def scene_clearance(points, scene: Scene) -> np.ndarray | float:
+def scene_clearance(points: ArrayLike, scene: Scene) -> np.ndarray | float:
     """Least distance from a polyline (or a stack of them) to the obstacles' true shapes.
 
     For each segment and obstacle: the exact distance to the disc minus its
@@ -430,7 +436,9 @@ def scene_clearance(points, scene: Scene) -> np.ndarray | float:
     return float(out) if np.ndim(out) == 0 else out
 
 
-def path_collides(points, scene: Scene, robot_radius: float = 0.0, tol: float = 0.0) -> np.ndarray | bool:
+def path_collides(
+    points: ArrayLike, scene: Scene, robot_radius: float = 0.0, tol: float = 0.0
+) -> np.ndarray | bool:
     """Whether a robot of radius ``robot_radius`` following the polyline touches an obstacle.
 
     True when the clearance (:func:`scene_clearance`) is below
@@ -485,7 +493,7 @@ def reference_points(scene: Scene) -> np.ndarray:
     return np.vstack(refs) if refs else np.zeros((0, 2))
 
 
-def winding_signature(points, scene: Scene) -> tuple[int, ...]:
+def winding_signature(points: ArrayLike, scene: Scene) -> tuple[int, ...]:
     """Which way a start-goal path goes round each obstacle, as one integer per obstacle.
 
     For obstacle ``k`` (discs first, then polygons) with interior reference
@@ -515,7 +523,7 @@ def winding_signature(points, scene: Scene) -> tuple[int, ...]:
         return ()
     start, goal = points[0], points[-1]
 
-    def sweep(polyline):
+    def sweep(polyline: np.ndarray) -> np.ndarray:
         v = polyline[None, :, :] - refs[:, None, :]  # (k, m, 2)
         a, b = v[:, :-1], v[:, 1:]
         cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
@@ -528,23 +536,25 @@ def winding_signature(points, scene: Scene) -> tuple[int, ...]:
     return tuple(int(w) for w in np.rint((path_sweep - chord_sweep) / _TWO_PI))
 
 
-def _cross2(ax, ay, bx, by):
+def _cross2(ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray) -> np.ndarray:
     return ax * by - ay * bx
 
 
-def segments_intersect(A, B, P, Q) -> np.ndarray:
+def segments_intersect(A: np.ndarray, B: np.ndarray, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """``(E, w)``: closed segments ``A[e] B[e]`` and ``P[j] Q[j]`` share a point."""
     A, B = A[:, None, :], B[:, None, :]
     P, Q = P[None, :, :], Q[None, :, :]
 
-    def orient(o, a, b):
+    def orient(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.sign(
             _cross2(
                 a[..., 0] - o[..., 0], a[..., 1] - o[..., 1], b[..., 0] - o[..., 0], b[..., 1] - o[..., 1]
             )
         )
 
-    def within(o, a, b):  # b collinear with o-a: inside its bounding box
+    def within(
+        o: np.ndarray, a: np.ndarray, b: np.ndarray
+    ) -> np.ndarray:  # b collinear with o-a: inside its bounding box
         return (
             (np.minimum(o[..., 0], a[..., 0]) <= b[..., 0])
             & (b[..., 0] <= np.maximum(o[..., 0], a[..., 0]))
@@ -563,7 +573,7 @@ def segments_intersect(A, B, P, Q) -> np.ndarray:
     return proper | touching
 
 
-def check_scene(scene) -> None:
+def check_scene(scene: object) -> None:
     from .scene import Scene as _Scene
 
     if not isinstance(scene, _Scene):

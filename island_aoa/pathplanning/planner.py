@@ -29,7 +29,7 @@ import dataclasses
 import math
 import numbers
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -44,7 +44,7 @@ from ..threads import blas_threads_limited
 from ..validation import check_bool, check_choice, check_int, check_real, describe
 from . import exact, geometry
 from .certify import PathCertificate
-from .cost import PathCost, PathEvaluation
+from .cost import PathCost, PathEvaluation, _Polygon
 from .exact import NoPathError, ShortestPath
 from .geometry import scene_clearance
 from .scene import SCENES, Frame, Scene, normalised
@@ -94,7 +94,7 @@ def homotopy_candidates(scene: Scene, robot_radius: float = 0.0, max_classes: in
     return list(exact.homotopy_paths(scene, robot_radius=robot_radius, max_classes=max_classes))
 
 
-def class_margin(scene: Scene, candidate, robot_radius: float, margin: float) -> float:
+def class_margin(scene: Scene, candidate: ShortestPath, robot_radius: float, margin: float) -> float:
     """The penalty margin for one homotopy class: ``margin``, or less where the class threads a narrow passage.
 
     The penalty grows every obstacle by ``margin`` beyond ``robot_radius``,
@@ -111,7 +111,7 @@ def class_margin(scene: Scene, candidate, robot_radius: float, margin: float) ->
     return float(min(margin, 0.25 * pair, 0.5 * wall))
 
 
-def _rank(evaluation) -> tuple[int, float]:
+def _rank(evaluation: PathEvaluation) -> tuple[int, float]:
     """Order of paths: feasible ones by length, then infeasible ones by cost."""
     return (0, evaluation.length) if evaluation.feasible else (1, evaluation.cost)
 
@@ -153,7 +153,7 @@ def _push_out(targets: np.ndarray, cost: PathCost, distance: float) -> np.ndarra
     return out
 
 
-def _push_out_of_polygon(points: np.ndarray, poly, grow: float) -> np.ndarray:
+def _push_out_of_polygon(points: np.ndarray, poly: _Polygon, grow: float) -> np.ndarray:
     V, E = poly.vertices, poly.edges
     flat = points.reshape(-1, 2)
     px, py = flat[:, 0:1], flat[:, 1:2]
@@ -202,7 +202,9 @@ def push_distances(cost: PathCost) -> np.ndarray:
     return np.concatenate([[0.0, cost.margin, 2.0 * cost.margin], unit * 2.0 ** np.arange(2, 9)])
 
 
-def feasible_seed(cost: PathCost, polyline: np.ndarray, signature=None) -> tuple[np.ndarray, int]:
+def feasible_seed(
+    cost: PathCost, polyline: np.ndarray, signature: Sequence[int] | None = None
+) -> tuple[np.ndarray, int]:
     """The fitted seed of one candidate polyline, pushed out until it is feasible.
 
     The candidate's arc-length samples are moved to a growing distance
@@ -235,7 +237,14 @@ def feasible_seed(cost: PathCost, polyline: np.ndarray, signature=None) -> tuple
 # ---- refinement: the island model seeded by class, then a local polish -------------
 
 
-def _refine(cost, seeds, method, rng_seed, workers, options):
+def _refine(
+    cost: PathCost,
+    seeds: list[np.ndarray],
+    method: str,
+    rng_seed: np.random.SeedSequence,
+    workers: Any,
+    options: dict[str, Any],
+) -> OptimizeResult:
     """The method on one island per class, each started around its seed; returns minimize's result."""
     n_classes = len(seeds)
     island_size = int(options.pop("island_size", REFINE_ISLAND_SIZE))
@@ -260,7 +269,13 @@ def _refine(cost, seeds, method, rng_seed, workers, options):
     )
 
 
-def _box_lbfgs(values, x0: np.ndarray, maxiter: int, memory: int = 10, ftol: float = 1e-12):
+def _box_lbfgs(
+    values: Callable[[np.ndarray], np.ndarray],
+    x0: np.ndarray,
+    maxiter: int,
+    memory: int = 10,
+    ftol: float = 1e-12,
+) -> tuple[np.ndarray, int]:
     """Projected L-BFGS on the box ``[0, 1]^d`` with a batched backtracking line search.
 
     ``values(X)`` returns the costs of the rows of ``X``.  Every gradient is a
@@ -276,7 +291,7 @@ def _box_lbfgs(values, x0: np.ndarray, maxiter: int, memory: int = 10, ftol: flo
     trial_steps = 0.5 ** np.arange(1, 31)
     calls = [0]
 
-    def value_and_gradient(x):
+    def value_and_gradient(x: np.ndarray) -> tuple[float, np.ndarray]:
         v = values(x + stencil)
         calls[0] += len(stencil)
         return float(v[0]), (v[1 : d + 1] - v[d + 1 :]) / (2 * h)
@@ -291,13 +306,13 @@ def _box_lbfgs(values, x0: np.ndarray, maxiter: int, memory: int = 10, ftol: flo
         free = ~(((x <= 0.0) & (g > 0)) | ((x >= 1.0) & (g < 0)))
         q = np.where(free, g, 0.0)
         alphas = []
-        for s_, y_ in zip(reversed(S), reversed(Y)):
+        for s_, y_ in zip(reversed(S), reversed(Y), strict=False):
             a = (s_ @ q) / (y_ @ s_)
             alphas.append(a)
             q = q - a * y_
         if S:
             q *= (S[-1] @ Y[-1]) / (Y[-1] @ Y[-1])
-        for (s_, y_), a in zip(zip(S, Y), reversed(alphas)):
+        for (s_, y_), a in zip(zip(S, Y, strict=False), reversed(alphas), strict=False):
             q = q + (a - (y_ @ q) / (y_ @ s_)) * s_
         direction = np.where(free, -q, 0.0)
         if not S or g @ direction >= 0:  # steepest descent (memory reset), its first step bounded

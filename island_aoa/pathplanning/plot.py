@@ -7,10 +7,14 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..atomic import atomic_path
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .scene import Scene
 
 __all__ = ["draw_scene", "escape_mathtext", "plot_plan", "save_figure"]
 
@@ -26,7 +30,7 @@ def escape_mathtext(text: str) -> str:
     return str(text).replace("\\", "\\\\").replace("$", r"\$")
 
 
-def save_figure(fig, path: str | os.PathLike, **kwargs) -> Path:
+def save_figure(fig: Any, path: str | os.PathLike, **kwargs: Any) -> Path:
     """Save ``fig`` atomically: to a temporary file beside ``path``, then rename it.
 
     A reader never sees a half-written file, and an error leaves any earlier
@@ -37,7 +41,7 @@ def save_figure(fig, path: str | os.PathLike, **kwargs) -> Path:
     return Path(path)
 
 
-def draw_scene(ax, scene, robot_radius: float = 0.0) -> None:
+def draw_scene(ax: Any, scene: Scene, robot_radius: float = 0.0) -> None:
     """Draw the scene's discs and polygons on ``ax``.
 
     When ``robot_radius > 0``, the obstacles grown by it are drawn lightly behind them
@@ -77,7 +81,7 @@ def _offset_polygon(vertices: np.ndarray, distance: float) -> np.ndarray:
     return np.vstack(points)
 
 
-def plot_plan(result, title: str | None = None):
+def plot_plan(result: Any, title: str | None = None) -> Any:
     """A figure of a plan: the scene, the path, its waypoints and the exact optimum; the cost's curve.
 
     The left panel shows the scene, the planned path, its waypoints and the exact

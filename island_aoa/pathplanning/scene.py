@@ -78,7 +78,7 @@ def _numeric_array(value: Any, field_name: str, shape: tuple, shape_text: str) -
     arr = raw.astype(float)
     if arr.size == 0 and len(shape) == 2 and shape[0] == -1:
         arr = arr.reshape(0, shape[1])
-    if arr.ndim != len(shape) or any(s not in (-1, n) for s, n in zip(shape, arr.shape)):
+    if arr.ndim != len(shape) or any(s not in (-1, n) for s, n in zip(shape, arr.shape, strict=False)):
         raise SceneError(
             f"scene field {field_name!r} must be {shape_text}; got shape {arr.shape}: {_short(value)}"
         )
@@ -151,7 +151,7 @@ def _check_name(name: Any) -> None:
         )
 
 
-def _fmt(point) -> str:
+def _fmt(point: Any) -> str:
     return "(" + ", ".join(f"{float(v):g}" for v in point) + ")"
 
 
@@ -308,7 +308,7 @@ class Scene:
             and np.array_equal(self.obstacles, other.obstacles)
             and np.array_equal(self.bounds, other.bounds)
             and len(self.polygons) == len(other.polygons)
-            and all(np.array_equal(a, b) for a, b in zip(self.polygons, other.polygons))
+            and all(np.array_equal(a, b) for a, b in zip(self.polygons, other.polygons, strict=False))
         )
 
     __hash__ = None  # type: ignore[assignment]  # holds arrays
@@ -534,7 +534,13 @@ def _refuse_constant(literal: str) -> Any:
     raise _ConstantError(f"the literal {literal} is not allowed (numbers must be finite)")
 
 
-def _scene(name, obstacles, bounds=((0.0, 6.0), (0.0, 6.0)), start=(0.0, 0.0), goal=(4.0, 6.0)) -> Scene:
+def _scene(
+    name: str,
+    obstacles: Any,
+    bounds: Any = ((0.0, 6.0), (0.0, 6.0)),
+    start: Any = (0.0, 0.0),
+    goal: Any = (4.0, 6.0),
+) -> Scene:
     return Scene(start=start, goal=goal, obstacles=obstacles, bounds=bounds, name=name)
 
 

@@ -45,7 +45,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -57,6 +57,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from .scene import Scene
 
 _TWO_PI = 2.0 * np.pi
+#: Segments ``a + t d`` as four flat arrays ``(ax, ay, dx, dy)``.
+_Segments = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 # (item, obstacle) pairs tested in one vectorised step; bounds the working memory.
 _PAIR_BUDGET = 1_000_000
 # Candidate bitangents generated and tested at once.
@@ -189,7 +191,7 @@ class _Obstacles:
         self.boxes = box[:, [0, 2, 1, 3]]  # (x0, x1, y0, y1)
 
     # ---- segments ------------------------------------------------------
-    def segments_hit(self, seg, idx, prim) -> np.ndarray:
+    def segments_hit(self, seg: _Segments, idx: np.ndarray, prim: np.ndarray) -> np.ndarray:
         """Whether segments ``idx`` of ``seg`` enter obstacle primitives ``prim`` (pairwise, 1-D).
 
         ``seg`` is ``(ax, ay, dx, dy)``, the segments ``a + t d`` as four 1-D arrays;
@@ -206,7 +208,7 @@ class _Obstacles:
             out[sel] = self._segments_hit_cores(seg, idx[sel], prim[sel] - self.n_discs)
         return out
 
-    def _segments_hit_discs(self, seg, idx, k) -> np.ndarray:
+    def _segments_hit_discs(self, seg: _Segments, idx: np.ndarray, k: np.ndarray) -> np.ndarray:
         # The clamped-projection distance of segment_sq_distances, written out on 1-D gathers.
         ax, ay, dx, dy = (v[idx] for v in seg)
         wx = self.disc_x[k] - ax
@@ -218,7 +220,7 @@ class _Obstacles:
         wy -= t * dy
         return wx * wx + wy * wy < self.disc_r2[k]
 
-    def _segments_hit_cores(self, seg, idx, k) -> np.ndarray:
+    def _segments_hit_cores(self, seg: _Segments, idx: np.ndarray, k: np.ndarray) -> np.ndarray:
         ax, ay, dx, dy = (v[idx] for v in seg)
         # Only segments that reach the core's bounding circle need the half-plane test.
         wx = self.core_cx[k] - ax
@@ -244,7 +246,9 @@ class _Obstacles:
         return out
 
     # ---- arcs ----------------------------------------------------------
-    def arcs_hit(self, C, rho, start, sweep, prim) -> np.ndarray:
+    def arcs_hit(
+        self, C: np.ndarray, rho: np.ndarray, start: np.ndarray, sweep: np.ndarray, prim: np.ndarray
+    ) -> np.ndarray:
         """Whether ccw arcs (centre, radius, start angle, sweep >= 0) enter primitives ``prim``."""
         out = np.zeros(prim.shape, dtype=bool)
         is_disc = prim < self.n_discs
@@ -320,7 +324,7 @@ class _Grid:
         self.offsets = np.zeros(shape[0] * shape[1] + 1, dtype=np.int64)
         np.cumsum(np.bincount(cell, minlength=shape[0] * shape[1]), out=self.offsets[1:])
 
-    def _index(self, x, axis: int) -> np.ndarray:
+    def _index(self, x: np.ndarray, axis: int) -> np.ndarray:
         i = np.floor((np.asarray(x) - self.lo[axis]) / self.h).astype(np.int64)
         return np.clip(i, 0, self.shape[axis] - 1)
 
@@ -419,7 +423,7 @@ class TangentGraph:
         # Visible segments, as end "slots": (circle, angle); circle -1 is start, -2 goal.
         parts: list[tuple[np.ndarray, ...]] = []
 
-        def keep(ci, ai, cj, aj):
+        def keep(ci: Any, ai: Any, cj: Any, aj: Any) -> None:
             ci, ai, cj, aj = (np.asarray(x).ravel() for x in (ci, ai, cj, aj))
             A = self._slot_xy(ci, ai, start, goal)
             B = self._slot_xy(cj, aj, start, goal)
@@ -469,7 +473,7 @@ class TangentGraph:
                     (inner_ok, base - inner, base - inner + np.pi),
                 ):
                     keep(i[ok], ang_i[ok], j[ok], ang_j[ok])
-        seg_ci, seg_ai, seg_cj, seg_aj, seg_len = (np.concatenate(c) for c in zip(*parts))
+        seg_ci, seg_ai, seg_cj, seg_aj, seg_len = (np.concatenate(c) for c in zip(*parts, strict=False))
 
         # Nodes: start 0, goal 1, one per point circle, one per tangent slot on a real circle.
         slot_c = np.concatenate([seg_ci, seg_cj])
@@ -556,7 +560,9 @@ class TangentGraph:
         self.edge_inside &= node_inside[self.edge_u] & node_inside[self.edge_v]
 
     # ---- geometry helpers ----------------------------------------------
-    def _slot_xy(self, circle, angle, start, goal) -> np.ndarray:
+    def _slot_xy(
+        self, circle: np.ndarray, angle: np.ndarray, start: np.ndarray, goal: np.ndarray
+    ) -> np.ndarray:
         c = circle >= 0
         if c.all():  # bitangents: no start or goal slot
             r = self.circle_r[circle]
@@ -579,30 +585,33 @@ class TangentGraph:
         D = B - A
         L = np.hypot(D[:, 0], D[:, 1])
         unit = D / np.where(L > 0, L, 1.0)[:, None]
-        seg = tuple(np.ascontiguousarray(v) for v in (A[:, 0], A[:, 1], D[:, 0], D[:, 1]))
+        ax, ay, dx, dy = (np.ascontiguousarray(v) for v in (A[:, 0], A[:, 1], D[:, 0], D[:, 1]))
+        seg: _Segments = (ax, ay, dx, dy)
 
-        def sample(idx, s):
+        def sample(idx: np.ndarray, s: np.ndarray) -> np.ndarray:
             return A[idx] + s[:, None] * unit[idx]
 
-        def test(idx, prim):
+        def test(idx: np.ndarray, prim: np.ndarray) -> np.ndarray:
             return self.obstacles.segments_hit(seg, idx, prim)
 
         return _blocked(self.grid, L, sample, test)
 
-    def _arcs_blocked(self, C, rho, start, sweep) -> np.ndarray:
+    def _arcs_blocked(
+        self, C: np.ndarray, rho: np.ndarray, start: np.ndarray, sweep: np.ndarray
+    ) -> np.ndarray:
         assert self.grid is not None
 
-        def sample(idx, s):
+        def sample(idx: np.ndarray, s: np.ndarray) -> np.ndarray:
             ang = start[idx] + s / rho[idx]
             return C[idx] + rho[idx][:, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1)
 
-        def test(idx, prim):
+        def test(idx: np.ndarray, prim: np.ndarray) -> np.ndarray:
             return self.obstacles.arcs_hit(C[idx], rho[idx], start[idx], sweep[idx], prim)
 
         return _blocked(self.grid, rho * sweep, sample, test)
 
     # ---- solving -------------------------------------------------------
-    def _barrier_free(self, barriers) -> np.ndarray:
+    def _barrier_free(self, barriers: np.ndarray | None) -> np.ndarray:
         """Mask of the edges that cross or touch none of the barrier segments."""
         free = np.ones(self.edge_u.size, dtype=bool)
         if barriers is None:
@@ -625,7 +634,7 @@ class TangentGraph:
             ).any(axis=1)
         return free
 
-    def _dijkstra(self, keep: np.ndarray):
+    def _dijkstra(self, keep: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         n = self.n_nodes
         u, v, w = self.edge_u[keep], self.edge_v[keep], self.edge_len[keep]
         eid = np.flatnonzero(keep)
@@ -645,14 +654,18 @@ class TangentGraph:
         return float(dist[1]), pred, key, eid
 
     @staticmethod
-    def _node_path(pred) -> list[int]:
+    def _node_path(pred: np.ndarray) -> list[int]:
         seq = [1]
         while seq[-1] != 0:
             seq.append(int(pred[seq[-1]]))
         return seq[::-1]
 
     def solve(
-        self, *, respect_bounds: bool = True, barriers=None, arc_step: float = np.radians(3.0)
+        self,
+        *,
+        respect_bounds: bool = True,
+        barriers: np.ndarray | None = None,
+        arc_step: float = np.radians(3.0),
     ) -> ShortestPath:
         """The shortest path on the graph (see :func:`~island_aoa.pathplanning.exact.shortest_path`)."""
         R = self.robot_radius
@@ -681,16 +694,25 @@ class TangentGraph:
             edges = self._path_edges(seq, key, eid)
         return self._assemble(seq, edges, length, free_length, bounds_active, arc_step)
 
-    def _path_edges(self, seq, key, eid) -> np.ndarray:
-        a = np.minimum(seq[:-1], seq[1:])
-        b = np.maximum(seq[:-1], seq[1:])
+    def _path_edges(self, seq: list[int], key: np.ndarray, eid: np.ndarray) -> np.ndarray:
+        nodes = np.asarray(seq)
+        a = np.minimum(nodes[:-1], nodes[1:])
+        b = np.maximum(nodes[:-1], nodes[1:])
         return eid[np.searchsorted(key, a * self.n_nodes + b)]
 
-    def _assemble(self, seq, edges, length, free_length, bounds_active, arc_step) -> ShortestPath:
+    def _assemble(
+        self,
+        seq: list[int],
+        edges: np.ndarray,
+        length: float,
+        free_length: float,
+        bounds_active: bool,
+        arc_step: float,
+    ) -> ShortestPath:
         xy = self.drawn_xy
         points = [xy[seq[0]][None, :]]
         is_segment = edges < self.n_seg
-        for a, c, e in zip(seq[:-1], seq[1:], edges):
+        for a, c, e in zip(seq[:-1], seq[1:], edges, strict=False):
             if e < self.n_seg:
                 points.append(xy[c][None, :])
                 continue
@@ -732,7 +754,9 @@ def _drop_repeats(points: np.ndarray, eps: float) -> np.ndarray:
     return out
 
 
-def _arc_boxes(C, rho, start, sweep):
+def _arc_boxes(
+    C: np.ndarray, rho: np.ndarray, start: np.ndarray, sweep: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Axis-aligned bounding boxes ``(x0, x1, y0, y1)`` of ccw arcs (sweep >= 0)."""
     end = start + sweep
     xs = [np.cos(start), np.cos(end)]
@@ -753,7 +777,9 @@ def _arc_boxes(C, rho, start, sweep):
     )
 
 
-def _sample_arc(centre, radius, start_angle, sweep, max_step):
+def _sample_arc(
+    centre: np.ndarray, radius: float, start_angle: float, sweep: float, max_step: float
+) -> np.ndarray:
     """Vertices (excluding the first end point) of a circumscribed polygon along an arc.
 
     ``sweep`` is signed (positive = counter-clockwise).  The polygon's edges are
@@ -769,7 +795,9 @@ def _sample_arc(centre, radius, start_angle, sweep, max_step):
     return np.vstack([inner, end])
 
 
-def _arcs_intersect(centres, radii, start, sweep, P, Q) -> np.ndarray:
+def _arcs_intersect(
+    centres: np.ndarray, radii: np.ndarray, start: np.ndarray, sweep: np.ndarray, P: np.ndarray, Q: np.ndarray
+) -> np.ndarray:
     """``(E, w)``: counter-clockwise arcs (sweep >= 0) meet segments ``P[j] Q[j]``."""
     d = (Q - P)[None, :, :]
     f = P[None, :, :] - centres[:, None, :]
