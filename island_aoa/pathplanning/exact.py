@@ -377,7 +377,10 @@ def _shapes(scene: Scene) -> tuple[np.ndarray, np.ndarray, list]:
     shapes += [("polygon", ccw_polygon(p)) for p in scene.polygons]
     refs = reference_points(scene)
     radii = np.array(
-        [s[2] if s[0] == "disc" else float(np.max(np.hypot(*(s[1] - ref).T))) for s, ref in zip(shapes, refs, strict=False)]
+        [
+            s[2] if s[0] == "disc" else float(np.max(np.hypot(*(s[1] - ref).T)))
+            for s, ref in zip(shapes, refs, strict=False)
+        ]
     )
     return refs, radii, shapes
 
