@@ -729,7 +729,6 @@ class PathCost:
         n = XY.shape[0]
         m = self.samples
         s = m - 1
-        b = self._r.size
         # Segment vectors; column s of `step` (y_0 - x_last) is not a segment.
         step = XY[:, 1:] - XY[:, :-1]  # (n, 2m - 1)
         sq = step * step
@@ -737,6 +736,38 @@ class PathCost:
         seg = np.sqrt(len2)
         length = seg.sum(axis=1)
 
+        obstacle_penalty, collides = self._obstacle_terms(Z, XY, step, len2)
+
+        # At most one of (lower - p, p - upper) is positive; the weighted mean
+        # over samples and axes is one matrix-vector product.
+        outside = np.maximum(self._lower_xy - XY, XY - self._upper_xy)
+        np.maximum(outside, 0.0, out=outside)
+        workspace_penalty = outside @ self._outside_weights
+        # A hook or cusp is where the speed along the parameter collapses; the
+        # mean speed over t in [0, 1] is the curve's length (about the polyline's).
+        speed_xy = Z @ self._speed_map[0] + self._speed_map[1]
+        speed = np.hypot(speed_xy[:, :m], speed_xy[:, m:])
+        slow = SPEED_SOFT - speed / np.maximum(length, np.finfo(float).tiny)[:, None]
+        speed_penalty = np.maximum(slow, 0.0).mean(axis=1) / SPEED_SOFT
+        curvature_penalty = np.zeros(n)
+        infeasible = collides | (workspace_penalty > 0)
+        if self.max_curvature is not None:
+            kappa = self.curvatures(Z)
+            limit = self.max_curvature
+            soft = limit * (1.0 - CURVATURE_MARGIN)
+            over = np.minimum(np.maximum(kappa / soft - 1.0, 0.0), 1e6)  # a cusp counts, but finitely
+            curvature_penalty = over.mean(axis=1)
+            infeasible |= ~(kappa <= limit).all(axis=1)
+        return length, obstacle_penalty, workspace_penalty, curvature_penalty, speed_penalty, infeasible
+
+    def _obstacle_terms(
+        self, Z: np.ndarray, XY: np.ndarray, step: np.ndarray, len2: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The obstacle penalty of every path, and whether it comes closer than the robot radius to one."""
+        n = XY.shape[0]
+        m = self.samples
+        s = m - 1
+        b = self._r.size
         obstacle_penalty = np.zeros(n)
         collides = np.zeros(n, dtype=bool)
         if self._n_cull:
@@ -815,28 +846,7 @@ class PathCost:
                         obstacle_penalty += np.bincount(r_, weights=depth, minlength=n) / s
                         hit = signed < self.robot_radius
                         collides |= np.bincount(r_[hit], minlength=n) > 0
-
-        # At most one of (lower - p, p - upper) is positive; the weighted mean
-        # over samples and axes is one matrix-vector product.
-        outside = np.maximum(self._lower_xy - XY, XY - self._upper_xy)
-        np.maximum(outside, 0.0, out=outside)
-        workspace_penalty = outside @ self._outside_weights
-        # A hook or cusp is where the speed along the parameter collapses; the
-        # mean speed over t in [0, 1] is the curve's length (about the polyline's).
-        speed_xy = Z @ self._speed_map[0] + self._speed_map[1]
-        speed = np.hypot(speed_xy[:, :m], speed_xy[:, m:])
-        slow = SPEED_SOFT - speed / np.maximum(length, np.finfo(float).tiny)[:, None]
-        speed_penalty = np.maximum(slow, 0.0).mean(axis=1) / SPEED_SOFT
-        curvature_penalty = np.zeros(n)
-        infeasible = collides | (workspace_penalty > 0)
-        if self.max_curvature is not None:
-            kappa = self.curvatures(Z)
-            limit = self.max_curvature
-            soft = limit * (1.0 - CURVATURE_MARGIN)
-            over = np.minimum(np.maximum(kappa / soft - 1.0, 0.0), 1e6)  # a cusp counts, but finitely
-            curvature_penalty = over.mean(axis=1)
-            infeasible |= ~(kappa <= limit).all(axis=1)
-        return length, obstacle_penalty, workspace_penalty, curvature_penalty, speed_penalty, infeasible
+        return obstacle_penalty, collides
 
     def __call__(self, Z: ArrayLike) -> np.ndarray:
         """Costs ``(n,)`` of decision vectors ``(n, 2k)`` (eq. 11, corrected penalty)."""
