@@ -235,15 +235,21 @@ def _kappa(first: np.ndarray, second: np.ndarray) -> np.ndarray:
     return np.where(speed2 > 0, kappa, np.inf)
 
 
-def spline_length(pieces: np.ndarray, samples: int = 64) -> float:
-    """The spline's arc length (Gauss-Legendre, ``samples`` nodes per piece: exact to rounding here)."""
-    x, w = np.polynomial.legendre.leggauss(samples)
-    u = 0.5 * (x + 1.0)
+def spline_length(pieces: np.ndarray, parts: int = 32, nodes: int = 16) -> float:
+    """The spline's arc length: composite Gauss-Legendre, ``parts`` intervals of ``nodes`` nodes per piece.
+
+    The speed is smooth wherever it does not nearly vanish, and there the
+    composite rule converges fast; near a cusp (not a success anyway) the
+    error is about the speed's smallest value times the interval.
+    """
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    u = ((np.arange(parts)[:, None] + 0.5 * (x + 1.0)) / parts).ravel()
+    weights = np.tile(0.5 * w / parts, parts)
     P = np.asarray(pieces, dtype=float)
     D1 = 3.0 * np.diff(P, axis=1)
     b1 = np.stack([(1 - u) ** 2, 2 * (1 - u) * u, u**2], axis=1)
     first = np.einsum("sj,ijc->isc", b1, D1)
-    return float((np.hypot(first[..., 0], first[..., 1]) @ (0.5 * w)).sum())
+    return float((np.hypot(first[..., 0], first[..., 1]) @ weights).sum())
 
 
 def spline_extent(pieces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
