@@ -866,6 +866,16 @@ class PathCost:
         cost = length * (1.0 + self.omega * penalty)
         return np.where(infeasible, self.infeasible_factor * cost, cost)
 
+    def value_and_gradient(self, z: ArrayLike) -> tuple[float, np.ndarray]:
+        """The cost of one decision vector ``(2k,)`` without the infeasibility step, and its gradient.
+
+        Analytic (see :mod:`~island_aoa.pathplanning.gradient`); not with a
+        curvature limit (ValueError).
+        """
+        from .gradient import value_and_gradient
+
+        return value_and_gradient(self, self._check(z, allow_1d=True))
+
     def pieces(self, z: ArrayLike) -> np.ndarray:
         """Bezier control points ``(k + 1, 4, 2)`` of the spline of one decision vector ``(2k,)``."""
         z = self._check(z, allow_1d=True)

@@ -275,12 +275,15 @@ def _box_lbfgs(
     maxiter: int,
     memory: int = 10,
     ftol: float = 1e-12,
+    gradient: Callable[[np.ndarray], tuple[float, np.ndarray]] | None = None,
 ) -> tuple[np.ndarray, int]:
     """Projected L-BFGS on the box ``[0, 1]^d`` with a batched backtracking line search.
 
-    ``values(X)`` returns the costs of the rows of ``X``.  Every gradient is a
-    central difference whose ``2d + 1`` points go in one call, and the
-    backtracking step sizes of a line search in another, so an iteration
+    ``values(X)`` returns the costs of the rows of ``X``; ``gradient(x)``, when
+    given, the value and the gradient at one point (the analytic gradient of
+    :mod:`~island_aoa.pathplanning.gradient`).  Without it every gradient is a
+    central difference whose ``2d + 1`` points go in one call.  The
+    backtracking step sizes of a line search go in one call, so an iteration
     costs one or two vectorised calls.  Written in numpy on purpose: scipy's
     L-BFGS-B and SLSQP spend most of their time in small BLAS calls, which
     OpenBLAS threads slowed up to forty-fold on a loaded two-core machine.
@@ -292,6 +295,9 @@ def _box_lbfgs(
     calls = [0]
 
     def value_and_gradient(x: np.ndarray) -> tuple[float, np.ndarray]:
+        if gradient is not None:
+            calls[0] += 1
+            return gradient(x)
         v = values(x + stencil)
         calls[0] += len(stencil)
         return float(v[0]), (v[1 : d + 1] - v[d + 1 :]) / (2 * h)
@@ -363,7 +369,8 @@ def polish(cost: PathCost, z: np.ndarray, maxiter: int = POLISH_MAXITER) -> tupl
     current = best
     for factor in (1.0, 10.0, 100.0):
         smooth = cost.replace(omega=cost.omega * factor, infeasible_factor=1.0)
-        current, spent = _box_lbfgs(smooth, current, maxiter)
+        analytic = smooth.value_and_gradient if smooth.max_curvature is None else None
+        current, spent = _box_lbfgs(smooth, current, maxiter, gradient=analytic)
         evaluation = cost.path(current)
         nfev += spent + 1
         if evaluation.cost < best_value:
