@@ -442,7 +442,8 @@ def _choose_certified(
 ) -> tuple[np.ndarray, PathEvaluation, PathCertificate, int]:
     """The best candidate (by :func:`_rank`) whose whole spline is proven feasible, repairing if needed.
 
-    Up to ``CERTIFY_TRIES`` candidates are certified in order; if none is
+    Up to ``CERTIFY_TRIES`` candidates are certified in order, and one whose
+    samples are feasible but whose whole spline is not is repaired; if none is
     proven feasible, the first, as it was.  Returns ``(z, evaluation,
     certificate, nfev)``.
     """
@@ -454,6 +455,11 @@ def _choose_certified(
         if not _certified_ok(certificate, cost):
             if first is None:
                 first = (z, evaluation, certificate)
+            if not evaluation.feasible:
+                # Its samples already collide: a cut, not a dip between samples, which
+                # denser samples and a wider margin do not mend (measured on the walls
+                # of the narrow family).
+                continue
             z, certificate, spent = _repair(cost, class_cost, z, certificate, judge)
             nfev += spent
             evaluation = cost.path(z)
