@@ -171,8 +171,8 @@ def encode_waypoints(waypoints: ArrayLike, bounds: ArrayLike) -> np.ndarray:
 
 #: The penalty grows every obstacle by ``robot_radius`` plus this fraction of
 #: the encoding box's larger side (an absolute distance once the scene is
-#: given: about 0.002 on the 6 x 6 scenes); see PathCost's ``margin``.
-MARGIN_FRACTION = 3e-4
+#: given: about 0.0007 on the 6 x 6 scenes); see PathCost's ``margin``.
+MARGIN_FRACTION = 1e-4
 #: The cost of an infeasible path (see the module notes) is multiplied by this.
 INFEASIBLE_FACTOR = 2.0
 #: The curvature penalty starts this fraction below ``max_curvature``.
@@ -472,8 +472,8 @@ class PathCost:
         rounded polygons.
     margin : float, optional
         Absolute safety distance added to ``robot_radius`` for the penalty
-        only (default ``MARGIN_FRACTION`` (0.03 %) of the encoding box's larger
-        side, about 0.002 on the 6 x 6 scenes).  The penalised cost is continuous
+        only (default ``MARGIN_FRACTION`` (0.01 %) of the encoding box's larger
+        side, about 0.0007 on the 6 x 6 scenes).  The penalised cost is continuous
         across an obstacle's boundary, so a minimiser found to finite
         precision lands a hair inside or outside the boundary at random; the
         margin puts that imprecision outside the obstacles that the exact

@@ -536,7 +536,7 @@ def plan(
         Absolute distance every point of the path keeps from every
         obstacle (default 0).
     margin : float, optional
-        Extra absolute distance the penalty keeps (default 0.03 % of the
+        Extra absolute distance the penalty keeps (default 0.01 % of the
         encoding box's larger side); see
         :class:`~island_aoa.pathplanning.cost.PathCost`.
     max_curvature : float, optional
