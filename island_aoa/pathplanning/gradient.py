@@ -79,25 +79,49 @@ def value_and_gradient(cost: PathCost, z: np.ndarray) -> tuple[float, np.ndarray
     return float(value), gradient
 
 
+def _disc_pairs(cost: PathCost, P: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(segment, disc)`` pairs that can touch: a k-d tree of the centres, queried round each midpoint.
+
+    A segment lies within half its length of its midpoint, so a disc whose
+    centre is farther than its grown radius plus that is clear of it.
+    """
+    from scipy.spatial import cKDTree
+
+    tree = cost.__dict__.get("_disc_tree")
+    if tree is None:
+        tree = cKDTree(np.stack([cost._cx, cost._cy], axis=1))
+        cost.__dict__["_disc_tree"] = tree
+    half = 0.5 * np.sqrt(np.einsum("jk,jk->j", D, D))
+    reach = (half + float(cost._r.max())) * (1 + 1e-9) + 1e-12
+    found = tree.query_ball_point(P + 0.5 * D, reach)
+    counts = np.array([len(f) for f in found])
+    if not counts.sum():
+        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    return np.repeat(np.arange(len(P)), counts), np.concatenate([np.asarray(f, dtype=np.intp) for f in found])
+
+
 def _discs(cost: PathCost, P: np.ndarray, D: np.ndarray, out: np.ndarray) -> float:
     """The discs' penalty ``sum_o mean_j max(1 - d^2 / r^2, 0)``; its gradient is added to ``out``."""
     if not cost._r.size:
         return 0.0
     s = len(P)
-    c = np.stack([cost._cx, cost._cy], axis=1)  # (b, 2)
-    r2 = cost._r2
-    len2 = np.einsum("jk,jk->j", D, D)
-    W = c[None, :, :] - P[:, None, :]  # (s, b, 2)
+    row, disc = _disc_pairs(cost, P, D)
+    if not row.size:
+        return 0.0
+    c = np.stack([cost._cx[disc], cost._cy[disc]], axis=1)  # (pairs, 2)
+    r2 = cost._r2[disc]
+    p, d = P[row], D[row]
+    len2 = np.einsum("jk,jk->j", d, d)
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.einsum("jbk,jk->jb", W, D) / len2[:, None]
-    t = np.where(len2[:, None] > 0, np.clip(t, 0.0, 1.0), 0.0)
-    near = P[:, None, :] + t[..., None] * D[:, None, :] - c[None, :, :]  # X - c
-    d2 = np.einsum("jbk,jbk->jb", near, near)
+        t = np.einsum("jk,jk->j", c - p, d) / len2
+    t = np.where(len2 > 0, np.clip(t, 0.0, 1.0), 0.0)
+    near = p + t[:, None] * d - c  # X - c
+    d2 = np.einsum("jk,jk->j", near, near)
     active = d2 < r2
     value = float(np.where(active, (r2 - d2) / r2, 0.0).sum() / s)
-    g = np.where(active, -2.0 / (r2 * s), 0.0)[..., None] * near  # d term / d(X - c) * 1/2 folded in
-    out[:-1] += ((1.0 - t)[..., None] * g).sum(axis=1)
-    out[1:] += (t[..., None] * g).sum(axis=1)
+    g = np.where(active, -2.0 / (r2 * s), 0.0)[:, None] * near
+    np.add.at(out, row, (1.0 - t)[:, None] * g)
+    np.add.at(out, row + 1, t[:, None] * g)
     return value
 
 

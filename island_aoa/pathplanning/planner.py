@@ -639,7 +639,15 @@ def plan(
         for k in ks
     }
     # NoPathError before any optimisation.
-    best_possible = exact.shortest_path(unit, robot_radius=robot_radius_unit)
+    # The classes' search builds the tangent graph once; its first path is the optimum.  Either
+    # raises NoPathError before any optimisation.
+    candidates: list[ShortestPath] = []
+    if seeding == "homotopy":
+        candidates = homotopy_candidates(unit, robot_radius_unit, settings.classes)
+        best_possible = candidates[0]
+    else:
+        best_possible = exact.shortest_path(unit, robot_radius=robot_radius_unit)
+    unit_settings = dataclasses.replace(unit_settings, candidates=tuple(candidates))
     seed_seq = seed_sequence(seed)
     if np.array_equal(scene.start, scene.goal):
         result = _point_result(unit, costs[ks[0]], best_possible, method, seeding, t0)
@@ -720,6 +728,8 @@ class _Settings:
     minimize_options: dict[str, Any]
     #: The scene every certificate is taken against: the user's scene in the unit frame, not rounded.
     judge: Scene
+    #: The homotopy classes' exact paths, shortest first (homotopy seeding).
+    candidates: tuple[ShortestPath, ...] = ()
 
 
 def _plan(
@@ -738,7 +748,7 @@ def _plan(
             for k, child in zip(settings.ks, children, strict=True)
         ]
         return [run for run, _ in runs], sum(n for _, n in runs), []
-    candidates = homotopy_candidates(scene, settings.robot_radius, settings.classes)
+    candidates = list(settings.candidates)
     class_lengths = [float(c.length) for c in candidates]
     default_margin = costs[settings.ks[0]].margin
     margins = [class_margin(scene, c, settings.robot_radius, default_margin) for c in candidates]
