@@ -211,12 +211,14 @@ def targets(results: list[dict[str, Any]]) -> list[str]:
         )
         lines.append(f"* `{family}`: {text}.")
     for low, high, goal in ((0, 10, 0.3), (11, 40, 1.0)):
-        times = [r["ours"]["seconds"] for r in results if low <= r["obstacles"] <= high]
-        if times:
-            median = float(np.median(times))
+        chosen = [r["ours"] for r in results if low <= r["obstacles"] <= high]
+        if chosen:
+            median = float(np.median([o["seconds"] for o in chosen]))
+            cpu = float(np.median([o["cpu_seconds"] for o in chosen]))
             lines.append(
-                f"* median plan time at {low}-{high} obstacles: {median:.2f} s over {len(times)} plans "
-                f"({'met' if median <= goal else 'NOT met'}, target <= {goal:g} s)."
+                f"* median plan time at {low}-{high} obstacles: {median:.2f} s wall, {cpu:.2f} s CPU, over "
+                f"{len(chosen)} plans (wall {'met' if median <= goal else 'NOT met'}, CPU "
+                f"{'met' if cpu <= goal else 'NOT met'}, target <= {goal:g} s)."
             )
     for family in families:
         runs = [r for r in results if r["family"] == family]
