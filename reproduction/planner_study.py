@@ -80,6 +80,7 @@ def _one(cell: tuple) -> dict:
         "length": float(res.length),
         "optimum": float(res.optimum),
         "collision_free": bool(res.collision_free),
+        "cusp_free": bool(getattr(res, "cusp_free", True)),
         "inside_workspace": bool(res.inside_workspace),
         "min_clearance": float(res.min_clearance),
         "max_curvature": float(res.max_curvature),

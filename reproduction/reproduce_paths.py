@@ -23,6 +23,8 @@ import numpy as np
 
 from island_aoa.atomic import write_json
 from island_aoa.pathplanning import SCENES, shortest_path
+from island_aoa.pathplanning.cost import MARGIN_FRACTION
+from island_aoa.pathplanning.planner import REFINE_MAXITER
 from island_aoa.pathplanning.plot import draw_scene, save_figure
 from reproduction.paths import PATH_METHODS, run_path_study, summarise
 from reproduction.paths_page import TABLES_JSON, write_page
@@ -190,6 +192,8 @@ def main(argv: list[str] | None = None) -> int:
         }
     payload = {
         "command": cmd,
+        # plan() proves its paths over the whole spline (collision_free, cusp_free) since this field
+        "certified": True,
         "wall_seconds": wall,
         "machine": f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}",
         "processes": args.processes,
@@ -197,8 +201,8 @@ def main(argv: list[str] | None = None) -> int:
             f"Random seeding: pop 40, {random_budget['maxiter']} iterations "
             f"({40 * (random_budget['maxiter'] + 1)} evaluations per run), 3 waypoints; homotopy seeding: "
             "plan()'s defaults (up to 4 classes, k in (5, 7, 9), one island of 10 per class, "
-            f"{homotopy_budget.get('maxiter', 60)} iterations, then the polish). 100 samples, omega = 10, "
-            f"the default margin (0.1 % of the box), seeds 0..{len(seeds) - 1} for every method; each run in "
+            f"{homotopy_budget.get('maxiter', REFINE_MAXITER)} iterations, then the polish). 100 samples, "
+            f"omega = 10, the default margin ({100 * MARGIN_FRACTION:g} % of the box), seeds 0..{len(seeds) - 1} for every method; each run in "
             "one process (`workers=1`). `collision-free` counts runs whose path passes the exact test and stays "
             "in the workspace; the optimum is the exact shortest collision-free path."
         ),

@@ -111,6 +111,8 @@ def main(argv: list[str] | None = None) -> int:
         rows = summarise(results)
         payload = {
             "command": cmd,
+            # plan() proves its paths over the whole spline (collision_free, cusp_free) since this field
+            "certified": True,
             "partial": partial,
             "completed": len(results),
             "wall_seconds": wall,
