@@ -16,7 +16,7 @@ Path
     second derivatives, which give its analytic curvature.
 
 Cost (eq. 11)
-    ``L * (1 + omega * (obstacle_penalty + workspace_penalty + curvature_penalty))``
+    ``L * (1 + omega * (obstacle_penalty + workspace_penalty + speed_penalty + curvature_penalty))``
     with ``L`` the length of the sampled polyline (eq. 8) and
 
     * ``obstacle_penalty`` -- the obstacles are grown by ``robot_radius +
@@ -35,6 +35,11 @@ Cost (eq. 11)
       outside the workspace, per axis as a fraction of the workspace size.
       The workspace is convex, so a polyline whose points are inside it lies
       inside it: checking the samples is exact.
+    * ``speed_penalty`` -- the mean over the samples of ``max(SPEED_SOFT -
+      v / L, 0) / SPEED_SOFT``, ``v`` the spline's speed along its parameter
+      (its mean over ``t`` is the curve's length): zero unless the speed
+      collapses somewhere, as it does where the spline forms a hook or a
+      cusp;
     * ``curvature_penalty`` -- only with ``max_curvature``: the mean over the
       curvature samples of ``max(kappa / kappa_pen - 1, 0)``, ``kappa_pen``
       the limit less ``CURVATURE_MARGIN``.
@@ -51,11 +56,14 @@ Cost (eq. 11)
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from numpy.typing import ArrayLike
 
 from ..problem import Problem
+from ..validation import check_choice, check_int, check_real
+from .certify import PathCertificate, bezier_matrix, certify
 from .geometry import segment_sq_distances
 from .scene import Scene
 
@@ -108,6 +116,8 @@ def spline_basis(waypoints: int, samples: int) -> np.ndarray:
     if not isinstance(samples, (int, np.integer)) or samples < 2:
         raise ValueError(f"samples must be an integer >= 2; got {samples!r}")
     knots = np.linspace(0.0, 1.0, waypoints + 2)
+    from scipy.interpolate import CubicSpline  # scipy.interpolate loads scipy.optimize: on first use
+
     basis = CubicSpline(knots, np.eye(waypoints + 2), axis=0)(np.linspace(0.0, 1.0, samples))
     # The ends interpolate start and goal; pin them so the path ends exactly there.
     basis[0] = 0.0
@@ -117,14 +127,14 @@ def spline_basis(waypoints: int, samples: int) -> np.ndarray:
     return basis
 
 
-def _bounds_arrays(bounds):
+def _bounds_arrays(bounds: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     bounds = np.asarray(bounds, dtype=float)
     if bounds.shape != (2, 2):
         raise ValueError(f"bounds must be ((xmin, xmax), (ymin, ymax)); got shape {bounds.shape}")
     return bounds[:, 0], bounds[:, 1] - bounds[:, 0]
 
 
-def decode_waypoints(z, bounds) -> np.ndarray:
+def decode_waypoints(z: ArrayLike, bounds: ArrayLike) -> np.ndarray:
     """Waypoints ``(..., k, 2)`` of decision vectors ``z`` ``(..., 2k)`` laid out ``[x_1..x_k, y_1..y_k]``.
 
     Waypoint ``j`` is ``lower + z * (upper - lower)``; ``z`` outside
@@ -144,7 +154,7 @@ def decode_waypoints(z, bounds) -> np.ndarray:
     return np.stack([lower[0] + z[..., :k] * span[0], lower[1] + z[..., k:] * span[1]], axis=-1)
 
 
-def encode_waypoints(waypoints, bounds) -> np.ndarray:
+def encode_waypoints(waypoints: ArrayLike, bounds: ArrayLike) -> np.ndarray:
     """Decision vectors ``(..., 2k)`` of waypoints ``(..., k, 2)``; the inverse of :func:`decode_waypoints`.
 
     Examples
@@ -161,12 +171,14 @@ def encode_waypoints(waypoints, bounds) -> np.ndarray:
 
 #: The penalty grows every obstacle by ``robot_radius`` plus this fraction of
 #: the encoding box's larger side (an absolute distance once the scene is
-#: given: 0.0066 on the 6 x 6 scenes); see PathCost's ``margin``.
-MARGIN_FRACTION = 1e-3
+#: given: about 0.0007 on the 6 x 6 scenes); see PathCost's ``margin``.
+MARGIN_FRACTION = 1e-4
 #: The cost of an infeasible path (see the module notes) is multiplied by this.
 INFEASIBLE_FACTOR = 2.0
 #: The curvature penalty starts this fraction below ``max_curvature``.
 CURVATURE_MARGIN = 0.01
+#: The speed penalty starts where the spline's speed along its parameter falls below this fraction of its mean.
+SPEED_SOFT = 0.1
 #: Margin added around the hull box, as a fraction of its size on each axis.
 HULL_MARGIN = 0.05
 ENCODINGS = ("hull", "workspace")
@@ -191,12 +203,14 @@ def spline_curvature_bases(waypoints: int, samples: int) -> tuple[np.ndarray, np
     if not isinstance(samples, (int, np.integer)) or samples < 2:
         raise ValueError(f"samples must be an integer >= 2; got {samples!r}")
     knots = np.linspace(0.0, 1.0, waypoints + 2)
+    from scipy.interpolate import CubicSpline  # scipy.interpolate loads scipy.optimize: on first use
+
     spline = CubicSpline(knots, np.eye(waypoints + 2), axis=0)
     t = np.linspace(0.0, 1.0, samples)
     return spline(t, 1), spline(t, 2)
 
 
-def _curvature(d1x, d1y, d2x, d2y) -> np.ndarray:
+def _curvature(d1x: np.ndarray, d1y: np.ndarray, d2x: np.ndarray, d2y: np.ndarray) -> np.ndarray:
     speed2 = d1x * d1x + d1y * d1y
     cross = np.abs(d1x * d2y - d1y * d2x)
     # A stationary point of the parameterisation (a cusp) has unbounded curvature.
@@ -205,7 +219,7 @@ def _curvature(d1x, d1y, d2x, d2y) -> np.ndarray:
     return np.where(speed2 > 0, kappa, np.inf)
 
 
-def _scene_polygons(scene) -> list[np.ndarray]:
+def _scene_polygons(scene: Scene) -> list[np.ndarray]:
     """The scene's convex polygons as (v, 2) counter-clockwise arrays (none for a disc-only scene)."""
     return [np.asarray(p, dtype=float) for p in getattr(scene, "polygons", ())]
 
@@ -249,7 +263,9 @@ class _PolygonStack:
         self.radius = np.array([p.radius for p in polygons])
 
 
-def _segment_polygon_signed(px, py, dx, dy, poly: _Polygon) -> np.ndarray:
+def _segment_polygon_signed(
+    px: np.ndarray, py: np.ndarray, dx: np.ndarray, dy: np.ndarray, poly: _Polygon
+) -> np.ndarray:
     """Signed distance from segments ``p + t d`` (flat arrays) to a convex polygon.
 
     Outside: the exact Euclidean distance.  A segment that crosses the
@@ -262,7 +278,16 @@ def _segment_polygon_signed(px, py, dx, dy, poly: _Polygon) -> np.ndarray:
     )
 
 
-def _segment_polygons_signed(px, py, dx, dy, V, E, N, C) -> np.ndarray:
+def _segment_polygons_signed(
+    px: ArrayLike,
+    py: ArrayLike,
+    dx: ArrayLike,
+    dy: ArrayLike,
+    V: np.ndarray,
+    E: np.ndarray,
+    N: np.ndarray,
+    C: np.ndarray,
+) -> np.ndarray:
     """:func:`_segment_polygon_signed` with one polygon per segment.
 
     ``V``, ``E``, ``N`` ``(c, m, 2)`` and ``C`` ``(c, m)`` are the vertices,
@@ -292,7 +317,7 @@ def _segment_polygons_signed(px, py, dx, dy, V, E, N, C) -> np.ndarray:
     return np.where(crosses, -depth, np.sqrt(d2))
 
 
-def path_clearance(points, scene: Scene) -> float:
+def path_clearance(points: ArrayLike, scene: Scene) -> float:
     """Smallest distance from a polyline ``(m, 2)`` to the scene's true obstacles (negative inside).
 
     For a disc it is ``d - r`` with ``d`` the exact segment-centre distance;
@@ -324,7 +349,7 @@ def path_clearance(points, scene: Scene) -> float:
     return best
 
 
-def default_margin(box) -> float:
+def default_margin(box: ArrayLike) -> float:
     """The default safety margin of a scene: ``MARGIN_FRACTION`` of the encoding box's larger side."""
     box = np.asarray(box, dtype=float)
     return MARGIN_FRACTION * float((box[:, 1] - box[:, 0]).max())
@@ -397,6 +422,9 @@ class PathEvaluation:
     curvature_ok : bool
         True without a curvature limit; with one, the cost's curvature
         samples keep to it.
+    speed_penalty : float
+        Where the speed along the parameter falls below ``SPEED_SOFT`` of
+        its mean (a hook or a cusp forming).
     """
 
     points: np.ndarray
@@ -411,6 +439,7 @@ class PathEvaluation:
     min_clearance: float
     max_curvature: float
     curvature_ok: bool
+    speed_penalty: float = 0.0
 
     @property
     def feasible(self) -> bool:
@@ -443,8 +472,8 @@ class PathCost:
         rounded polygons.
     margin : float, optional
         Absolute safety distance added to ``robot_radius`` for the penalty
-        only (default ``MARGIN_FRACTION`` (0.1 %) of the encoding box's larger
-        side, 0.0066 on the 6 x 6 scenes).  The penalised cost is continuous
+        only (default ``MARGIN_FRACTION`` (0.01 %) of the encoding box's larger
+        side, about 0.0007 on the 6 x 6 scenes).  The penalised cost is continuous
         across an obstacle's boundary, so a minimiser found to finite
         precision lands a hair inside or outside the boundary at random; the
         margin puts that imprecision outside the obstacles that the exact
@@ -485,21 +514,24 @@ class PathCost:
     ):
         if not isinstance(scene, Scene):
             raise TypeError(f"scene must be a Scene; got {type(scene).__name__}")
-        omega = _finite_number("omega", omega, minimum=0.0)
-        robot_radius = _finite_number("robot_radius", robot_radius, minimum=0.0)
+        waypoints = check_int("waypoints", waypoints, minimum=1)
+        samples = check_int("samples", samples, minimum=2)
+        omega = check_real("omega", omega, minimum=0.0)
+        robot_radius = check_real("robot_radius", robot_radius, minimum=0.0)
         if max_curvature is not None:
-            max_curvature = _finite_number("max_curvature", max_curvature, minimum=0.0)
-            if max_curvature <= 0:
-                raise ValueError(f"max_curvature must be > 0 (or None for no limit); got {max_curvature!r}")
-        infeasible_factor = _finite_number("infeasible_factor", infeasible_factor, minimum=1.0)
+            max_curvature = check_real("max_curvature", max_curvature, positive=True)
+        infeasible_factor = check_real("infeasible_factor", infeasible_factor, minimum=1.0)
+        encoding = check_choice("encoding", encoding, ENCODINGS)
         self.scene = scene
-        self.n_waypoints = int(waypoints)
-        self.samples = int(samples)
+        self.n_waypoints = waypoints
+        self.samples = samples
         self.omega = omega
         self.robot_radius = robot_radius
         self.encoding = encoding
         self.box = encoding_box(scene, encoding, robot_radius)
-        self.margin = default_margin(self.box) if margin is None else _finite_number("margin", margin, 0.0)
+        self.margin = (
+            default_margin(self.box) if margin is None else check_real("margin", margin, minimum=0.0)
+        )
         self.max_curvature = max_curvature
         self.infeasible_factor = infeasible_factor
         basis = spline_basis(waypoints, samples)
@@ -515,6 +547,10 @@ class PathCost:
             B1, B2 = spline_curvature_bases(k, 2 * m - 1)
             self._d1 = self._linear_map(B1, pin_ends=False)
             self._d2 = self._linear_map(B2, pin_ends=False)
+        # The speed along the parameter at the samples, for the speed penalty.
+        self._speed_map = self._linear_map(spline_curvature_bases(k, m)[0], pin_ends=False)
+        # Bezier control points of the spline's pieces, for the certificate.
+        self._bezier = bezier_matrix(k)
         obstacles = scene.obstacles
         self._cx = obstacles[:, 0].copy()
         self._cy = obstacles[:, 1].copy()
@@ -546,7 +582,7 @@ class PathCost:
                     np.full(s, 2 * r),
                 ]
             )
-            for cx, cy, r, c2 in zip(cull_x, cull_y, cull_r, centre_sq)
+            for cx, cy, r, c2 in zip(cull_x, cull_y, cull_r, centre_sq, strict=False)
         ]
         self._n_cull = len(blocks)
         self._cull_matrix = np.hstack(blocks) if blocks else np.zeros((2 * k + 2, 0))
@@ -582,7 +618,7 @@ class PathCost:
             offset[[m - 1, 2 * m - 1]] = self.scene.goal
         return matrix, offset
 
-    def replace(self, **changes) -> PathCost:
+    def replace(self, **changes: Any) -> PathCost:
         """A cost of the same scene with the same settings but ``changes`` (keyword arguments of the class).
 
         Examples
@@ -623,15 +659,15 @@ class PathCost:
         )
 
     # ---- encoding -----------------------------------------------------------
-    def decode(self, z) -> np.ndarray:
+    def decode(self, z: ArrayLike) -> np.ndarray:
         """Waypoints ``(..., k, 2)`` of decision vectors ``(..., 2k)``."""
         return decode_waypoints(self._check(z, allow_1d=True), self.box)
 
-    def encode(self, waypoints) -> np.ndarray:
+    def encode(self, waypoints: ArrayLike) -> np.ndarray:
         """Decision vectors ``(..., 2k)`` of waypoints ``(..., k, 2)``."""
         return encode_waypoints(waypoints, self.box)
 
-    def _check(self, Z, allow_1d: bool = False) -> np.ndarray:
+    def _check(self, Z: ArrayLike, allow_1d: bool = False) -> np.ndarray:
         Z = np.asarray(Z, dtype=float)
         if (Z.ndim != 2 and not (allow_1d and Z.ndim == 1)) or Z.shape[-1] != self.dim:
             want = f"(n, {self.dim})" + (f" or ({self.dim},)" if allow_1d else "")
@@ -647,13 +683,13 @@ class PathCost:
         XY += self._offset
         return XY
 
-    def sample_paths(self, Z) -> np.ndarray:
+    def sample_paths(self, Z: ArrayLike) -> np.ndarray:
         """Sampled paths ``(n, samples, 2)`` of decision vectors ``(n, 2k)``."""
         XY = self._coordinates(self._check(Z))
         m = self.samples
         return np.stack([XY[:, :m], XY[:, m:]], axis=-1)
 
-    def curvatures(self, Z, samples: int | None = None) -> np.ndarray:
+    def curvatures(self, Z: ArrayLike, samples: int | None = None) -> np.ndarray:
         """Analytic curvature ``(n, samples)`` of the splines of ``Z`` ``(n, 2k)`` at equally spaced parameters.
 
         ``samples`` defaults to the cost's curvature samples (``2 * samples -
@@ -671,16 +707,28 @@ class PathCost:
         q = D1.shape[1] // 2
         return _curvature(D1[:, :q], D1[:, q:], D2[:, :q], D2[:, q:])
 
-    def terms(self, Z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def terms(self, Z: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(length, obstacle_penalty, workspace_penalty)``, each ``(n,)``."""
         Z = self._check(Z)
-        return self._terms(Z, self._coordinates(Z))[:3]
+        length, obstacle, workspace = self._terms(Z, self._coordinates(Z))[:3]
+        return length, obstacle, workspace
 
-    def _terms(self, Z: np.ndarray, XY: np.ndarray):
+    def penalties(self, Z: ArrayLike) -> dict[str, np.ndarray]:
+        """Every term of the cost of ``Z`` ``(n, 2k)``, each ``(n,)``, and the exact infeasibility flag.
+
+        Keys: ``length``, ``obstacle``, ``workspace``, ``curvature``,
+        ``speed`` and ``infeasible``; the cost is ``length * (1 + omega *
+        (obstacle + workspace + curvature + speed))``, times
+        ``infeasible_factor`` where ``infeasible``.
+        """
+        Z = self._check(Z)
+        names = ("length", "obstacle", "workspace", "curvature", "speed", "infeasible")
+        return dict(zip(names, self._terms(Z, self._coordinates(Z)), strict=True))
+
+    def _terms(self, Z: np.ndarray, XY: np.ndarray) -> tuple[np.ndarray, ...]:
         n = XY.shape[0]
         m = self.samples
         s = m - 1
-        b = self._r.size
         # Segment vectors; column s of `step` (y_0 - x_last) is not a segment.
         step = XY[:, 1:] - XY[:, :-1]  # (n, 2m - 1)
         sq = step * step
@@ -688,6 +736,38 @@ class PathCost:
         seg = np.sqrt(len2)
         length = seg.sum(axis=1)
 
+        obstacle_penalty, collides = self._obstacle_terms(Z, XY, step, len2)
+
+        # At most one of (lower - p, p - upper) is positive; the weighted mean
+        # over samples and axes is one matrix-vector product.
+        outside = np.maximum(self._lower_xy - XY, XY - self._upper_xy)
+        np.maximum(outside, 0.0, out=outside)
+        workspace_penalty = outside @ self._outside_weights
+        # A hook or cusp is where the speed along the parameter collapses; the
+        # mean speed over t in [0, 1] is the curve's length (about the polyline's).
+        speed_xy = Z @ self._speed_map[0] + self._speed_map[1]
+        speed = np.hypot(speed_xy[:, :m], speed_xy[:, m:])
+        slow = SPEED_SOFT - speed / np.maximum(length, np.finfo(float).tiny)[:, None]
+        speed_penalty = np.maximum(slow, 0.0).mean(axis=1) / SPEED_SOFT
+        curvature_penalty = np.zeros(n)
+        infeasible = collides | (workspace_penalty > 0)
+        if self.max_curvature is not None:
+            kappa = self.curvatures(Z)
+            limit = self.max_curvature
+            soft = limit * (1.0 - CURVATURE_MARGIN)
+            over = np.minimum(np.maximum(kappa / soft - 1.0, 0.0), 1e6)  # a cusp counts, but finitely
+            curvature_penalty = over.mean(axis=1)
+            infeasible |= ~(kappa <= limit).all(axis=1)
+        return length, obstacle_penalty, workspace_penalty, curvature_penalty, speed_penalty, infeasible
+
+    def _obstacle_terms(
+        self, Z: np.ndarray, XY: np.ndarray, step: np.ndarray, len2: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The obstacle penalty of every path, and whether it comes closer than the robot radius to one."""
+        n = XY.shape[0]
+        m = self.samples
+        s = m - 1
+        b = self._r.size
         obstacle_penalty = np.zeros(n)
         collides = np.zeros(n, dtype=bool)
         if self._n_cull:
@@ -766,33 +846,52 @@ class PathCost:
                         obstacle_penalty += np.bincount(r_, weights=depth, minlength=n) / s
                         hit = signed < self.robot_radius
                         collides |= np.bincount(r_[hit], minlength=n) > 0
+        return obstacle_penalty, collides
 
-        # At most one of (lower - p, p - upper) is positive; the weighted mean
-        # over samples and axes is one matrix-vector product.
-        outside = np.maximum(self._lower_xy - XY, XY - self._upper_xy)
-        np.maximum(outside, 0.0, out=outside)
-        workspace_penalty = outside @ self._outside_weights
-        curvature_penalty = np.zeros(n)
-        infeasible = collides | (workspace_penalty > 0)
-        if self.max_curvature is not None:
-            kappa = self.curvatures(Z)
-            limit = self.max_curvature
-            soft = limit * (1.0 - CURVATURE_MARGIN)
-            over = np.minimum(np.maximum(kappa / soft - 1.0, 0.0), 1e6)  # a cusp counts, but finitely
-            curvature_penalty = over.mean(axis=1)
-            infeasible |= ~(kappa <= limit).all(axis=1)
-        return length, obstacle_penalty, workspace_penalty, curvature_penalty, infeasible
-
-    def __call__(self, Z) -> np.ndarray:
+    def __call__(self, Z: ArrayLike) -> np.ndarray:
         """Costs ``(n,)`` of decision vectors ``(n, 2k)`` (eq. 11, corrected penalty)."""
         Z = self._check(Z)
         return self._cost(*self._terms(Z, self._coordinates(Z)))
 
-    def _cost(self, length, obstacle_penalty, workspace_penalty, curvature_penalty, infeasible):
-        cost = length * (1.0 + self.omega * (obstacle_penalty + workspace_penalty + curvature_penalty))
+    def _cost(
+        self,
+        length: np.ndarray,
+        obstacle_penalty: np.ndarray,
+        workspace_penalty: np.ndarray,
+        curvature_penalty: np.ndarray,
+        speed_penalty: np.ndarray,
+        infeasible: np.ndarray,
+    ) -> np.ndarray:
+        penalty = obstacle_penalty + workspace_penalty + curvature_penalty + speed_penalty
+        cost = length * (1.0 + self.omega * penalty)
         return np.where(infeasible, self.infeasible_factor * cost, cost)
 
-    def path(self, z) -> PathEvaluation:
+    def value_and_gradient(self, z: ArrayLike) -> tuple[float, np.ndarray]:
+        """The cost of one decision vector ``(2k,)`` without the infeasibility step, and its gradient.
+
+        Analytic (see :mod:`~island_aoa.pathplanning.gradient`); not with a
+        curvature limit (ValueError).
+        """
+        from .gradient import value_and_gradient
+
+        return value_and_gradient(self, self._check(z, allow_1d=True))
+
+    def pieces(self, z: ArrayLike) -> np.ndarray:
+        """Bezier control points ``(k + 1, 4, 2)`` of the spline of one decision vector ``(2k,)``."""
+        z = self._check(z, allow_1d=True)
+        knots = np.vstack([self.scene.start, decode_waypoints(z, self.box), self.scene.goal])
+        return np.einsum("ipj,jc->ipc", self._bezier, knots)
+
+    def certificate(self, z: ArrayLike, scene: Scene | None = None) -> PathCertificate:
+        """What is proven about the whole spline of ``z``: clearance, speed, length, curvature.
+
+        Against ``scene`` (default the cost's own; the planner passes the
+        exact unit-frame copy of the user's scene when it optimises on a
+        rounded one).  See :mod:`~island_aoa.pathplanning.certify`.
+        """
+        return certify(self.pieces(z), self.scene if scene is None else scene)
+
+    def path(self, z: ArrayLike) -> PathEvaluation:
         """Decode and evaluate one decision vector ``(2k,)``.
 
         Examples
@@ -810,7 +909,9 @@ class PathCost:
         XY = self._coordinates(Z)
         terms = self._terms(Z, XY)
         cost = float(self._cost(*terms)[0])
-        length, obstacle_penalty, workspace_penalty, curvature_penalty = (float(v[0]) for v in terms[:4])
+        length, obstacle_penalty, workspace_penalty, curvature_penalty, speed_penalty = (
+            float(v[0]) for v in terms[:5]
+        )
         points = np.stack([XY[0, : self.samples], XY[0, self.samples :]], axis=-1)
         inside = bool(np.all((points >= self._lower) & (points <= self._upper)))
         clearance = path_clearance(points, self.scene)
@@ -826,22 +927,13 @@ class PathCost:
             obstacle_penalty=obstacle_penalty,
             workspace_penalty=workspace_penalty,
             curvature_penalty=curvature_penalty,
+            speed_penalty=speed_penalty,
             collides=bool(clearance < self.robot_radius),
             inside_workspace=inside,
             min_clearance=clearance,
             max_curvature=float(kappa.max()),
             curvature_ok=curvature_ok,
         )
-
-
-def _finite_number(name: str, value, minimum: float) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a number; got {value!r}") from exc
-    if not (np.isfinite(number) and number >= minimum):
-        raise ValueError(f"{name} must be a finite number >= {minimum:g}; got {value!r}")
-    return number
 
 
 def path_problem(
@@ -859,7 +951,7 @@ def path_problem(
     Bounds are ``[0, 1]^(2k)`` (see the module notes for the encoding); the
     function is a :class:`PathCost`, picklable with the standard ``pickle``.
     ``f_min`` is left unset: the exact shortest path
-    (:func:`~island_aoa.pathplanning.geometry.shortest_path_length`) is a
+    (:func:`~island_aoa.pathplanning.exact.shortest_path_length`) is a
     lower bound on the cost of every feasible path, but a k-waypoint spline
     cannot reach it exactly.
 
@@ -892,7 +984,7 @@ def path_problem(
     return Problem(cost, bounds=(np.zeros(cost.dim), np.ones(cost.dim)), name=f"path-{scene.name}")
 
 
-def evaluate_path(problem: Problem | PathCost, z) -> PathEvaluation:
+def evaluate_path(problem: Problem | PathCost, z: ArrayLike) -> PathEvaluation:
     """Decode and evaluate one decision vector of a :func:`path_problem` (or a :class:`PathCost`).
 
     Returns the sampled path ``(samples, 2)``, the waypoints, the length, the

@@ -43,25 +43,22 @@ rounds.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .geometry import (
-    NoPathError,
-    ShortestPath,
-    _ccw_polygon,
-    _segments_intersect,
-    winding_signature,
-)
+from .geometry import ccw_polygon, segments_intersect, winding_signature
 
 if TYPE_CHECKING:  # pragma: no cover
     from .scene import Scene
 
 _TWO_PI = 2.0 * np.pi
+#: Segments ``a + t d`` as four flat arrays ``(ax, ay, dx, dy)``.
+_Segments = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 # (item, obstacle) pairs tested in one vectorised step; bounds the working memory.
 _PAIR_BUDGET = 1_000_000
 # Candidate bitangents generated and tested at once.
@@ -70,6 +67,56 @@ _SEGMENT_CHUNK = 400_000
 _RTOL = 1e-10
 # How far the drawn path's tangent points sit outside their circles, relative to the scene's size.
 _PUSH = 1e-12
+
+
+class NoPathError(ValueError):
+    """No collision-free path joins start and goal; the message says why.
+
+    Raised by :func:`shortest_path` (and by the planner, which calls it before
+    any optimisation) when overlapping obstacles wall the goal or the start in,
+    when obstacles crossing the workspace walls seal it, or when the start or
+    goal lies inside an obstacle grown by the robot radius.
+    """
+
+
+@dataclass(frozen=True, eq=False)
+class ShortestPath:
+    """The exact shortest collision-free path of a scene (for a robot of some radius).
+
+    Attributes
+    ----------
+    length : float
+        Exact length: tangent segments plus exact arc lengths; 0 when start == goal.
+    points : ndarray, shape (m, 2)
+        The path as a polyline for drawing: tangent segments, with every arc
+        drawn as a circumscribed polygon whose edges touch the circle, so the
+        polyline keeps at least ``robot_radius`` from every obstacle and is
+        slightly longer than ``length``.  ``[start]`` when start == goal.
+    nodes : ndarray, shape (p, 2)
+        Start, the tangent points where the path switches between a
+        segment and an arc (or turns at a polygon vertex), in order, and goal.
+    bounds_active : bool
+        True if the shortest path among the obstacles alone leaves the workspace,
+        so the workspace walls changed the answer (``length`` is then the
+        optimum inside the workspace).
+    unconstrained_length : float
+        Shortest length among the obstacles when the workspace walls are ignored.
+    signature : tuple of int
+        :func:`winding_signature` of the path: one winding number per
+        obstacle (discs, then polygons); paths with different signatures are
+        in different homotopy classes.
+    robot_radius : float
+        The robot radius the path was planned for (its clearance from every
+        obstacle is at least this).
+    """
+
+    length: float
+    points: np.ndarray
+    nodes: np.ndarray
+    bounds_active: bool
+    unconstrained_length: float
+    signature: tuple[int, ...] = ()
+    robot_radius: float = 0.0
 
 
 def _offset_hull(V: np.ndarray, R: float) -> np.ndarray:
@@ -92,7 +139,7 @@ class _Obstacles:
         radii = [obstacles[:, 2] + R]
         cores = []
         for polygon in scene.polygons:
-            V = _ccw_polygon(polygon)
+            V = ccw_polygon(polygon)
             if R > 0:
                 centres.append(V)
                 radii.append(np.full(len(V), R))
@@ -144,7 +191,7 @@ class _Obstacles:
         self.boxes = box[:, [0, 2, 1, 3]]  # (x0, x1, y0, y1)
 
     # ---- segments ------------------------------------------------------
-    def segments_hit(self, seg, idx, prim) -> np.ndarray:
+    def segments_hit(self, seg: _Segments, idx: np.ndarray, prim: np.ndarray) -> np.ndarray:
         """Whether segments ``idx`` of ``seg`` enter obstacle primitives ``prim`` (pairwise, 1-D).
 
         ``seg`` is ``(ax, ay, dx, dy)``, the segments ``a + t d`` as four 1-D arrays;
@@ -161,7 +208,7 @@ class _Obstacles:
             out[sel] = self._segments_hit_cores(seg, idx[sel], prim[sel] - self.n_discs)
         return out
 
-    def _segments_hit_discs(self, seg, idx, k) -> np.ndarray:
+    def _segments_hit_discs(self, seg: _Segments, idx: np.ndarray, k: np.ndarray) -> np.ndarray:
         # The clamped-projection distance of segment_sq_distances, written out on 1-D gathers.
         ax, ay, dx, dy = (v[idx] for v in seg)
         wx = self.disc_x[k] - ax
@@ -173,7 +220,7 @@ class _Obstacles:
         wy -= t * dy
         return wx * wx + wy * wy < self.disc_r2[k]
 
-    def _segments_hit_cores(self, seg, idx, k) -> np.ndarray:
+    def _segments_hit_cores(self, seg: _Segments, idx: np.ndarray, k: np.ndarray) -> np.ndarray:
         ax, ay, dx, dy = (v[idx] for v in seg)
         # Only segments that reach the core's bounding circle need the half-plane test.
         wx = self.core_cx[k] - ax
@@ -199,7 +246,9 @@ class _Obstacles:
         return out
 
     # ---- arcs ----------------------------------------------------------
-    def arcs_hit(self, C, rho, start, sweep, prim) -> np.ndarray:
+    def arcs_hit(
+        self, C: np.ndarray, rho: np.ndarray, start: np.ndarray, sweep: np.ndarray, prim: np.ndarray
+    ) -> np.ndarray:
         """Whether ccw arcs (centre, radius, start angle, sweep >= 0) enter primitives ``prim``."""
         out = np.zeros(prim.shape, dtype=bool)
         is_disc = prim < self.n_discs
@@ -275,7 +324,7 @@ class _Grid:
         self.offsets = np.zeros(shape[0] * shape[1] + 1, dtype=np.int64)
         np.cumsum(np.bincount(cell, minlength=shape[0] * shape[1]), out=self.offsets[1:])
 
-    def _index(self, x, axis: int) -> np.ndarray:
+    def _index(self, x: np.ndarray, axis: int) -> np.ndarray:
         i = np.floor((np.asarray(x) - self.lo[axis]) / self.h).astype(np.int64)
         return np.clip(i, 0, self.shape[axis] - 1)
 
@@ -341,40 +390,50 @@ class TangentGraph:
         ``>= 0``; the obstacles are grown by it, the walls are not.
     """
 
-    def __init__(self, scene: Scene, robot_radius: float = 0.0):
+    def __init__(self, scene: Scene, robot_radius: float = 0.0) -> None:
         self.scene = scene
-        R = float(robot_radius)
-        self.robot_radius = R
+        self.robot_radius = float(robot_radius)
         start = np.asarray(scene.start, dtype=float)
         goal = np.asarray(scene.goal, dtype=float)
         bounds = np.asarray(scene.bounds, dtype=float)
+        self._circles(scene, self.robot_radius, np.vstack([start, goal, bounds.T]))
+        segments = self._visible_segments(start, goal)
+        seg_u, seg_v, node_circle, node_angle, first_real = self._nodes(segments, start, goal)
+        arcs = self._free_arcs(node_circle, node_angle, first_real)
+        self._edge_table(seg_u, seg_v, segments[4], node_circle, arcs)
+        self._workspace_flags(bounds)
+
+    def _circles(self, scene: Scene, R: float, extra_points: np.ndarray) -> None:
+        """The circles of the grown obstacles, the tolerance, the exact tests and the grid over them."""
         obstacles = np.asarray(scene.obstacles, dtype=float)
         circle_c = [obstacles[:, :2]]
         circle_r = [obstacles[:, 2] + R]
         for polygon in scene.polygons:
-            V = _ccw_polygon(polygon)
+            V = ccw_polygon(polygon)
             circle_c.append(V)
             circle_r.append(np.full(len(V), R))
         cc = np.vstack(circle_c)
         cr = np.concatenate(circle_r)
         scale = max(
             1.0,
-            float(np.abs(bounds).max()),
+            float(np.abs(extra_points).max()),
             float(np.abs(cc).max()) if cc.size else 0.0,
             float(cr.max()) if cr.size else 0.0,
         )
         self.tol = _RTOL * scale
         self.scale = scale
         self.circle_c, self.circle_r = cc, cr
-        nc = len(cr)
         self.obstacles = _Obstacles(scene, R, self.tol)
-        has_obstacles = self.obstacles.n_discs + self.obstacles.n_cores > 0
-        self.grid = _Grid(self.obstacles.boxes, np.vstack([start, goal, bounds.T])) if has_obstacles else None
+        self.has_obstacles = self.obstacles.n_discs + self.obstacles.n_cores > 0
+        self.grid = _Grid(self.obstacles.boxes, extra_points) if self.has_obstacles else None
 
-        # Visible segments, as end "slots": (circle, angle); circle -1 is start, -2 goal.
+    def _visible_segments(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The free segments as end slots ``(ci, ai, cj, aj, length)``: circle -1 is start, -2 goal."""
+        cc, cr = self.circle_c, self.circle_r
+        nc = len(cr)
         parts: list[tuple[np.ndarray, ...]] = []
 
-        def keep(ci, ai, cj, aj):
+        def keep(ci: Any, ai: Any, cj: Any, aj: Any) -> None:
             ci, ai, cj, aj = (np.asarray(x).ravel() for x in (ci, ai, cj, aj))
             A = self._slot_xy(ci, ai, start, goal)
             B = self._slot_xy(cj, aj, start, goal)
@@ -395,38 +454,42 @@ class TangentGraph:
                 ci = np.concatenate([two, two, one])
                 ai = np.concatenate([base[two] + half[two], base[two] - half[two], np.zeros(one.size)])
                 keep(np.full(ci.size, label), np.zeros(ci.size), ci, ai)
-            # Bitangents of every pair i < j, generated by blocks of rows.
-            row = 0
-            while row < nc - 1:
-                stop = row + 1
-                count = nc - 1 - row
-                while stop < nc - 1 and count + (nc - 1 - stop) <= _SEGMENT_CHUNK // 4:
-                    count += nc - 1 - stop
-                    stop += 1
-                i = np.repeat(np.arange(row, stop), nc - 1 - np.arange(row, stop))
-                j = np.concatenate([np.arange(a + 1, nc) for a in range(row, stop)])
-                row = stop
-                delta = cc[j] - cc[i]
-                dist = np.hypot(delta[:, 0], delta[:, 1])
-                base = np.arctan2(delta[:, 1], delta[:, 0])
-                ri, rj = cr[i], cr[j]
-                zero = (ri == 0) | (rj == 0)
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    outer_ok = dist > np.abs(ri - rj)
-                    inner_ok = (dist > ri + rj) & ~zero  # with a point circle inner == outer
-                    outer = np.arccos(np.clip((ri - rj) / dist, -1.0, 1.0))
-                    inner = np.arccos(np.clip((ri + rj) / dist, -1.0, 1.0))
-                # Outer: the same normal n at both ends; inner: opposite normals.
-                for ok, ang_i, ang_j in (
-                    (outer_ok, base + outer, base + outer),
-                    (outer_ok & ~((ri == 0) & (rj == 0)), base - outer, base - outer),
-                    (inner_ok, base + inner, base + inner + np.pi),
-                    (inner_ok, base - inner, base - inner + np.pi),
-                ):
-                    keep(i[ok], ang_i[ok], j[ok], ang_j[ok])
-        seg_ci, seg_ai, seg_cj, seg_aj, seg_len = (np.concatenate(c) for c in zip(*parts))
+            for i, j in _pair_blocks(nc):
+                self._bitangents(i, j, keep)
+        return tuple(np.concatenate(c) for c in zip(*parts, strict=True))
 
-        # Nodes: start 0, goal 1, one per point circle, one per tangent slot on a real circle.
+    def _bitangents(self, i: np.ndarray, j: np.ndarray, keep: Callable[..., None]) -> None:
+        """The outer and inner bitangents of circle pairs ``(i, j)``, each handed to ``keep``."""
+        cc, cr = self.circle_c, self.circle_r
+        delta = cc[j] - cc[i]
+        dist = np.hypot(delta[:, 0], delta[:, 1])
+        base = np.arctan2(delta[:, 1], delta[:, 0])
+        ri, rj = cr[i], cr[j]
+        zero = (ri == 0) | (rj == 0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            outer_ok = dist > np.abs(ri - rj)
+            inner_ok = (dist > ri + rj) & ~zero  # with a point circle inner == outer
+            outer = np.arccos(np.clip((ri - rj) / dist, -1.0, 1.0))
+            inner = np.arccos(np.clip((ri + rj) / dist, -1.0, 1.0))
+        # Outer: the same normal n at both ends; inner: opposite normals.
+        for ok, ang_i, ang_j in (
+            (outer_ok, base + outer, base + outer),
+            (outer_ok & ~((ri == 0) & (rj == 0)), base - outer, base - outer),
+            (inner_ok, base + inner, base + inner + np.pi),
+            (inner_ok, base - inner, base - inner + np.pi),
+        ):
+            keep(i[ok], ang_i[ok], j[ok], ang_j[ok])
+
+    def _nodes(
+        self, segments: tuple[np.ndarray, ...], start: np.ndarray, goal: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+        """Nodes: start 0, goal 1, one per point circle, one per tangent slot on a real circle.
+
+        Sets ``node_xy`` and ``n_nodes``; returns the segments' end nodes, each
+        node's circle and angle, and the first node on a real circle.
+        """
+        seg_ci, seg_ai, seg_cj, seg_aj, seg_len = segments
+        cc, cr = self.circle_c, self.circle_r
         slot_c = np.concatenate([seg_ci, seg_cj])
         slot_a = np.mod(np.concatenate([seg_ai, seg_aj]), _TWO_PI)
         slot_node = np.empty(slot_c.size, dtype=np.int64)
@@ -452,11 +515,15 @@ class TangentGraph:
         node_circle[first_real:] = slot_c[order]
         node_angle[first_real:] = slot_a[order]
         node_xy[first_real:] = self._slot_xy(slot_c[order], slot_a[order], start, goal)
+        self.n_nodes, self.node_xy = n, node_xy
         m = seg_len.size
-        seg_u, seg_v = slot_node[:m], slot_node[m:]
+        return slot_node[:m], slot_node[m:], node_circle, node_angle, first_real
 
-        # Arcs between consecutive nodes of each real circle (wrapping round).
-        ids = np.arange(first_real, n)
+    def _free_arcs(
+        self, node_circle: np.ndarray, node_angle: np.ndarray, first_real: int
+    ) -> tuple[np.ndarray, ...]:
+        """Free arcs ``(u, v, circle, start, sweep, radius)`` between consecutive nodes of each real circle."""
+        ids = np.arange(first_real, self.n_nodes)
         circ = node_circle[ids]
         if ids.size:
             new_circle = np.r_[True, circ[1:] != circ[:-1]]
@@ -472,37 +539,50 @@ class TangentGraph:
         arc_circle = node_circle[arc_u]
         arc_start = node_angle[arc_u]
         arc_sweep = np.mod(node_angle[arc_v] - arc_start, _TWO_PI)
-        arc_rho = cr[arc_circle] if arc_circle.size else np.zeros(0)
-        if arc_u.size and has_obstacles:
-            arc_ok = ~self._arcs_blocked(cc[arc_circle], arc_rho, arc_start, arc_sweep)
+        arc_rho = self.circle_r[arc_circle] if arc_circle.size else np.zeros(0)
+        if arc_u.size and self.has_obstacles:
+            arc_ok = ~self._arcs_blocked(self.circle_c[arc_circle], arc_rho, arc_start, arc_sweep)
         else:
             arc_ok = np.ones(arc_u.size, dtype=bool)
-        arc_u, arc_v, arc_circle = arc_u[arc_ok], arc_v[arc_ok], arc_circle[arc_ok]
-        arc_start, arc_sweep, arc_rho = arc_start[arc_ok], arc_sweep[arc_ok], arc_rho[arc_ok]
+        return tuple(a[arc_ok] for a in (arc_u, arc_v, arc_circle, arc_start, arc_sweep, arc_rho))
 
-        # Edge table: segments then arcs.
-        self.n_nodes = n
-        self.node_xy = node_xy
+    def _edge_table(
+        self,
+        seg_u: np.ndarray,
+        seg_v: np.ndarray,
+        seg_len: np.ndarray,
+        node_circle: np.ndarray,
+        arcs: tuple[np.ndarray, ...],
+    ) -> None:
+        """The edge table (segments, then arcs) and the nodes as drawn."""
+        cc, cr = self.circle_c, self.circle_r
+        arc_u, arc_v, arc_circle, arc_start, arc_sweep, arc_rho = arcs
         # Drawn copies of the nodes, pushed off their circles by a hair so that rounding
         # cannot put the drawn polyline inside the obstacle it is tangent to.
-        self.drawn_xy = node_xy.copy()
+        self.drawn_xy = self.node_xy.copy()
         lift = node_circle >= 0
         lift[lift] = cr[node_circle[lift]] > 0
         k = node_circle[lift]
-        outward = node_xy[lift] - cc[k]
-        self.drawn_xy[lift] = cc[k] + outward * ((cr[k] + _PUSH * scale) / cr[k])[:, None]
+        outward = self.node_xy[lift] - cc[k]
+        self.drawn_xy[lift] = cc[k] + outward * ((cr[k] + _PUSH * self.scale) / cr[k])[:, None]
         self.n_seg = seg_u.size
         self.edge_u = np.concatenate([seg_u, arc_u])
         self.edge_v = np.concatenate([seg_v, arc_v])
         self.edge_len = np.concatenate([seg_len, arc_rho * arc_sweep])
         self.arc_circle, self.arc_start, self.arc_sweep = arc_circle, arc_start, arc_sweep
+        self.arc_rho = arc_rho
 
-        # Inside the workspace: both end nodes, and the arc's bounding box.
+    def _workspace_flags(self, bounds: np.ndarray) -> None:
+        """Which edges lie inside the workspace: both end nodes, and the arc's bounding box."""
         lower, upper = bounds[:, 0], bounds[:, 1]
-        eps = 1e-12 * scale
-        node_inside = np.all((node_xy >= lower - eps) & (node_xy <= upper + eps), axis=1)
+        eps = 1e-12 * self.scale
+        node_inside = np.all((self.node_xy >= lower - eps) & (self.node_xy <= upper + eps), axis=1)
+        arc_circle = self.arc_circle
         x0, x1, y0, y1 = _arc_boxes(
-            cc[arc_circle] if arc_circle.size else np.zeros((0, 2)), arc_rho, arc_start, arc_sweep
+            self.circle_c[arc_circle] if arc_circle.size else np.zeros((0, 2)),
+            self.arc_rho,
+            self.arc_start,
+            self.arc_sweep,
         )
         arc_inside = (
             (x0 >= lower[0] - eps) & (x1 <= upper[0] + eps) & (y0 >= lower[1] - eps) & (y1 <= upper[1] + eps)
@@ -511,7 +591,9 @@ class TangentGraph:
         self.edge_inside &= node_inside[self.edge_u] & node_inside[self.edge_v]
 
     # ---- geometry helpers ----------------------------------------------
-    def _slot_xy(self, circle, angle, start, goal) -> np.ndarray:
+    def _slot_xy(
+        self, circle: np.ndarray, angle: np.ndarray, start: np.ndarray, goal: np.ndarray
+    ) -> np.ndarray:
         c = circle >= 0
         if c.all():  # bitangents: no start or goal slot
             r = self.circle_r[circle]
@@ -534,30 +616,33 @@ class TangentGraph:
         D = B - A
         L = np.hypot(D[:, 0], D[:, 1])
         unit = D / np.where(L > 0, L, 1.0)[:, None]
-        seg = tuple(np.ascontiguousarray(v) for v in (A[:, 0], A[:, 1], D[:, 0], D[:, 1]))
+        ax, ay, dx, dy = (np.ascontiguousarray(v) for v in (A[:, 0], A[:, 1], D[:, 0], D[:, 1]))
+        seg: _Segments = (ax, ay, dx, dy)
 
-        def sample(idx, s):
+        def sample(idx: np.ndarray, s: np.ndarray) -> np.ndarray:
             return A[idx] + s[:, None] * unit[idx]
 
-        def test(idx, prim):
+        def test(idx: np.ndarray, prim: np.ndarray) -> np.ndarray:
             return self.obstacles.segments_hit(seg, idx, prim)
 
         return _blocked(self.grid, L, sample, test)
 
-    def _arcs_blocked(self, C, rho, start, sweep) -> np.ndarray:
+    def _arcs_blocked(
+        self, C: np.ndarray, rho: np.ndarray, start: np.ndarray, sweep: np.ndarray
+    ) -> np.ndarray:
         assert self.grid is not None
 
-        def sample(idx, s):
+        def sample(idx: np.ndarray, s: np.ndarray) -> np.ndarray:
             ang = start[idx] + s / rho[idx]
             return C[idx] + rho[idx][:, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1)
 
-        def test(idx, prim):
+        def test(idx: np.ndarray, prim: np.ndarray) -> np.ndarray:
             return self.obstacles.arcs_hit(C[idx], rho[idx], start[idx], sweep[idx], prim)
 
         return _blocked(self.grid, rho * sweep, sample, test)
 
     # ---- solving -------------------------------------------------------
-    def _barrier_free(self, barriers) -> np.ndarray:
+    def _barrier_free(self, barriers: np.ndarray | None) -> np.ndarray:
         """Mask of the edges that cross or touch none of the barrier segments."""
         free = np.ones(self.edge_u.size, dtype=bool)
         if barriers is None:
@@ -568,7 +653,7 @@ class TangentGraph:
         P, Q = barriers[:, 0], barriers[:, 1]
         xy = self.node_xy
         s = self.n_seg
-        free[:s] = ~_segments_intersect(xy[self.edge_u[:s]], xy[self.edge_v[:s]], P, Q).any(axis=1)
+        free[:s] = ~segments_intersect(xy[self.edge_u[:s]], xy[self.edge_v[:s]], P, Q).any(axis=1)
         if self.edge_u.size > s:
             free[s:] = ~_arcs_intersect(
                 self.circle_c[self.arc_circle],
@@ -580,7 +665,7 @@ class TangentGraph:
             ).any(axis=1)
         return free
 
-    def _dijkstra(self, keep: np.ndarray):
+    def _dijkstra(self, keep: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         n = self.n_nodes
         u, v, w = self.edge_u[keep], self.edge_v[keep], self.edge_len[keep]
         eid = np.flatnonzero(keep)
@@ -600,16 +685,20 @@ class TangentGraph:
         return float(dist[1]), pred, key, eid
 
     @staticmethod
-    def _node_path(pred) -> list[int]:
+    def _node_path(pred: np.ndarray) -> list[int]:
         seq = [1]
         while seq[-1] != 0:
             seq.append(int(pred[seq[-1]]))
         return seq[::-1]
 
     def solve(
-        self, *, respect_bounds: bool = True, barriers=None, arc_step: float = np.radians(3.0)
+        self,
+        *,
+        respect_bounds: bool = True,
+        barriers: np.ndarray | None = None,
+        arc_step: float = np.radians(3.0),
     ) -> ShortestPath:
-        """The shortest path on the graph (see :func:`~island_aoa.pathplanning.geometry.shortest_path`)."""
+        """The shortest path on the graph (see :func:`~island_aoa.pathplanning.exact.shortest_path`)."""
         R = self.robot_radius
         allowed = self._barrier_free(barriers)
         crossing = " that crosses none of the barriers" if barriers is not None else ""
@@ -636,16 +725,25 @@ class TangentGraph:
             edges = self._path_edges(seq, key, eid)
         return self._assemble(seq, edges, length, free_length, bounds_active, arc_step)
 
-    def _path_edges(self, seq, key, eid) -> np.ndarray:
-        a = np.minimum(seq[:-1], seq[1:])
-        b = np.maximum(seq[:-1], seq[1:])
+    def _path_edges(self, seq: list[int], key: np.ndarray, eid: np.ndarray) -> np.ndarray:
+        nodes = np.asarray(seq)
+        a = np.minimum(nodes[:-1], nodes[1:])
+        b = np.maximum(nodes[:-1], nodes[1:])
         return eid[np.searchsorted(key, a * self.n_nodes + b)]
 
-    def _assemble(self, seq, edges, length, free_length, bounds_active, arc_step) -> ShortestPath:
+    def _assemble(
+        self,
+        seq: list[int],
+        edges: np.ndarray,
+        length: float,
+        free_length: float,
+        bounds_active: bool,
+        arc_step: float,
+    ) -> ShortestPath:
         xy = self.drawn_xy
         points = [xy[seq[0]][None, :]]
         is_segment = edges < self.n_seg
-        for a, c, e in zip(seq[:-1], seq[1:], edges):
+        for a, c, e in zip(seq[:-1], seq[1:], edges, strict=False):
             if e < self.n_seg:
                 points.append(xy[c][None, :])
                 continue
@@ -679,6 +777,21 @@ class TangentGraph:
         )
 
 
+def _pair_blocks(nc: int) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """Circle pairs ``i < j`` in blocks of rows of at most about ``_SEGMENT_CHUNK / 4`` pairs, one at a time."""
+    row = 0
+    while row < nc - 1:
+        stop = row + 1
+        count = nc - 1 - row
+        while stop < nc - 1 and count + (nc - 1 - stop) <= _SEGMENT_CHUNK // 4:
+            count += nc - 1 - stop
+            stop += 1
+        i = np.repeat(np.arange(row, stop), nc - 1 - np.arange(row, stop))
+        j = np.concatenate([np.arange(a + 1, nc) for a in range(row, stop)])
+        yield i, j
+        row = stop
+
+
 def _drop_repeats(points: np.ndarray, eps: float) -> np.ndarray:
     """``points`` without those within ``eps`` of their predecessor (zero-length tangents); ends kept exact."""
     step = np.hypot(*np.diff(points, axis=0).T)
@@ -687,7 +800,9 @@ def _drop_repeats(points: np.ndarray, eps: float) -> np.ndarray:
     return out
 
 
-def _arc_boxes(C, rho, start, sweep):
+def _arc_boxes(
+    C: np.ndarray, rho: np.ndarray, start: np.ndarray, sweep: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Axis-aligned bounding boxes ``(x0, x1, y0, y1)`` of ccw arcs (sweep >= 0)."""
     end = start + sweep
     xs = [np.cos(start), np.cos(end)]
@@ -708,7 +823,9 @@ def _arc_boxes(C, rho, start, sweep):
     )
 
 
-def _sample_arc(centre, radius, start_angle, sweep, max_step):
+def _sample_arc(
+    centre: np.ndarray, radius: float, start_angle: float, sweep: float, max_step: float
+) -> np.ndarray:
     """Vertices (excluding the first end point) of a circumscribed polygon along an arc.
 
     ``sweep`` is signed (positive = counter-clockwise).  The polygon's edges are
@@ -724,7 +841,9 @@ def _sample_arc(centre, radius, start_angle, sweep, max_step):
     return np.vstack([inner, end])
 
 
-def _arcs_intersect(centres, radii, start, sweep, P, Q) -> np.ndarray:
+def _arcs_intersect(
+    centres: np.ndarray, radii: np.ndarray, start: np.ndarray, sweep: np.ndarray, P: np.ndarray, Q: np.ndarray
+) -> np.ndarray:
     """``(E, w)``: counter-clockwise arcs (sweep >= 0) meet segments ``P[j] Q[j]``."""
     d = (Q - P)[None, :, :]
     f = P[None, :, :] - centres[:, None, :]
