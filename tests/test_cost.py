@@ -44,7 +44,7 @@ def test_segment_polygon_signed_distance_matches_dense_sampling():
     Q = rng.uniform(-1, 3, (300, 2))
     D = Q - P
     got = _segment_polygon_signed(P[:, 0], P[:, 1], D[:, 0], D[:, 1], _Polygon(TRIANGLE))
-    want = np.array([_brute_signed(p, q, TRIANGLE) for p, q in zip(P, Q)])
+    want = np.array([_brute_signed(p, q, TRIANGLE) for p, q in zip(P, Q, strict=True)])
     np.testing.assert_allclose(got, want, atol=2e-3)
     assert (got < 0).any() and (got > 0).any()
 

@@ -55,7 +55,7 @@ class TestSegmentPolygon:
         P = rng.uniform(-3, 3, (40, 2))
         Q = rng.uniform(-3, 3, (40, 2))
         got = np.sqrt(segment_polygon_sq_distances(P, Q, hexagon))
-        ref = np.array([brute_distance(p, q, hexagon) for p, q in zip(P, Q)])
+        ref = np.array([brute_distance(p, q, hexagon) for p, q in zip(P, Q, strict=True)])
         np.testing.assert_allclose(got, ref, atol=1e-2)
         assert (got == 0).sum() == (ref == 0).sum()
 

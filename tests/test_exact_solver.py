@@ -98,9 +98,9 @@ def dense_disc_reference(sc):
     for k in range(b):
         ids = np.flatnonzero(owner == k)
         ids = ids[np.argsort(angle[ids])]
-        for a, z in zip(ids, np.roll(ids, -1)):
+        for a, z in zip(ids, np.roll(ids, -1), strict=True):
             kept.append((a, z, r[k] * ((angle[z] - angle[a]) % (2 * math.pi))))
-    u, v, w = (np.array(x) for x in zip(*kept))
+    u, v, w = (np.array(x) for x in zip(*kept, strict=True))
     g = coo_matrix((np.r_[w, w], (np.r_[u, v], np.r_[v, u])), shape=(len(pts),) * 2).tocsr()
     return float(dijkstra(g, indices=0)[1])
 

@@ -1,5 +1,6 @@
 """Scenes, exact geometry, the exact optimum and the spline-path cost."""
 
+import itertools
 import json
 import math
 import os
@@ -116,8 +117,8 @@ class TestCollision:
         obstacles = np.column_stack([rng.uniform(-3, 3, (4, 2)), rng.uniform(0.2, 1.0, 4)])
         free = paths_collision_free(paths, obstacles)
         assert free.shape == (50,) and 0 < free.sum() < 50
-        for path, ok in zip(paths, free):
-            hit = any(segments_hit_discs(p, q, obstacles).any() for p, q in zip(path[:-1], path[1:]))
+        for path, ok in zip(paths, free, strict=True):
+            hit = any(segments_hit_discs(p, q, obstacles).any() for p, q in itertools.pairwise(path))
             assert ok == (not hit)
         assert segments_hit_discs(paths[:, :-1], paths[:, 1:], obstacles).shape == (50, 5, 4)
 
@@ -435,7 +436,7 @@ class TestCost:
             cost = PathCost(scene([(2.0, offset, 1.0)]), waypoints=3, margin=0.0, encoding="workspace")
             penalties.append(cost.terms(straight_z(cost)[None])[1][0])
         assert penalties[0] == 0.0 and penalties[1] == 0.0  # clear, then tangent
-        assert all(b > a for a, b in zip(penalties[1:], penalties[2:]))
+        assert all(b > a for a, b in itertools.pairwise(penalties[1:]))
 
     def test_paper_penalty_sign_is_wrong_and_ours_is_not(self):
         # Eq. 10 adds mean(min(d, 0)), d = dist / r - 1: negative inside an obstacle.

@@ -23,7 +23,10 @@ def test_targets_follow_the_written_rule():
     data = {
         "per_eval": {
             "pygmo sade, scalar Python function": [2.0, 3.0],
-            "island_aoa APAOA, scalar Python function": [1.5, 3.5],  # medians 2.5 / 2.5: met only if bests pass
+            "island_aoa APAOA, scalar Python function": [
+                1.5,
+                3.5,
+            ],  # medians 2.5 / 2.5: met only if bests pass
             "island_aoa APAOA, vectorised Problem (F1)": [1.0, 1.2],
         },
         "loop": {"ratio": {"median": 1.25, "min": 1.1, "max": 1.3}},
@@ -38,10 +41,15 @@ def test_targets_follow_the_written_rule():
 
 @pytest.mark.slow
 def test_the_quick_run_writes_its_json_and_block(tmp_path):
-    (tmp_path / "performance.md").write_text("a\n<!-- per-evaluation:begin -->\nold\n<!-- per-evaluation:end -->\nb\n")
+    (tmp_path / "performance.md").write_text(
+        "a\n<!-- per-evaluation:begin -->\nold\n<!-- per-evaluation:end -->\nb\n"
+    )
     assert per_evaluation.main(["--quick", "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "performance-peers.json").read_text())
-    assert data["settings"]["iterations"] == 50 and "island_aoa APAOA, scalar Python function" in data["per_eval"]
+    assert (
+        data["settings"]["iterations"] == 50
+        and "island_aoa APAOA, scalar Python function" in data["per_eval"]
+    )
     page = (tmp_path / "performance.md").read_text()
     assert "| island_aoa APAOA, scalar Python function |" in page and "old" not in page
 

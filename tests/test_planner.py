@@ -329,7 +329,7 @@ def test_path_study_in_processes_equals_serial():
     assert [(r["method"], r["seed"], r["length"]) for r in pooled] == [
         (r["method"], r["seed"], r["length"]) for r in serial
     ]
-    for a, b in zip(serial, pooled):
+    for a, b in zip(serial, pooled, strict=True):
         np.testing.assert_array_equal(a["points"], b["points"])
 
 
