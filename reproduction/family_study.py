@@ -35,7 +35,7 @@ def dense_spline(pieces: np.ndarray, samples: int = DENSE_SAMPLES) -> np.ndarray
     Examples
     --------
     >>> line = np.array([[[0, 0], [1, 0], [2, 0], [3, 0]]], dtype=float)
-    >>> dense_spline(line, 4)[:, 0].tolist()
+    >>> np.round(dense_spline(line, 4)[:, 0], 12).tolist()
     [0.0, 1.0, 2.0, 3.0]
     """
     P = np.asarray(pieces, dtype=float)

@@ -78,13 +78,13 @@ class ExactChecker:
     """
 
     def __init__(self, scene: Scene, robot_radius: float) -> None:
-        from island_aoa.pathplanning.cost import _Polygon, _PolygonStack
+        from island_aoa.pathplanning.cost import PreparedPolygon, _PolygonStack
 
         self.radius = float(robot_radius)
         discs = np.asarray(scene.obstacles, dtype=float).reshape(-1, 3)
         self.cx, self.cy = discs[:, 0].copy(), discs[:, 1].copy()
         self.r2 = (discs[:, 2] + self.radius) ** 2
-        polygons = [_Polygon(np.asarray(v, dtype=float)) for v in scene.polygons]
+        polygons = [PreparedPolygon(np.asarray(v, dtype=float)) for v in scene.polygons]
         self.stack = _PolygonStack(polygons)
         self.n_polygons = len(polygons)
         # Circumscribed discs, grown: a segment that misses one cannot come within R of its polygon.

@@ -8,7 +8,7 @@ from island_aoa.pathplanning.cost import (
     CURVATURE_MARGIN,
     INFEASIBLE_FACTOR,
     PathCost,
-    _Polygon,
+    PreparedPolygon,
     _segment_polygon_signed,
     path_clearance,
     spline_curvature_bases,
@@ -21,7 +21,7 @@ def _brute_signed(p, q, vertices, n=4001):
     """Signed distance of a segment to a convex polygon by dense sampling (minus the midpoint depth inside)."""
     t = np.linspace(0, 1, n)[:, None]
     pts = p + t * (q - p)
-    poly = _Polygon(vertices)
+    poly = PreparedPolygon(vertices)
     inside = (pts @ poly.normals.T - poly.offsets).max(axis=1) < 0
     edges = [(vertices[i], vertices[(i + 1) % len(vertices)]) for i in range(len(vertices))]
 
@@ -43,14 +43,14 @@ def test_segment_polygon_signed_distance_matches_dense_sampling():
     P = rng.uniform(-1, 3, (300, 2))
     Q = rng.uniform(-1, 3, (300, 2))
     D = Q - P
-    got = _segment_polygon_signed(P[:, 0], P[:, 1], D[:, 0], D[:, 1], _Polygon(TRIANGLE))
+    got = _segment_polygon_signed(P[:, 0], P[:, 1], D[:, 0], D[:, 1], PreparedPolygon(TRIANGLE))
     want = np.array([_brute_signed(p, q, TRIANGLE) for p, q in zip(P, Q, strict=True)])
     np.testing.assert_allclose(got, want, atol=2e-3)
     assert (got < 0).any() and (got > 0).any()
 
 
 def test_a_segment_along_an_edge_or_through_a_vertex_only_touches():
-    poly = _Polygon(TRIANGLE)
+    poly = PreparedPolygon(TRIANGLE)
     along = _segment_polygon_signed(np.array([-1.0]), np.array([0.0]), np.array([4.0]), np.array([0.0]), poly)
     vertex = _segment_polygon_signed(np.array([0.0]), np.array([1.5]), np.array([2.0]), np.array([0.0]), poly)
     assert along[0] == 0 and vertex[0] == pytest.approx(0, abs=1e-12)

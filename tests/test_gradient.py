@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from island_aoa.pathplanning import SCENES, PathCost, Scene
+from island_aoa.pathplanning.gradient import value_and_gradient
 from reproduction.scenes import family_scenes
 
 
@@ -26,7 +27,7 @@ def test_the_gradient_matches_central_differences(radius):
         cost = PathCost(scene, waypoints=5, robot_radius=radius, infeasible_factor=1.0)
         for _ in range(6):
             z = rng.uniform(-0.1, 1.1, cost.dim)  # some paths leave the workspace or slow down
-            value, gradient = cost.value_and_gradient(z)
+            value, gradient = value_and_gradient(cost, z)
             assert value == pytest.approx(cost(z[None])[0], rel=1e-13)
             h = 1e-6
             step = h * np.eye(cost.dim)
@@ -37,4 +38,4 @@ def test_the_gradient_matches_central_differences(radius):
 def test_a_curvature_limit_is_refused():
     cost = PathCost(SCENES["paper4"], max_curvature=2.0)
     with pytest.raises(ValueError, match="curvature limit"):
-        cost.value_and_gradient(np.full(cost.dim, 0.5))
+        value_and_gradient(cost, np.full(cost.dim, 0.5))

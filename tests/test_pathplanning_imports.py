@@ -82,12 +82,12 @@ def test_every_public_name_resolves_and_unknown_names_raise():
         "shortest_path_length",
     ],
 )
-def test_a_moved_name_still_imports_from_geometry_with_a_warning(name):
+def test_a_moved_name_asked_of_geometry_says_where_it_is_now(name):
     from island_aoa.pathplanning import exact, geometry
 
-    with pytest.warns(DeprecationWarning, match=f"geometry.{name} moved to island_aoa.pathplanning.exact"):
-        old = getattr(geometry, name)
-    assert old is getattr(exact, name)
+    # geometry imports nothing of exact (exact is built on it): its old names point the way
+    with pytest.raises(AttributeError, match=f"geometry.{name} moved to island_aoa.pathplanning.exact"):
+        getattr(geometry, name)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert getattr(pathplanning, name) is getattr(exact, name)

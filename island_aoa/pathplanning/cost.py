@@ -224,7 +224,7 @@ def _scene_polygons(scene: Scene) -> list[np.ndarray]:
     return [np.asarray(p, dtype=float) for p in getattr(scene, "polygons", ())]
 
 
-class _Polygon:
+class PreparedPolygon:
     """A convex counter-clockwise polygon with what the distance kernels need, precomputed."""
 
     def __init__(self, vertices: np.ndarray):
@@ -246,7 +246,7 @@ class _PolygonStack:
     padded polygon gives the kernels exactly the numbers the polygon does.
     """
 
-    def __init__(self, polygons: list[_Polygon]):
+    def __init__(self, polygons: list[PreparedPolygon]):
         m = max((len(p.vertices) for p in polygons), default=3)
 
         def padded(values: list[np.ndarray]) -> np.ndarray:
@@ -264,7 +264,7 @@ class _PolygonStack:
 
 
 def _segment_polygon_signed(
-    px: np.ndarray, py: np.ndarray, dx: np.ndarray, dy: np.ndarray, poly: _Polygon
+    px: np.ndarray, py: np.ndarray, dx: np.ndarray, dy: np.ndarray, poly: PreparedPolygon
 ) -> np.ndarray:
     """Signed distance from segments ``p + t d`` (flat arrays) to a convex polygon.
 
@@ -344,7 +344,7 @@ def path_clearance(points: ArrayLike, scene: Scene) -> float:
         )
         best = min(best, float((np.sqrt(d2) - obstacles[:, 2]).min()))
     for vertices in _scene_polygons(scene):
-        signed = _segment_polygon_signed(P[:, 0], P[:, 1], D[:, 0], D[:, 1], _Polygon(vertices))
+        signed = _segment_polygon_signed(P[:, 0], P[:, 1], D[:, 0], D[:, 1], PreparedPolygon(vertices))
         best = min(best, float(signed.min()))
     return best
 
@@ -560,7 +560,7 @@ class PathCost:
         self._r = obstacles[:, 2] + grow
         self._r2 = self._r * self._r
         self._r2_true = (obstacles[:, 2] + robot_radius) ** 2
-        self._polygons = [_Polygon(v) for v in _scene_polygons(scene)]
+        self._polygons = [PreparedPolygon(v) for v in _scene_polygons(scene)]
         self._polygon_stack = _PolygonStack(self._polygons)
         # Segment midpoints M are linear in z, and so is 2 M.c for every centre
         # c.  The culling test of _terms needs, for every path, obstacle and
@@ -865,16 +865,6 @@ class PathCost:
         penalty = obstacle_penalty + workspace_penalty + curvature_penalty + speed_penalty
         cost = length * (1.0 + self.omega * penalty)
         return np.where(infeasible, self.infeasible_factor * cost, cost)
-
-    def value_and_gradient(self, z: ArrayLike) -> tuple[float, np.ndarray]:
-        """The cost of one decision vector ``(2k,)`` without the infeasibility step, and its gradient.
-
-        Analytic (see :mod:`~island_aoa.pathplanning.gradient`); not with a
-        curvature limit (ValueError).
-        """
-        from .gradient import value_and_gradient
-
-        return value_and_gradient(self, self._check(z, allow_1d=True))
 
     def pieces(self, z: ArrayLike) -> np.ndarray:
         """Bezier control points ``(k + 1, 4, 2)`` of the spline of one decision vector ``(2k,)``."""

@@ -20,13 +20,13 @@ tangent visibility graph of :mod:`~island_aoa.pathplanning.visibility`.
 
 from __future__ import annotations
 
-import warnings
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..validation import check_real
+from .scene import as_obstacles, overlapping_obstacles
 
 if TYPE_CHECKING:  # pragma: no cover
     from .scene import Scene
@@ -45,7 +45,7 @@ __all__ = [
     "winding_signature",
 ]
 
-#: Names that moved to :mod:`~island_aoa.pathplanning.exact`; importable from here for one release.
+#: Names that moved to :mod:`~island_aoa.pathplanning.exact`: asking this module for one says so.
 _MOVED = (
     "NoPathError",
     "ShortestPath",
@@ -56,17 +56,6 @@ _MOVED = (
 )
 
 _TWO_PI = 2.0 * np.pi
-
-
-def _as_obstacles(obstacles: ArrayLike) -> np.ndarray:
-    arr = np.asarray(obstacles, dtype=float)
-    if arr.ndim == 1 and arr.size == 0:
-        arr = arr.reshape(0, 3)
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise ValueError(
-            f"obstacles must have shape (b, 3), one (cx, cy, r) row per disc; got shape {arr.shape}"
-        )
-    return arr
 
 
 def segment_sq_distances(
@@ -171,7 +160,7 @@ def segments_hit_discs(P: ArrayLike, Q: ArrayLike, obstacles: ArrayLike, tol: fl
     array([[False],
            [ True]])
     """
-    obstacles = _as_obstacles(obstacles)
+    obstacles = as_obstacles(obstacles)
     d2 = segment_sq_distances_to_discs(P, Q, obstacles)
     radii = obstacles[:, 2]
     if tol == 0:
@@ -238,21 +227,6 @@ def polyline_length(points: ArrayLike) -> np.ndarray | float:
     steps = np.diff(points, axis=-2)
     out = np.hypot(steps[..., 0], steps[..., 1]).sum(axis=-1)
     return float(out) if out.ndim == 0 else out
-
-
-def overlapping_obstacles(obstacles: ArrayLike) -> list[tuple[int, int]]:
-    """Pairs ``(i, j)``, ``i < j``, of discs that overlap or touch (centre distance <= r_i + r_j).
-
-    Examples
-    --------
-    >>> overlapping_obstacles([[0, 0, 1], [1.5, 0, 1], [5, 5, 1]])
-    [(0, 1)]
-    """
-    obstacles = _as_obstacles(obstacles)
-    c, r = obstacles[:, :2], obstacles[:, 2]
-    gap = np.hypot(*(c[:, None, :] - c[None, :, :]).transpose(2, 0, 1)) - (r[:, None] + r[None, :])
-    i, j = np.nonzero(np.triu(gap <= 0, k=1))
-    return [(int(a), int(b)) for a, b in zip(i, j, strict=False)]
 
 
 # --------------------------------------------------------------------------
@@ -581,15 +555,10 @@ def check_scene(scene: object) -> None:
 
 
 def __getattr__(name: str) -> Any:
-    """The exact solvers' old home: warn, then hand over the name from :mod:`.exact`."""
+    """The exact solvers' old home: say where a moved name is now (nothing here imports them)."""
     if name in _MOVED:
-        warnings.warn(
+        raise AttributeError(
             f"island_aoa.pathplanning.geometry.{name} moved to island_aoa.pathplanning.exact "
-            f"(also importable from island_aoa.pathplanning); the old path goes in the next release",
-            DeprecationWarning,
-            stacklevel=2,
+            f"(also importable from island_aoa.pathplanning)"
         )
-        from . import exact
-
-        return getattr(exact, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

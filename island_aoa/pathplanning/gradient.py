@@ -19,24 +19,23 @@ not covered (the polish falls back to finite differences).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
+from numpy.typing import ArrayLike
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .cost import PathCost
+from .cost import SPEED_SOFT, PathCost
 
 __all__ = ["value_and_gradient"]
 
 
-def value_and_gradient(cost: PathCost, z: np.ndarray) -> tuple[float, np.ndarray]:
+def value_and_gradient(cost: PathCost, z: ArrayLike) -> tuple[float, np.ndarray]:
     """``(cost, gradient)`` of one decision vector ``(2k,)``, ignoring the infeasibility step.
 
-    The value is the cost's own (``cost(z[None])`` with ``infeasible_factor = 1``).
+    The value is the cost's own (``cost(z[None])`` with ``infeasible_factor = 1``);
+    a curvature limit is not covered (ValueError).
     """
     if cost.max_curvature is not None:
         raise ValueError("the analytic gradient does not cover a curvature limit")
-    z = np.asarray(z, dtype=float)
+    z = cost._check(z, allow_1d=True)
     m = cost.samples
     xy = z @ cost._matrix + cost._offset
     X = np.stack([xy[:m], xy[m:]], axis=1)  # (m, 2)
@@ -56,8 +55,6 @@ def value_and_gradient(cost: PathCost, z: np.ndarray) -> tuple[float, np.ndarray
     penalty_xy = np.concatenate([penalty_x[:, 0], penalty_x[:, 1]]) + sign * cost._outside_weights
 
     # The speed penalty: mean over the samples of max(soft - v / L, 0) / soft.
-    from .cost import SPEED_SOFT
-
     S, s_offset = cost._speed_map
     vxy = z @ S + s_offset
     v = np.hypot(vxy[:m], vxy[m:])

@@ -26,6 +26,7 @@ exact shortest path.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 import time
@@ -44,9 +45,10 @@ from ..threads import blas_threads_limited
 from ..validation import check_bool, check_choice, check_int, check_real, describe
 from . import exact, geometry
 from .certify import PathCertificate
-from .cost import PathCost, PathEvaluation, _Polygon
+from .cost import PathCost, PathEvaluation, PreparedPolygon
 from .exact import NoPathError, ShortestPath
 from .geometry import scene_clearance
+from .gradient import value_and_gradient
 from .scene import SCENES, Frame, Scene, normalised
 
 __all__ = ["DEFAULT_WAYPOINTS", "SEEDINGS", "NoPathError", "plan", "resolve_scene"]
@@ -153,7 +155,7 @@ def _push_out(targets: np.ndarray, cost: PathCost, distance: float) -> np.ndarra
     return out
 
 
-def _push_out_of_polygon(points: np.ndarray, poly: _Polygon, grow: float) -> np.ndarray:
+def _push_out_of_polygon(points: np.ndarray, poly: PreparedPolygon, grow: float) -> np.ndarray:
     V, E = poly.vertices, poly.edges
     flat = points.reshape(-1, 2)
     px, py = flat[:, 0:1], flat[:, 1:2]
@@ -369,7 +371,7 @@ def polish(cost: PathCost, z: np.ndarray, maxiter: int = POLISH_MAXITER) -> tupl
     current = best
     for factor in (1.0, 10.0, 100.0):
         smooth = cost.replace(omega=cost.omega * factor, infeasible_factor=1.0)
-        analytic = smooth.value_and_gradient if smooth.max_curvature is None else None
+        analytic = functools.partial(value_and_gradient, smooth) if smooth.max_curvature is None else None
         current, spent = _box_lbfgs(smooth, current, maxiter, gradient=analytic)
         evaluation = cost.path(current)
         nfev += spent + 1

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..atomic import write_text
 
@@ -42,7 +43,9 @@ __all__ = [
     "Frame",
     "Scene",
     "SceneError",
+    "as_obstacles",
     "normalised",
+    "overlapping_obstacles",
     "unit_frame",
 ]
 
@@ -55,6 +58,33 @@ MAX_FILE_BYTES = 10 * 1024 * 1024
 MAX_NAME_LENGTH = 200
 # Relative tolerance under which three consecutive polygon vertices count as collinear.
 _COLLINEAR_RTOL = 1e-12
+
+
+def as_obstacles(obstacles: ArrayLike) -> np.ndarray:
+    """``obstacles`` as a float array ``(b, 3)``, one ``(cx, cy, r)`` row per disc, or a ValueError."""
+    arr = np.asarray(obstacles, dtype=float)
+    if arr.ndim == 1 and arr.size == 0:
+        arr = arr.reshape(0, 3)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(
+            f"obstacles must have shape (b, 3), one (cx, cy, r) row per disc; got shape {arr.shape}"
+        )
+    return arr
+
+
+def overlapping_obstacles(obstacles: ArrayLike) -> list[tuple[int, int]]:
+    """Pairs ``(i, j)``, ``i < j``, of discs that overlap or touch (centre distance <= r_i + r_j).
+
+    Examples
+    --------
+    >>> overlapping_obstacles([[0, 0, 1], [1.5, 0, 1], [5, 5, 1]])
+    [(0, 1)]
+    """
+    obstacles = as_obstacles(obstacles)
+    c, r = obstacles[:, :2], obstacles[:, 2]
+    gap = np.hypot(*(c[:, None, :] - c[None, :, :]).transpose(2, 0, 1)) - (r[:, None] + r[None, :])
+    i, j = np.nonzero(np.triu(gap <= 0, k=1))
+    return [(int(a), int(b)) for a, b in zip(i, j, strict=False)]
 
 
 class SceneError(ValueError):
@@ -294,8 +324,6 @@ class Scene:
 
     def overlapping_obstacles(self) -> list[tuple[int, int]]:
         """Pairs ``(i, j)`` of obstacles that overlap or touch; empty for disjoint discs."""
-        from .geometry import overlapping_obstacles
-
         return overlapping_obstacles(self.obstacles)
 
     def __eq__(self, other: object) -> bool:
