@@ -79,8 +79,9 @@ def _fail(message: str, status: int) -> NoReturn:
 # ---- checks made before any work ---------------------------------------------------
 
 #: bytes per point and dimension a run holds at once: population, candidates, the step's draws
-#: and temporaries (measured: 8 to 11 float64 arrays of the population's shape)
-_ARRAYS_PER_POINT = 12
+#: and temporaries, the reports' copy of every island's members (measured: 8 to 12 float64 arrays of the
+#: population's shape)
+_ARRAYS_PER_POINT = 14
 #: arrays of the island size's length per point, beyond those (ACO's pairwise distances, k x k x d)
 _ARRAYS_PER_ISLAND_POINT = {"aco": 2}
 
@@ -88,11 +89,11 @@ _ARRAYS_PER_ISLAND_POINT = {"aco": 2}
 def memory_estimate(method: str, pop_size: int, dim: int, islands: int) -> int:
     """Bytes a run of ``method`` with ``pop_size`` points in ``dim`` dimensions holds at its peak (an estimate).
 
-    Twelve float64 arrays of the population's shape, plus, for ACO, two of
+    Fourteen float64 arrays of the population's shape, plus, for ACO, two of
     shape (island size, island size, dim) per island.
 
     >>> memory_estimate("apaoa", 40, 100_000_000, 4) / 2**30  # GiB
-    357.62786865234375
+    417.2325134277344
     """
     island_size = pop_size // islands
     per_point = _ARRAYS_PER_POINT + _ARRAYS_PER_ISLAND_POINT.get(method, 0) * island_size

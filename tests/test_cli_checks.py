@@ -122,7 +122,7 @@ def test_every_numeric_option_is_checked_with_its_own_message(argv, match, capsy
 
 
 def test_a_run_larger_than_the_memory_available_is_refused_with_its_estimate(capsys):
-    err = refused(["minimize", "F1", "--dim", "100000000"], capsys, "needs about 358 GiB of memory;")
+    err = refused(["minimize", "F1", "--dim", "100000000"], capsys, "needs about 417 GiB of memory;")
     assert "is available (lower --dim or --pop-size)" in err
 
 
