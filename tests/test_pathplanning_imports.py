@@ -86,7 +86,10 @@ def test_a_moved_name_asked_of_geometry_says_where_it_is_now(name):
     from island_aoa.pathplanning import exact, geometry
 
     # geometry imports nothing of exact (exact is built on it): its old names point the way
-    with pytest.raises(AttributeError, match=f"geometry.{name} moved to island_aoa.pathplanning.exact"):
+    with pytest.raises(
+        AttributeError,
+        match=rf"no attribute '{name}'; the exact solvers .* moved to island_aoa\.pathplanning\.exact",
+    ):
         getattr(geometry, name)
     with warnings.catch_warnings():
         warnings.simplefilter("error")

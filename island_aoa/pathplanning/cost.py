@@ -926,16 +926,7 @@ class PathCost:
         )
 
 
-def path_problem(
-    scene: Scene,
-    waypoints: int = 3,
-    samples: int = 100,
-    omega: float = 10.0,
-    robot_radius: float = 0.0,
-    margin: float | None = None,
-    encoding: str = "hull",
-    max_curvature: float | None = None,
-) -> Problem:
+def path_problem(scene: Scene, **options: Any) -> Problem:
     """The path-planning problem of ``scene`` as a :class:`~island_aoa.problem.Problem`.
 
     Bounds are ``[0, 1]^(2k)`` (see the module notes for the encoding); the
@@ -948,8 +939,9 @@ def path_problem(
     Parameters
     ----------
     scene : Scene
-    waypoints, samples, omega, robot_radius, margin, encoding, max_curvature
-        See :class:`PathCost`.
+    **options
+        Those of :class:`PathCost` (``waypoints``, ``samples``, ``omega``,
+        ``robot_radius``, ``margin``, ``encoding``, ``max_curvature``, ...).
 
     Examples
     --------
@@ -961,16 +953,7 @@ def path_problem(
     >>> problem.evaluate(np.full((2, 6), 0.5)).shape
     (2,)
     """
-    cost = PathCost(
-        scene,
-        waypoints=waypoints,
-        samples=samples,
-        omega=omega,
-        robot_radius=robot_radius,
-        margin=margin,
-        encoding=encoding,
-        max_curvature=max_curvature,
-    )
+    cost = PathCost(scene, **options)
     return Problem(cost, bounds=(np.zeros(cost.dim), np.ones(cost.dim)), name=f"path-{scene.name}")
 
 

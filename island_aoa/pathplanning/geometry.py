@@ -45,15 +45,6 @@ __all__ = [
     "winding_signature",
 ]
 
-#: Names that moved to :mod:`~island_aoa.pathplanning.exact`: asking this module for one says so.
-_MOVED = (
-    "NoPathError",
-    "ShortestPath",
-    "homotopy_paths",
-    "narrow_passages",
-    "shortest_path",
-    "shortest_path_length",
-)
 
 _TWO_PI = 2.0 * np.pi
 
@@ -555,10 +546,9 @@ def check_scene(scene: object) -> None:
 
 
 def __getattr__(name: str) -> Any:
-    """The exact solvers' old home: say where a moved name is now (nothing here imports them)."""
-    if name in _MOVED:
-        raise AttributeError(
-            f"island_aoa.pathplanning.geometry.{name} moved to island_aoa.pathplanning.exact "
-            f"(also importable from island_aoa.pathplanning)"
-        )
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    """A missing name: the exact solvers' old home says where they are now (nothing here imports them)."""
+    raise AttributeError(
+        f"module {__name__!r} has no attribute {name!r}; the exact solvers (shortest_path, homotopy_paths, "
+        f"narrow_passages, NoPathError, ...) moved to island_aoa.pathplanning.exact (also importable from "
+        f"island_aoa.pathplanning)"
+    )
