@@ -318,16 +318,20 @@ class Settings:
 #: 100D: ALO ~119, MVO ~27, SCA ~26, DA ~5.6, IMODE ~4; at 30D ALO ~41, MVO
 #: ~13, SCA ~9).  ALO's single run per function keeps it out of the Friedman
 #: test (``min_runs_friedman``); docs/results.md gives the measured seconds
-#: per run behind each number.
+#: per run behind each number.  In the centre-bias check every method but ALO
+#: makes at least 10 runs per function and shift: with 5 runs a side the
+#: rank-sum p is at least 0.012 and with 3 at least 0.081, which Holm's
+#: adjustment over the check's ~75 tests can never bring below 0.05, so fewer
+#: runs could only ever read "not shown".
 FULL = Settings(
     mode="full",
     runs_by_method=(("ALO", 1), ("SCA", 5), ("MVO", 5), ("DA", 5), ("MTDE (IMODE)", 10), ("CMA-ES", 15)),
     runs_centre_by_method=(
         ("ALO", 1),
-        ("SCA", 3),
-        ("MVO", 3),
-        ("DA", 5),
-        ("MTDE (IMODE)", 5),
+        ("SCA", 10),
+        ("MVO", 10),
+        ("DA", 10),
+        ("MTDE (IMODE)", 10),
         ("SSA", 10),
         ("MFO", 10),
     ),
