@@ -40,6 +40,7 @@ from island_aoa.benchmarks import get_benchmark
 from island_aoa.island import advance_stack, evaluate_islands, init_stack, tell_stack
 from island_aoa.methods import METHODS
 from reproduction.pages import checkout_env, load_average, microseconds
+from reproduction.stats import target_verdict
 
 __all__ = [
     "StepTiming",
@@ -62,12 +63,14 @@ MEALPY_AOA_PARAMS = {"alpha": 5, "miu": 0.499, "moa_min": 0.2, "moa_max": 0.9999
 #: sets of random numbers the numpy bound cycles through (see :func:`time_limit`)
 RANDOM_SETS = 64
 
-#: the targets the figures are read against: (key, what, bound, direction)
+#: the targets the figures are read against: (key, what, bound, direction); each is read twice, median
+#: against median (``key``) and best against best (``key + "_best"``), and met only when both pass
+#: (:func:`reproduction.stats.target_verdict`)
 TARGETS = (
-    ("mealpy_ratio", "serial APAOA beside mealpy OriginalAOA, same budget (median/median)", 40.0, ">="),
-    ("step_ratio", "APAOA step / AOA step (ask, median CPU time)", 1.3, "<="),
-    ("iteration_ratio", "APAOA iteration / AOA iteration (with evaluation, median CPU time)", 1.3, "<="),
-    ("import_ratio", "import island_aoa / import numpy (fresh interpreters, median)", 2.5, "<="),
+    ("mealpy_ratio", "serial APAOA beside mealpy OriginalAOA, same budget (wall time)", 40.0, ">="),
+    ("step_ratio", "APAOA step / AOA step (ask, CPU time)", 1.3, "<="),
+    ("iteration_ratio", "APAOA iteration / AOA iteration (with evaluation, CPU time)", 1.3, "<="),
+    ("import_ratio", "import island_aoa / import numpy (fresh interpreters)", 2.5, "<="),
 )
 
 
@@ -408,19 +411,30 @@ def run_bench(
 
 
 def figures(data: dict) -> dict[str, float | None]:
-    """The ratios the targets are read against (None where not measured)."""
+    """The ratios the targets are read against, median over median and (``*_best``) best over best.
+
+    None where not measured.  ``mealpy_ratio_full_run`` is mealpy's median
+    against the median of the separate full-run measurement of APAOA.
+    """
     step, imports = data["step"], data["imports"]
-    out: dict[str, float | None] = {
-        "step_ratio": step["apaoa ask"]["median"] / step["aoa ask"]["median"],
-        "iteration_ratio": step["apaoa iteration"]["median"] / step["aoa iteration"]["median"],
-        "import_ratio": imports["island_aoa"]["import"]["median"] / imports["numpy"]["import"]["median"],
-        "mealpy_ratio": None,
-        "mealpy_ratio_aoa": None,
-    }
-    if "mealpy" in data:
-        m = data["mealpy"]
-        out["mealpy_ratio"] = m["mealpy"]["median"] / m["ours"]["apaoa"]["median"]
-        out["mealpy_ratio_aoa"] = m["mealpy"]["median"] / m["ours"]["aoa"]["median"]
+    out: dict[str, float | None] = {}
+    for stat, suffix in (("median", ""), ("best", "_best")):
+        out["step_ratio" + suffix] = step["apaoa ask"][stat] / step["aoa ask"][stat]
+        out["iteration_ratio" + suffix] = step["apaoa iteration"][stat] / step["aoa iteration"][stat]
+        out["import_ratio" + suffix] = (
+            imports["island_aoa"]["import"][stat] / imports["numpy"]["import"][stat]
+        )
+        out["mealpy_ratio" + suffix] = None
+        out["mealpy_ratio_aoa" + suffix] = None
+        if "mealpy" in data:
+            m = data["mealpy"]
+            out["mealpy_ratio" + suffix] = m["mealpy"][stat] / m["ours"]["apaoa"][stat]
+            out["mealpy_ratio_aoa" + suffix] = m["mealpy"][stat] / m["ours"]["aoa"][stat]
+    out["mealpy_ratio_full_run"] = (
+        data["mealpy"]["mealpy"]["median"] / data["full_run"]["apaoa"]["median"]
+        if "mealpy" in data and "full_run" in data
+        else None
+    )
     return out
 
 
@@ -428,20 +442,43 @@ def _ns(seconds: float) -> str:
     return f"{seconds * 1e9:.1f} ns"
 
 
-def _met(value: float | None, bound: float, direction: str) -> str:
-    if value is None:
-        return "not measured"
-    ok = value >= bound if direction == ">=" else value <= bound
-    return "yes" if ok else "**no**"
+def _ratio(value: float | None) -> str:
+    return "—" if value is None else f"{value:.3f}×" if value < 10 else f"{value:.1f}×"
+
+
+def target_rows(fig: dict) -> list[tuple[str, str, str, str, str]]:
+    """(what, target, median over median, best over best, verdict) for each of :data:`TARGETS`."""
+    rows = []
+    for key, what, bound, direction in TARGETS:
+        median, best = fig.get(key), fig.get(key + "_best")
+        sign = "≥" if direction == ">=" else "≤"
+        rows.append(
+            (
+                what,
+                f"{sign} {bound:g}×",
+                _ratio(median),
+                _ratio(best),
+                target_verdict(median, best, bound, direction),
+            )
+        )
+    return rows
+
+
+_VERDICT = {"met": "met", "not met": "**not met**", "not shown on this host": "not shown on this host"}
 
 
 def _targets_table(fig: dict) -> list[str]:
-    lines = ["| what | target | measured | met |", "| --- | --- | --- | --- |"]
-    for key, what, bound, direction in TARGETS:
-        value = fig.get(key)
-        shown = "—" if value is None else f"{value:.3f}×" if value < 10 else f"{value:.1f}×"
-        sign = "≥" if direction == ">=" else "≤"
-        lines.append(f"| {what} | {sign} {bound:g}× | {shown} | {_met(value, bound, direction)} |")
+    lines = [
+        "| what | target | median / median | best / best | reading |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for what, target, median, best, verdict in target_rows(fig):
+        lines.append(f"| {what} | {target} | {median} | {best} | {_VERDICT.get(verdict, verdict)} |")
+    lines += [
+        "",
+        "A target is met when the median against the median and the best against the best both pass it; "
+        "not met when both fail; otherwise it is not shown on this host (`reproduction.stats.target_verdict`).",
+    ]
     return lines
 
 
@@ -485,7 +522,7 @@ def performance_section(data: dict, json_name: str = "performance-step.json") ->
             f"{settings['pop_size']}); the data is [{json_name}]({json_name}), the whole page "
             "[performance-step.md](performance-step.md).",
             "",
-            *_targets_table(data["figures"]),
+            *_targets_table(figures(data)),
             "",
             "The limit: one APAOA step per coordinate against numpy's bound for the same arithmetic (one "
             "vectorised candidates formula over arrays of the same size) and a single numpy pass.",
@@ -542,7 +579,7 @@ def _parts_reading(data: dict) -> list[str]:
 
 def render_markdown(data: dict, json_name: str = "performance-step.json") -> str:
     """``docs/performance-step.md`` from the measured data (every number comes from ``data``)."""
-    s, lim, imp, fig = data["step"], data["limit"], data["imports"], data["figures"]
+    s, lim, imp, fig = data["step"], data["limit"], data["imports"], figures(data)
     settings, machine = data["settings"], data["machine"]
     coords = settings["pop_size"] * settings["dim"]
     lines = [
@@ -631,19 +668,35 @@ def render_markdown(data: dict, json_name: str = "performance-step.json") -> str
             "## Beside mealpy's OriginalAOA",
             "",
             f"mealpy {v.get('mealpy')} (numpy {v.get('numpy')}, in its own environment), the same budget "
-            f"({mp['nfev_ours']} evaluations ours, {mp['nfev_mealpy']} counted in mealpy), runs interleaved "
+            f"({mp['nfev_ours']} evaluations ours, {mp['nfev_mealpy']} counted in mealpy), "
+            f"{mp['ours']['apaoa']['runs']} runs each, interleaved "
             "(APAOA, AOA, mealpy, ...); mealpy's time is its `solve()`, ours the whole `minimize`; wall time.",
             "",
-            "| | median | best | mealpy median / this median |",
-            "| --- | --- | --- | --- |",
-            f"| mealpy OriginalAOA | {mp['mealpy']['median']:.3f} s | {mp['mealpy']['best']:.3f} s | 1.0× |",
+            "The two evaluate the objective differently. mealpy calls its objective once per point "
+            f"({mp['nfev_mealpy']} calls a run, each on one point, through `CountingObjective` over the same "
+            "F1 code); `minimize` evaluates F1 as one vectorised call per iteration for every member of "
+            f"every island at once (F1 is rowwise: {settings['maxiter'] + 1} calls of "
+            f"{settings['pop_size']} points a run). The ratio is of the whole of each, the optimiser and "
+            "the way it calls the objective; it does not separate the two.",
+            "",
+            "| | median | best | mealpy median / this median | mealpy best / this best |",
+            "| --- | --- | --- | --- | --- |",
+            f"| mealpy OriginalAOA | {mp['mealpy']['median']:.3f} s | {mp['mealpy']['best']:.3f} s | 1.0× | 1.0× |",
         ]
         for m in ("apaoa", "aoa"):
             t = mp["ours"][m]
             lines.append(
                 f"| island_aoa {m} | {t['median'] * 1e3:.1f} ms | {t['best'] * 1e3:.1f} ms | "
-                f"{mp['mealpy']['median'] / t['median']:.1f}× |"
+                f"{mp['mealpy']['median'] / t['median']:.1f}× | {mp['mealpy']['best'] / t['best']:.1f}× |"
             )
+        if fig.get("mealpy_ratio_full_run") is not None:
+            lines += [
+                "",
+                f"Against the median of the separate full-run measurement of APAOA above "
+                f"({data['full_run']['apaoa']['median'] * 1e3:.1f} ms, {data['full_run']['apaoa']['runs']} runs), "
+                f"mealpy's median is {fig['mealpy_ratio_full_run']:.1f}× as long: on this shared host two "
+                "measurements of the same configuration differ by that much.",
+            ]
         lines += [
             "",
             "Final F1 values: "

@@ -20,6 +20,31 @@ Over functions, :func:`friedman` ranks the methods by mean per function and
 runs the Friedman test; :func:`bootstrap_rank_intervals` resamples the
 functions to show how firm the mean ranks are.
 
+The rules of the readings
+-------------------------
+Every verdict word the pages use comes from one of these functions, and
+``docs/results.md`` states each rule in its method section:
+
+* :func:`claim_verdict`: a claim "A improves on B" over a set of functions
+  **holds** when A's significant wins outnumber its significant losses by a
+  two-sided sign test (:func:`sign_test`, p < ``LEVEL``) over the functions
+  with a significant difference, **does not hold** when the losses do, and is
+  **mixed** otherwise;
+* :func:`leader_verdict`: the method with the lowest mean rank is **first**
+  only when a paired test over the functions separates it from the runner-up
+  (the rank-sum verdicts of the pair, function by function, Holm over the
+  pair's functions, then the sign test) or their bootstrap intervals do not
+  overlap; otherwise it is **tied first** with every method it is not
+  separated from;
+* :func:`centre_biased`: a method is **centre-biased** when its shifted runs
+  are significantly worse than its unshifted ones on more than half of the
+  functions;
+* :func:`target_verdict`: a timing target is **met** when both the
+  median-against-median and the best-against-best figure pass it and (for a
+  speedup) neither exceeds the ceiling measured in the same run; **not met**
+  when both fail while the host could have shown it; otherwise it is **not
+  shown on this host**.
+
 >>> a, b = [1.0, 2.0, 3.0, 100.0], [4.0, 5.0, 6.0, 7.0]
 >>> float(np.mean(a)) > float(np.mean(b)), prob_lower(a, b)
 (True, 0.75)
@@ -35,12 +60,17 @@ import numpy as np
 __all__ = [
     "LEVEL",
     "bootstrap_rank_intervals",
+    "centre_biased",
+    "claim_verdict",
     "compare",
     "friedman",
     "hodges_lehmann",
     "holm",
+    "leader_verdict",
     "prob_lower",
     "rank_sum_p",
+    "sign_test",
+    "target_verdict",
     "verdict",
 ]
 
@@ -222,3 +252,159 @@ def bootstrap_rank_intervals(
     tail = (1 - level) / 2 * 100
     low, high = np.percentile(means, [tail, 100 - tail], axis=1)
     return {n: [float(low[i]), float(high[i])] for i, n in enumerate(names)}
+
+
+# ------------------------------------------------------------------ the rules of the readings
+
+
+def sign_test(wins: int, losses: int) -> float:
+    """Two-sided exact sign test of ``wins`` against ``losses`` (``scipy.stats.binomtest``, p = 1/2).
+
+    Ties (functions without a significant difference) are left out before it,
+    as the sign test does; with nothing to test the p-value is 1.
+
+    >>> sign_test(6, 5), round(sign_test(3, 11), 4), round(sign_test(6, 0), 4), sign_test(0, 0)
+    (1.0, 0.0574, 0.0312, 1.0)
+    """
+    from scipy.stats import binomtest
+
+    if wins < 0 or losses < 0:
+        raise ValueError(f"counts must be >= 0; got {wins}, {losses}")
+    n = wins + losses
+    if n == 0:
+        return 1.0
+    return float(binomtest(int(wins), int(n), 0.5, alternative="two-sided").pvalue)
+
+
+def claim_verdict(better: int, worse: int, level: float = LEVEL) -> dict[str, Any]:
+    """How a claim "A improves on B" fares, from its significant wins and losses over functions.
+
+    ``"holds"`` when the wins significantly outnumber the losses (two-sided
+    sign test, p below ``level``), ``"does not hold"`` when the losses do,
+    ``"mixed"`` otherwise.  Returns the verdict with the counts and ``p_sign``.
+
+    >>> [claim_verdict(b, w)["verdict"] for b, w in ((6, 5), (3, 11), (1, 11), (12, 1), (0, 0))]
+    ['mixed', 'mixed', 'does not hold', 'holds', 'mixed']
+    """
+    p = sign_test(better, worse)
+    if p < level and better > worse:
+        v = "holds"
+    elif p < level and worse > better:
+        v = "does not hold"
+    else:
+        v = "mixed"
+    return {"verdict": v, "better": int(better), "worse": int(worse), "p_sign": p}
+
+
+def leader_verdict(
+    order: Sequence[str],
+    intervals: Mapping[str, Sequence[float]],
+    pairs: Mapping[str, Mapping[str, int]],
+    level: float = LEVEL,
+) -> dict[str, Any]:
+    """Whether the method of lowest mean rank is first, or tied first and with whom.
+
+    Parameters
+    ----------
+    order : sequence of str
+        The methods by mean rank, the leader first.
+    intervals : mapping
+        Method -> (low, high) bootstrap interval of its mean rank.
+    pairs : mapping
+        Method -> ``{"better": k, "worse": j}`` for every method but the
+        leader: on how many functions the leader is significantly better
+        and worse than it (rank-sum, Holm over the pair's functions).
+    level : float
+        The level of the sign test.
+
+    Returns
+    -------
+    dict
+        ``leader``, ``runner_up``, ``verdict`` (``"first"`` when the
+        runner-up is separated from the leader, by the sign test over the
+        pair's significant differences in the leader's favour or by
+        intervals that do not overlap; ``"tied first"`` otherwise),
+        ``tied_with`` (every method the leader is not separated from, in
+        order; empty when first) and per method ``pairs`` with ``p_sign``,
+        ``apart`` (intervals disjoint) and ``separated``.
+
+    >>> iv = {"a": (1.0, 2.0), "b": (1.5, 3.0), "c": (4.0, 5.0)}
+    >>> r = leader_verdict(["a", "b", "c"], iv, {"b": {"better": 4, "worse": 5}, "c": {"better": 9, "worse": 0}})
+    >>> r["verdict"], r["tied_with"]
+    ('tied first', ['b'])
+    >>> leader_verdict(["a", "b"], iv, {"b": {"better": 7, "worse": 0}})["verdict"]
+    'first'
+    """
+    if not order:
+        raise ValueError("no methods to rank")
+    leader = order[0]
+    out: dict[str, Any] = {"leader": leader, "runner_up": order[1] if len(order) > 1 else None, "pairs": {}}
+    for m in order[1:]:
+        c = pairs[m]
+        p = sign_test(c["better"], c["worse"])
+        apart = bool(intervals[leader][1] < intervals[m][0])
+        out["pairs"][m] = {
+            "better": int(c["better"]),
+            "worse": int(c["worse"]),
+            "p_sign": p,
+            "apart": apart,
+            "separated": apart or (p < level and c["better"] > c["worse"]),
+        }
+    runner = out["runner_up"]
+    first = runner is None or out["pairs"][runner]["separated"]
+    out["verdict"] = "first" if first else "tied first"
+    out["tied_with"] = [] if first else [m for m in order[1:] if not out["pairs"][m]["separated"]]
+    return out
+
+
+def centre_biased(worse: int, n: int) -> bool:
+    """Whether significantly worse shifted runs on ``worse`` of ``n`` functions make a method centre-biased.
+
+    The rule: on more than half of the functions.
+
+    >>> centre_biased(3, 5), centre_biased(2, 5), centre_biased(0, 0)
+    (True, False, False)
+    """
+    return n > 0 and 2 * worse > n
+
+
+def target_verdict(
+    median: float | None,
+    best: float | None,
+    bound: float,
+    direction: str,
+    ceiling: float | None = None,
+) -> str:
+    """``"met"``, ``"not met"`` or ``"not shown on this host"`` for a timing target.
+
+    ``median`` is the figure read median against median, ``best`` best
+    against best, ``direction`` ``">="`` (at least ``bound``), ``"<="``
+    (at most) or ``"<"`` (below).  Met: both pass and, given a ``ceiling`` (what two plain
+    processes gained in the same run, for a speedup), neither exceeds it.
+    Not met: both fail while the host could have shown the target (the
+    ceiling, if any, reaches the bound).  Anything else, including a figure
+    above the ceiling or one figure passing and the other not, is not shown
+    on this host.
+
+    >>> target_verdict(1.98, 1.89, 1.85, ">=", ceiling=1.62)
+    'not shown on this host'
+    >>> target_verdict(42.1, 37.8, 40, ">="), target_verdict(1.42, 1.57, 2.5, "<=")
+    ('not shown on this host', 'met')
+    >>> target_verdict(1.68, 1.61, 1.3, "<="), target_verdict(None, None, 1.0, ">=")
+    ('not met', 'not measured')
+    """
+    if direction not in (">=", "<=", "<"):
+        raise ValueError(f"direction must be '>=', '<=' or '<'; got {direction!r}")
+    if median is None or best is None:
+        return "not measured"
+
+    def ok(x: float) -> bool:
+        return x >= bound if direction == ">=" else x <= bound if direction == "<=" else x < bound
+
+    if ceiling is not None and (ceiling < bound or median > ceiling or best > ceiling):
+        return "not shown on this host"
+    if ok(median) and ok(best):
+        return "met"
+    if not ok(median) and not ok(best):
+        return "not met"
+    return "not shown on this host"

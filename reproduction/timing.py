@@ -53,6 +53,7 @@ import os
 import platform
 import shlex
 import signal
+import statistics
 import sys
 import threading
 import time
@@ -68,6 +69,7 @@ from island_aoa.backends import IslandPool, WorkerDied
 from island_aoa.optimize import minimize
 from island_aoa.problem import Problem
 from reproduction.pages import keep_marked_blocks, load_average
+from reproduction.stats import target_verdict
 
 __all__ = [
     "COSTS",
@@ -732,47 +734,68 @@ def _row_for(result: dict, name: str) -> dict | None:
     return next((r for r in result.get("costs", []) if r["name"] == name), None)
 
 
-def check_targets(result: dict) -> list[tuple[str, str, str, bool]]:
-    """(what, target, measured, met) for each target."""
+def check_targets(result: dict) -> list[tuple[str, str, str, str]]:
+    """(what, target, measured, reading) for each target; the reading is
+    :func:`reproduction.stats.target_verdict`'s: ``"met"``, ``"not met"`` or ``"not shown on this host"``.
+
+    Each timed figure is read twice, median against median and best against
+    best, and is met only when both pass; a speedup also only when neither
+    exceeds the ceiling measured in the same run (two plain processes
+    against one).
+    """
     out = []
     row = _row_for(result, "1 ms")
     if row is not None:
-        s = row["workers"][2]["speedup"]
+        w1, w2 = row["workers"][1], row["workers"][2]
+        best = w1["best"] / w2["best"]
+        median = statistics.median(w1["times"]) / statistics.median(w2["times"])
+        ceiling = result["ceiling"]["speedup"]
+        bound = TARGETS["speedup_2_workers_1ms"]
         out.append(
             (
                 "speedup, 2 workers over 1, ~1 ms per evaluation",
-                f"≥ {TARGETS['speedup_2_workers_1ms']}×",
-                f"{s:.2f}×",
-                s >= TARGETS["speedup_2_workers_1ms"],
+                f"≥ {bound}×",
+                f"median/median {median:.2f}×, best/best {best:.2f}× (ceiling {ceiling:.2f}×)",
+                target_verdict(median, best, bound, ">=", ceiling=ceiling),
             )
         )
-    o = result["overhead"]["per_epoch"]["best"]
+    per_epoch = result["overhead"]["per_epoch"]
+    o, o_median = per_epoch["best"], statistics.median(per_epoch["times"])
     rt = result["overhead"]["round_trip"]["best"]
     out.append(
         (
             "coordination overhead per epoch, 4 islands on 2 workers",
             f"≤ {_ms(TARGETS['overhead_per_epoch_s'])}",
-            f"{_ms(o)} (bare round trip {_ms(rt)})",
-            o <= TARGETS["overhead_per_epoch_s"],
+            f"median {_ms(o_median)}, best {_ms(o)} (bare round trip {_ms(rt)})",
+            target_verdict(o_median, o, TARGETS["overhead_per_epoch_s"], "<="),
         )
     )
-    d = result["faults"]["death_to_error"]["best"]
-    worst = max(result["faults"]["death_to_error"]["times"])
+    times = result["faults"]["death_to_error"]["times"]
+    d, worst, d_median = min(times), max(times), statistics.median(times)
     out.append(
         (
             "worker death (SIGKILL) to error in the caller",
             f"< {TARGETS['death_to_error_s']:g} s",
-            f"{_ms(d)} (worst {_ms(worst)})",
-            worst < TARGETS["death_to_error_s"],
+            f"median {_ms(d_median)}, best {_ms(d)}, worst {_ms(worst)}",
+            # every repeat below the bound: the median and the worst both pass
+            target_verdict(d_median, worst, TARGETS["death_to_error_s"], "<"),
         )
     )
     left = result["faults"]["processes_left_after_death"] + result["faults"].get(
         "processes_left_after_interrupt", 0
     )
     out.append(
-        ("processes left behind after a death / Ctrl-C", "0", str(left), left == TARGETS["processes_left"])
+        (
+            "processes left behind after a death / Ctrl-C",
+            "0",
+            str(left),
+            "met" if left == TARGETS["processes_left"] else "not met",
+        )
     )
     return out
+
+
+_READING = {"met": "met", "not met": "**not met**", "not shown on this host": "not shown on this host"}
 
 
 def _worker_cells(w: dict) -> list[str]:
@@ -844,8 +867,8 @@ def page_context(data: dict, plot_name: str | None = None) -> dict:
     return {
         "latest": _measurement_context(latest),
         "targets": [
-            [what, target, measured, "yes" if met else "**no**"]
-            for what, target, measured, met in check_targets(latest)
+            [what, target, measured, _READING.get(reading, reading)]
+            for what, target, measured, reading in check_targets(latest)
         ],
         "overhead": {
             "epochs": o["epochs"],
@@ -1046,8 +1069,8 @@ def summary(result: dict) -> str:
             f"w=2 {_ms(w[2]['best'])} ({w[2]['speedup']:.2f}x), w=4 {_ms(w[4]['best'])} "
             f"({w[4]['speedup']:.2f}x)"
         )
-    for what, target, measured, met in check_targets(result):
-        lines.append(f"{'ok ' if met else 'NO '} {what}: {measured} (target {target})")
+    for what, target, measured, reading in check_targets(result):
+        lines.append(f"{reading}: {what}: {measured} (target {target})")
     return "\n".join(lines)
 
 

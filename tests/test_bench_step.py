@@ -67,3 +67,51 @@ def test_performance_page_shows_the_committed_step_figures():
 
     data = json.loads((ROOT / "docs" / "performance-step.json").read_text())
     assert performance_section(data) in (ROOT / "docs" / "performance.md").read_text()
+
+
+def test_committed_step_targets_follow_the_rule():
+    """Each target of performance-step.md, recomputed from the JSON: met only if median/median and
+    best/best both pass, not met if both fail, otherwise not shown on this host."""
+    from reproduction.bench import TARGETS, figures, target_rows
+
+    data = json.loads((ROOT / "docs" / "performance-step.json").read_text())
+    step, imports, mealpy = data["step"], data["imports"], data["mealpy"]
+    raw = {
+        "mealpy_ratio": [mealpy["mealpy"][k] / mealpy["ours"]["apaoa"][k] for k in ("median", "best")],
+        "step_ratio": [step["apaoa ask"][k] / step["aoa ask"][k] for k in ("median", "best")],
+        "iteration_ratio": [
+            step["apaoa iteration"][k] / step["aoa iteration"][k] for k in ("median", "best")
+        ],
+        "import_ratio": [
+            imports["island_aoa"]["import"][k] / imports["numpy"]["import"][k] for k in ("median", "best")
+        ],
+    }
+    page = (ROOT / "docs" / "performance-step.md").read_text()
+    for (key, _, bound, direction), row in zip(TARGETS, target_rows(figures(data)), strict=True):
+        passes = [x >= bound if direction == ">=" else x <= bound for x in raw[key]]
+        expected = "met" if all(passes) else "not met" if not any(passes) else "not shown on this host"
+        assert row[4] == expected, key
+        assert f"| {row[0]} | {row[1]} | {row[2]} | {row[3]} |" in page
+    # the committed figures: the mealpy target is not shown (42.1x median, 37.8x best against 40x)
+    assert raw["mealpy_ratio"][0] >= 40 > raw["mealpy_ratio"][1]
+
+
+def test_minimize_calls_a_rowwise_objective_once_per_iteration_for_every_island():
+    """What the mealpy comparison's page says about how this package evaluates F1."""
+    import numpy as np
+
+    import island_aoa
+    from island_aoa.benchmarks import get_benchmark
+    from island_aoa.problem import Problem
+
+    f1 = get_benchmark("F1", 30)
+    assert f1.rowwise
+    calls = []
+
+    def counted(X):
+        calls.append(X.shape[0])
+        return f1.evaluate(X)
+
+    res = island_aoa.minimize(Problem(counted, f1.bounds, rowwise=True), pop_size=40, maxiter=20, seed=0)
+    assert len(calls) == 21 and set(calls) == {40} and res.nfev == 21 * 40
+    assert np.isfinite(res.fun)

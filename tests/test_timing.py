@@ -72,13 +72,49 @@ def test_quick_figures_are_consistent(quick_result):
     assert faults["processes_left_after_death"] == 0 and faults["processes_left_after_interrupt"] == 0
     assert max(faults["death_to_error"]["times"]) < timing.TARGETS["death_to_error_s"]
     assert result["load_before"] is None or len(result["load_before"]) == 3
-    # the targets table is worked out from these figures
-    targets = {what: (measured, met) for what, _, measured, met in timing.check_targets(result)}
-    s1 = next(r for r in result["costs"] if r["name"] == "1 ms")["workers"][2]["speedup"]
-    assert targets["speedup, 2 workers over 1, ~1 ms per evaluation"] == (
-        f"{s1:.2f}×",
-        s1 >= timing.TARGETS["speedup_2_workers_1ms"],
-    )
+    # the targets table is worked out from these figures, by the written rule
+    targets = {what: (measured, reading) for what, _, measured, reading in timing.check_targets(result)}
+    w = next(r for r in result["costs"] if r["name"] == "1 ms")["workers"]
+    best = w[1]["best"] / w[2]["best"]
+    median = float(np.median(w[1]["times"]) / np.median(w[2]["times"]))
+    ceiling = result["ceiling"]["speedup"]
+    measured, reading = targets["speedup, 2 workers over 1, ~1 ms per evaluation"]
+    assert measured == f"median/median {median:.2f}×, best/best {best:.2f}× (ceiling {ceiling:.2f}×)"
+    assert reading == speedup_reading_by_hand(median, best, ceiling, timing.TARGETS["speedup_2_workers_1ms"])
+
+
+def speedup_reading_by_hand(median, best, ceiling, bound):
+    """The rule, written out: met only if both figures pass and neither exceeds the ceiling."""
+    if ceiling < bound or max(median, best) > ceiling:
+        return "not shown on this host"
+    if median >= bound and best >= bound:
+        return "met"
+    if median < bound and best < bound:
+        return "not met"
+    return "not shown on this host"
+
+
+def test_the_committed_targets_follow_the_rule():
+    """Every reading of docs/performance.md's targets, recomputed from docs/performance.json."""
+    data = timing.read_page_data(ROOT / "docs" / "performance.json")
+    latest = data["measurements"][-1]
+    page = (ROOT / "docs" / "performance.md").read_text()
+    rows = timing.check_targets(latest)
+    assert rows, "no targets"
+    for what, target, measured, reading in rows:
+        shown = {"not met": "**not met**"}.get(reading, reading)
+        assert f"| {what} | {target} | {measured} | {shown} |" in page
+    w = timing._row_for(latest, "1 ms")["workers"]
+    median = float(np.median(w[1]["times"]) / np.median(w[2]["times"]))
+    best = min(w[1]["times"]) / min(w[2]["times"])
+    ceiling = min(latest["ceiling"]["serial"]["times"]) / min(latest["ceiling"]["parallel"]["times"])
+    by_hand = speedup_reading_by_hand(median, best, ceiling, timing.TARGETS["speedup_2_workers_1ms"])
+    assert dict((r[0], r[3]) for r in rows)["speedup, 2 workers over 1, ~1 ms per evaluation"] == by_hand
+    per_epoch = latest["overhead"]["per_epoch"]["times"]
+    ok = max(float(np.median(per_epoch)), min(per_epoch)) <= timing.TARGETS["overhead_per_epoch_s"]
+    assert (
+        dict((r[0], r[3]) for r in rows)["coordination overhead per epoch, 4 islands on 2 workers"] == "met"
+    ) == ok
 
 
 @pytest.mark.slow
