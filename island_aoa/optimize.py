@@ -202,14 +202,17 @@ def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **opt
     (eq. 3), and its step scale ``(upper - lower) * mu + lower`` is nearly 0
     on a box symmetric about the origin, so the candidates are drawn to the
     origin of the coordinates: AOA and APAOA excel when the optimum is at
-    the centre of such a box and fail when it is not.  Moving the
-    optimum of the benchmark functions away from the centre multiplies the
-    mean error of AOA by 5.2e6 and of APAOA by 2.9e5 (30D, docs/results.md,
-    centre-bias check), of the package's PSO, GA and ACO_R by at most 6.3.
-    On a 10-D sphere centred at 2.5 in [-5, 5], APAOA ends at f ~ 29 after
-    20,040 evaluations where PSO reaches 6e-8 (example below).  For a
-    problem whose optimum may be anywhere use ``method="aco"``, ``"pso"``
-    or ``"ga"``, or move the expected optimum to the origin.
+    the centre of such a box and fail when it is not.  In the centre-bias
+    check of docs/results.md (F1, F5, F9, F10 and F11 at 30D, the optimum
+    moved off the centre, 15 runs a side), the shifted runs are
+    significantly worse than the unshifted ones on all five functions for
+    AOA and APAOA, on four for the package's PSO and on none for GA and
+    ACO_R (tests/test_reproduce_tables.py checks these counts against
+    docs/results.json).  On a 10-D sphere centred at 2.5 in [-5, 5], APAOA
+    ends above f = 1 on each of seeds 0-4, ACO_R below 1e-6 on each, and
+    PSO below 1e-6 on four of them (examples below).  For a problem whose
+    optimum may be anywhere use ``method="aco"`` or ``"ga"``, or move the
+    expected optimum to the origin.
 
     On a Dask cluster (the ``dask`` extra): ``workers`` may also be a
     ``dask.distributed.Client`` (used and left open), a Dask cluster object
@@ -238,13 +241,17 @@ def minimize(fun: Callable[..., Any] | Problem, bounds: BoundsLike = None, **opt
     >>> res.success, res.fun <= 1e-8, res.nfev == 40 * (res.nit + 1)
     (True, True, True)
 
-    The centre bias: the optimum at 2.5 instead of the origin.
+    The centre bias: the optimum at 2.5 instead of the origin, seeds 0-4.
 
     >>> shifted = lambda X: ((X - 2.5) ** 2).sum(axis=0)  # scipy's layout, one point per column
-    >>> apaoa = island_aoa.minimize(shifted, [(-5, 5)] * 10, vectorized=True, seed=0)
-    >>> pso = island_aoa.minimize(shifted, [(-5, 5)] * 10, vectorized=True, method="pso", seed=0)
-    >>> bool(apaoa.fun > 1), bool(pso.fun < 1e-6)
-    (True, True)
+    >>> def final(method, seed):
+    ...     return island_aoa.minimize(shifted, [(-5, 5)] * 10, vectorized=True, method=method, seed=seed).fun
+    >>> [bool(final("apaoa", s) > 1) for s in range(5)]
+    [True, True, True, True, True]
+    >>> [bool(final("aco", s) < 1e-6) for s in range(5)]
+    [True, True, True, True, True]
+    >>> [bool(final("pso", s) < 1e-6) for s in range(5)]
+    [True, True, True, False, True]
     """
     settings = RunSettings.from_options(options, "minimize")
     with IslandOptimizer.from_settings(fun, bounds, settings) as optimizer:

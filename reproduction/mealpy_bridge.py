@@ -49,6 +49,7 @@ __all__ = [
     "MEALPY_ALGORITHMS",
     "MEALPY_VERSION",
     "PAPER_PEERS",
+    "PEER_CODE",
     "MealpyAlgorithm",
     "ensure_mealpy_env",
     "inspect_mealpy_algorithms",
@@ -138,9 +139,11 @@ MEALPY_ALGORITHMS: dict[str, MealpyAlgorithm] = {
         "mealpy.sota_based.IMODE",
         "OriginalIMODE",
         {"memory_size": 5, "archive_size": 20},
-        "improved multi-operator DE: three mutation operators whose shares of the "
-        "population follow their recent success, the nearest mealpy has to MTDE's "
-        "three trial-vector producers with a winner-based distribution",
+        "improved multi-operator DE, standing in for MTDE (which mealpy does not have): "
+        "three mutation operators, each member's drawn from shares that are then credited "
+        "with the improvements of a second, independent draw, so the shares follow noise; "
+        "F and CR adapted from memories (no fixed F = 0.5, CR = 0.8); archive_size raised "
+        "to pop_size by the code",
     ),
     "L-SHADE": MealpyAlgorithm(
         "mealpy.evolutionary_based.SHADE",
@@ -166,6 +169,57 @@ PAPER_PEERS: dict[str, str] = {
     "MFO": "MFO",
     "DA": "DA",
     "MTDE": "IMODE",
+}
+
+#: What each peer's code does in mealpy 3.0.3 (read from its source), and its settings as run, beside
+#: the paper's Table 7 (``reproduction.paper.PAPER_TABLE_7``); keyed by our name.  "Greedy": a member
+#: keeps the better of its old and new position, which mealpy's sequential mode does for every one of
+#: these but ALO (which keeps the best ``pop_size`` of antlions and ants, and the elite).
+PEER_CODE: dict[str, tuple[str, str]] = {
+    "ALO": (
+        "each ant is the mean of two random walks, about an antlion picked by roulette wheel and about "
+        "the elite, in a box shrunk by a ratio I that grows from 1 to 10^6 over the run; every walk is "
+        "drawn over all the epochs, coordinate by coordinate",
+        "no parameters",
+    ),
+    "SSA": (
+        "the first half of the (sorted) population moves to best ± c1·((ub − lb)·c2 + lb), the rest "
+        "to the mean of itself and the member before it; greedy",
+        "c1 = 2·exp(−(4t/T)²): from 2 to about 0, not linearly",
+    ),
+    "MVO": (
+        "a coordinate is copied from a member picked by roulette wheel with a probability set by the "
+        "member's normalised fitness, and with probability WEP set to best ± TDR·U(lb, ub); greedy",
+        "WEP from 0.2 to 1 linearly, TDR = 1 − t^(1/6)/T^(1/6) (p = 6 fixed in the code)",
+    ),
+    "SCA": (
+        "per coordinate x + r1·sin(r2)·|r3·best − x| or the cosine form, r1 = a(1 − t/T), "
+        "r2 in [0, 2π), r3 in [0, 2); greedy",
+        "a = 2 (fixed in the code)",
+    ),
+    "MFO": (
+        "each moth spirals about its flame (the population sorted; moths beyond the flame count about "
+        "the best), D·e^(bt)·cos(2πt) + flame, t in [a, 1]; the flame count falls from pop_size to 1; "
+        "greedy",
+        "b = 1; a from −1 to −2 linearly (fixed in the code)",
+    ),
+    "DA": (
+        "separation, alignment, cohesion, food and enemy terms with random weights 2·rand·c, c from 0.1 "
+        "to 0 over the first half, inertia w from 0.9 to 0.4; a dragonfly without neighbours steps by a "
+        "Lévy draw times its own position; every step vector is also evaluated as a position (2 · "
+        "pop_size evaluations an epoch); greedy on positions and on steps",
+        "step limit (ub − lb)/10; neighbourhood radius (ub − lb)/4 + 2(ub − lb)t/T, growing",
+    ),
+    "IMODE": (
+        "three mutation operators (current-to-pbest with and without the archive, and "
+        "F·x_r1 + F·(x_pbest − x_r3), which scales a member's position by F); each member's operator "
+        "is drawn from shares, and the shares are then credited with the improvements of the members "
+        "of a second, independent draw, so they follow noise, not the operators' success; binomial "
+        "(40 %) or exponential crossover; one of three bound repairs drawn each epoch; greedy; the "
+        "population stays at pop_size",
+        "F from a Cauchy draw and CR from a normal draw about memories (size 5) that start at 0.5 and "
+        "follow the successful values; archive_size = 20 passed, raised to pop_size = 40 by the code",
+    ),
 }
 
 _JOB_REQUIRED = ("algorithm", "function", "pop_size", "epochs", "seed")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["PAPER_TABLES_4_6", "PAPER_TABLE_8", "PAPER_TABLE_8_MEAN_RANK", "paper_float"]
+__all__ = ["PAPER_TABLES_4_6", "PAPER_TABLE_7", "PAPER_TABLE_8", "PAPER_TABLE_8_MEAN_RANK", "paper_float"]
 
 #: Tables 4-6 (30D; F14-F18 at their own dimension): function -> algorithm -> (Ave, Std, Best).
 PAPER_TABLES_4_6: dict[str, dict[str, tuple[str, str, str]]] = {
@@ -158,6 +158,21 @@ PAPER_TABLE_8: dict[str, dict[str, tuple[str, str, str]]] = {
         "F12": ("6.06e+10", "3.63e+09", "8"),
         "F13": ("8.24e+10", "4.28e+09", "8"),
     },
+}
+
+#: Table 7, "Parameter settings for algorithms", as printed (ε_max and the brackets as typeset).
+PAPER_TABLE_7: dict[str, str] = {
+    "ALO": "None",
+    "MVO": "WEP_Max = 1; WEP_Min = 0.2; p = 6",
+    "SCA": "a = 2",
+    "MFO": "b = 1, a = [-2, -1] (linearly decrease)",
+    "DA": "r, ε_max = (ub - lb)/10; (ub, lb) is maximum and minimum boundary",
+    "SSA": "c1 = [0, 2] (linearly reduce)",
+    "MTDE": "F = 0.5; CR = 0.8",
+    "APAOA": "μ = 0.499; α_max = 1; α_min = 0.1",
+    "PSO": "c1 = c2 = 1.5, w = 1",
+    "GA": "pc = 0.8, pm = 0.2",
+    "ACO": "α = 1, β = 7, Rho = 0.2, Q = 1",
 }
 
 #: The "Mean" row of Table 8 (the mean Friedman rank over F1-F13) and its final "Rank" row.

@@ -18,9 +18,7 @@ from reproduction.pages import replace_marked
 from reproduction.paper import paper_float
 
 __all__ = [
-    "CENTRE_BIAS_FACTOR",
     "README_MARKERS",
-    "claim_verdict",
     "context",
     "fmt",
     "fmt_p",
@@ -45,11 +43,13 @@ GROUPS_30D = {
     "Table 6: fixed-dimension multimodal functions": [f"F{i}" for i in range(14, 19)],
 }
 
-#: A method whose mean error grows by more than this factor (geometric mean over the
-#: functions) when the optimum leaves the centre is called centre-biased on the page.
-CENTRE_BIAS_FACTOR = 10.0
-
 _MARK = {"better": "**better**", "worse": "**worse**", "no difference": "—", "not tested": "not tested"}
+_CLAIM = {
+    "holds": "**holds**",
+    "does not hold": "**does not hold**",
+    "mixed": "mixed",
+    "not tested": "not tested",
+}
 
 
 def fmt(x: Any) -> str:
@@ -98,49 +98,57 @@ def _minutes(seconds: float) -> str:
 # ------------------------------------------------------------------------- the reading
 
 
-def claim_verdict(counts: Mapping[str, int]) -> str:
-    """How a claim "A improves on B" fares, from the significant differences in the ranks' direction.
-
-    >>> claim_verdict({"better": 10, "worse": 5}), claim_verdict({"better": 3, "worse": 11})
-    ('holds', 'does not hold')
-    >>> claim_verdict({"better": 2, "worse": 2})
-    'is undecided'
-    """
-    if counts["better"] > counts["worse"]:
-        return "holds"
-    if counts["worse"] > counts["better"]:
-        return "does not hold"
-    return "is undecided"
-
-
 def _position(r: Mapping[str, Any], name: str) -> dict[str, Any]:
+    """``name``'s place in ranking ``r`` by mean rank (descriptive), with the leader's verdict."""
     order = sorted(r["mean_rank"], key=lambda m: (r["mean_rank"][m], m))
     return {
+        "name": name,
         "mean_rank": r["mean_rank"][name],
-        "position": r["final_rank"][name],
+        "position": order.index(name) + 1,
         "of": len(r["methods"]),
-        "first": order[0],
-        "first_rank": r["mean_rank"][order[0]],
-        "second": order[1] if len(order) > 1 else None,
-        "second_rank": r["mean_rank"][order[1]] if len(order) > 1 else float("nan"),
         "interval": r["intervals"][name],
         "untested": r["untested"],
-        "first_untested": order[0] in r["untested"],
         "p": r["p"],
+        "leader": _leader(r),
+    }
+
+
+def _leader(r: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The leader's verdict of ranking ``r`` (computed by the analysis) with the figures beside it."""
+    led = r.get("leader")
+    if not led:
+        return None
+    lead, runner = led["leader"], led["runner_up"]
+    pair = led["pairs"].get(runner, {}) if runner else {}
+    return {
+        "method": lead,
+        "verdict": led["verdict"],
+        "tied_with": list(led["tied_with"]),
+        "mean_rank": r["mean_rank"][lead],
+        "interval": r["intervals"][lead],
+        "runner_up": runner,
+        "runner_rank": r["mean_rank"][runner] if runner else float("nan"),
+        "runner_interval": r["intervals"][runner] if runner else [float("nan")] * 2,
+        "apart": pair.get("apart"),
+        "better": pair.get("better"),
+        "worse": pair.get("worse"),
+        "not_tested": pair.get("not tested", 0),
+        "n": pair.get("n"),
+        "p_sign": pair.get("p_sign"),
+        "separated_by": "intervals" if pair.get("apart") else "test" if pair.get("separated") else None,
     }
 
 
 def reading(res: Mapping[str, Any]) -> dict[str, Any]:
-    """Every fact the page's reading states, worked out from the numbers in one place.
+    """Every fact the page's reading states, taken from the numbers in one place.
 
-    Returns a dict of plain values; the template only words them.  A
-    difference counts when the rank-sum p after Holm's adjustment over the
-    table's family is below the level, in the direction of the ranks
-    (Vargha-Delaney A); a claim "holds" when significant improvements
-    outnumber significant losses (:func:`claim_verdict`).
+    Returns a dict of plain values; the template only words them.  Every
+    verdict here was computed by the analysis with the rules of
+    :mod:`reproduction.stats` (``claims``, ``leader``, ``biased`` in the
+    results); this function only gathers them with their figures.
     """
     t = res["tables_4_6"]
-    equal, paper = t["counts"]["APAOA"], t["counts"]["APAOA 4×40"]
+    claims = t["claims"]
     paper_wins = paper_total = 0
     for r in t["rows"]:
         p = r.get("paper")
@@ -148,8 +156,8 @@ def reading(res: Mapping[str, Any]) -> dict[str, Any]:
             paper_total += 1
             paper_wins += paper_float(p["APAOA"][0]) < paper_float(p["AOA"][0])
     out: dict[str, Any] = {
-        "equal": {**equal, "verdict": claim_verdict(equal)},
-        "paper_budget": {**paper, "verdict": claim_verdict(paper)},
+        "equal": {**t["counts"]["APAOA"], **claims["APAOA"]},
+        "paper_budget": {**t["counts"]["APAOA 4×40"], **claims["APAOA 4×40"]},
         "mean_lower": {k: sum(c["mean_lower"] for c in v) for k, v in t["comparisons"].items()},
         # the audit's case: a lower mean whose runs are mostly higher
         "mean_against_ranks": {
@@ -163,6 +171,9 @@ def reading(res: Mapping[str, Any]) -> dict[str, Any]:
     t8 = res["table_8"]
     out["table_8"] = None
     if t8["methods"]:
+        fam = t8["head_to_head_family"]
+        runs = {label: m["runs"] for label, m in t8["methods"].items()}
+        vs_aoa = t8["head_to_head_claims"].get("AOA")
         out["table_8"] = {
             "all": _position(t8["friedman_all"], "APAOA"),
             "paper_set": _position(t8["friedman_paper_set"], "APAOA")
@@ -172,14 +183,25 @@ def reading(res: Mapping[str, Any]) -> dict[str, Any]:
             if len(t8["friedman_paper_named"]["methods"]) > 1
             else None,
             "stand_ins": t8["stand_ins"],
+            "runs": runs,
+            "full_runs": max(runs.values()),
             "firsts": [
                 f for i, f in enumerate(t8["functions"]) if t8["friedman_all"]["ranks"]["APAOA"][i] == 1
             ],
+            "family": fam,
+            "untested_h2h": [label for label in t8["head_to_head"] if label not in fam["methods_tested"]],
+            "aoa": {
+                **vs_aoa,
+                "mean_rank": t8["friedman_all"]["mean_rank"]["AOA"],
+                "interval": t8["friedman_all"]["intervals"]["AOA"],
+            }
+            if vs_aoa
+            else None,
         }
     ab = res["ablation"]
     out["ablation"] = {
         "base": ab["base"],
-        "counts": ab["counts"],
+        "counts": {v: {**c, **ab["claims"][v]} for v, c in ab["counts"].items()},
         "variants": [v for v in ab["variants"] if v != ab["base"]],
     }
     cc = res.get("crosscheck")
@@ -193,30 +215,51 @@ def reading(res: Mapping[str, Any]) -> dict[str, Any]:
         else None
     )
     cb = res["centre_bias"]
-    gm = cb["geomean_ratio"]
-    biased = [m for m in cb["methods"] if gm[m] > CENTRE_BIAS_FACTOR]
     fu, fs = cb["friedman_unshifted"], cb["friedman_shifted"]
-    top8 = out["table_8"]["all"]["first"] if out["table_8"] else None
+
+    def entry(m: str) -> dict[str, Any]:
+        c = cb["counts"][m]
+        return {
+            "method": m,
+            "worse": c["worse"],
+            "better": c["better"],
+            "not_tested": c["not tested"],
+            "n": c["n"],
+            "runs": cb["runs"][m],
+            "factor": cb["geomean_ratio"][m],
+            "median_factor": cb["geomean_median_ratio"][m],
+            "finite": math.isfinite(cb["geomean_ratio"][m]),
+            "median_finite": math.isfinite(cb["geomean_median_ratio"][m]),
+            "from": fu["mean_rank"][m],
+            "to": fs["mean_rank"][m],
+        }
+
+    biased = [m for m in cb["methods"] if cb["biased"][m]]
+    others = [m for m in cb["methods"] if not cb["biased"][m]]
+    by_worse: dict[int, list[str]] = {}
+    for m in others:
+        if cb["counts"][m]["not tested"] < cb["counts"][m]["n"]:
+            by_worse.setdefault(cb["counts"][m]["worse"], []).append(m)
+    top8 = out["table_8"]["all"]["leader"] if out["table_8"] else None
+    package = [m for m in cb.get("package_methods", []) if m in cb["methods"]]
     out["centre_bias"] = {
-        "biased": [
-            {
-                "method": m,
-                "factor": gm[m],
-                "finite": math.isfinite(gm[m]),
-                "from": fu["mean_rank"][m],
-                "to": fs["mean_rank"][m],
-            }
-            for m in sorted(biased, key=lambda m: -gm[m])
+        "functions": cb["functions"],
+        "dim": cb["dim"],
+        "family": cb["family"],
+        "biased": [entry(m) for m in sorted(biased, key=lambda m: (-cb["counts"][m]["worse"], m))],
+        "not_shown": [
+            {"worse": k, "methods": [entry(m) for m in by_worse[k]]} for k in sorted(by_worse, reverse=True)
         ],
-        "unbiased_max": max(
-            (gm[m] for m in cb["methods"] if m not in biased and math.isfinite(gm[m])), default=float("nan")
-        ),
+        "untested": [entry(m) for m in others if cb["counts"][m]["not tested"] == cb["counts"][m]["n"]],
         "n_methods": len(cb["methods"]),
-        "threshold": CENTRE_BIAS_FACTOR,
-        "table_8_first": top8,
-        "table_8_first_biased": top8 in biased,
-        "first_unshifted": _position(fu, cb["methods"][0])["first"],
-        "first_shifted": _position(fs, cb["methods"][0])["first"],
+        "n_functions": len(cb["functions"]),
+        "table_8_first": entry(top8["method"]) if top8 and top8["method"] in cb["methods"] else None,
+        "table_8_first_biased": bool(top8 and cb["biased"].get(top8["method"])),
+        "package_biased": [entry(m) for m in package if cb["biased"][m]],
+        "package_clear": [entry(m) for m in package if not cb["biased"][m] and cb["counts"][m]["worse"] == 0],
+        "package_other": [entry(m) for m in package if not cb["biased"][m] and cb["counts"][m]["worse"] > 0],
+        "unshifted": _leader(fu),
+        "shifted": _leader(fs),
     }
     return out
 
@@ -333,8 +376,17 @@ def _table_8(res: Mapping[str, Any]) -> dict[str, Any]:
         )
         rows.append(["**Rank**"] + [c for b in block for c in ("", "", f"**{fa['final_rank'][b]}**")])
         blocks.append(_table(head, rows))
+    claims = t8["head_to_head_claims"]
     h2h_rows = [
-        [label, c["better"], c["worse"], c["no difference"], c["not tested"]]
+        [
+            label,
+            c["better"],
+            c["worse"],
+            c["no difference"],
+            c["not tested"],
+            fmt_p(claims[label]["p_sign"]),
+            _CLAIM[claims[label]["verdict"]],
+        ]
         for label, c in t8["head_to_head_counts"].items()
     ]
     fp, fn, pr = t8["friedman_paper_set"], t8["friedman_paper_named"], t8["paper_reranked"]
@@ -376,7 +428,18 @@ def _table_8(res: Mapping[str, Any]) -> dict[str, Any]:
         ),
         "full_runs": full_runs,
         "blocks": blocks,
-        "head_to_head": _table(["APAOA against", "better", "worse", "no difference", "not tested"], h2h_rows),
+        "head_to_head": _table(
+            [
+                "APAOA against",
+                "better",
+                "worse",
+                "no difference",
+                "not tested",
+                "sign test p",
+                "APAOA better than it",
+            ],
+            h2h_rows,
+        ),
         "beside": _table(
             [
                 "algorithm",
@@ -425,8 +488,18 @@ def _study(st: Mapping[str, Any]) -> dict[str, Any]:
     out = {"table": _table(["F"] + list(st["variants"]), rows), "statistic": fr["statistic"], "p": fr["p"]}
     if "counts" in st:
         out["counts"] = _table(
-            [f"against {st['base']}", "better", "worse", "no difference"],
-            [[v, c["better"], c["worse"], c["no difference"]] for v, c in st["counts"].items()],
+            [f"against {st['base']}", "better", "worse", "no difference", "sign test p", "improves on it"],
+            [
+                [
+                    v,
+                    c["better"],
+                    c["worse"],
+                    c["no difference"],
+                    fmt_p(st["claims"][v]["p_sign"]),
+                    _CLAIM[st["claims"][v]["verdict"]],
+                ]
+                for v, c in st["counts"].items()
+            ],
         )
     return out
 
@@ -454,17 +527,30 @@ def _centre_bias(res: Mapping[str, Any]) -> dict[str, Any]:
                 ]
             )
     fu, fs = cb["friedman_unshifted"], cb["friedman_shifted"]
-    gm = cb["geomean_ratio"]
+    gm, gmm, counts = cb["geomean_ratio"], cb["geomean_median_ratio"], cb["counts"]
+
+    def reads(m: str) -> str:
+        if counts[m]["not tested"] == counts[m]["n"]:
+            return "not tested"
+        return "**centre-biased**" if cb["biased"][m] else "not shown"
+
     summary_rows = [
         [
             m,
             cb["runs"][m],
+            f"{counts[m]['worse']} of {counts[m]['n']}",
+            f"{counts[m]['better']} of {counts[m]['n']}",
             fmt(gm[m]),
+            fmt(gmm[m]),
             f"{fu['mean_rank'][m]:.2f}",
             f"{fs['mean_rank'][m]:.2f}",
             "no" if m in fs["untested"] else "yes",
+            reads(m),
         ]
-        for m in sorted(cb["methods"], key=lambda m: -gm[m] if not math.isnan(gm[m]) else 0)
+        for m in sorted(
+            cb["methods"],
+            key=lambda m: (-counts[m]["worse"], -gm[m] if not math.isnan(gm[m]) else 0, m),
+        )
     ]
     return {
         "table": _table(
@@ -486,15 +572,43 @@ def _centre_bias(res: Mapping[str, Any]) -> dict[str, Any]:
             [
                 "method",
                 "runs",
-                "ratio (geometric mean over F)",
+                "shifted significantly worse",
+                "shifted significantly better",
+                "ratio of means (geometric mean over F)",
+                "ratio of medians (geometric mean over F)",
                 "mean rank unshifted",
                 "mean rank shifted",
                 "in the Friedman test",
+                "reading",
             ],
             summary_rows,
         ),
         "p_unshifted": fu["p"],
         "p_shifted": fs["p"],
+    }
+
+
+def _peers() -> dict[str, Any]:
+    """The paper's peers as mealpy runs them: what each code does, its settings beside Table 7."""
+    from reproduction.mealpy_bridge import MEALPY_ALGORITHMS, MEALPY_VERSION, PAPER_PEERS, PEER_CODE
+    from reproduction.paper import PAPER_TABLE_7
+
+    rows = []
+    for paper_name, key in PAPER_PEERS.items():
+        does, settings = PEER_CODE[key]
+        algorithm = MEALPY_ALGORITHMS[key]
+        rows.append(
+            [
+                paper_name if paper_name == key else f"{paper_name} → {key}",
+                f"`{algorithm.class_name}` (`{algorithm.module}`)",
+                does,
+                PAPER_TABLE_7[paper_name],
+                settings,
+            ]
+        )
+    return {
+        "version": MEALPY_VERSION,
+        "table": _table(["paper", "mealpy class", "what the code does", "paper's Table 7", "as run"], rows),
     }
 
 
@@ -537,9 +651,19 @@ def context(res: Mapping[str, Any], meta: Mapping[str, Any], figures: Mapping[st
         "ablation": _study(res["ablation"]),
         "sensitivity": {k: _study(v) for k, v in res["sensitivity"].items()},
         "centre_bias": _centre_bias(res),
+        "peers": _peers(),
         "span_8": _span(res["table_8"]["functions"]),
         "span_ablation": _span(res["ablation"]["functions"]),
     }
+
+
+def _verb(verdict: str) -> str:
+    """A claim's verdict as the verb of a sentence, bold: "**holds**", "is **mixed**".
+
+    >>> _verb("does not hold"), _verb("mixed")
+    ('**does not hold**', 'is **mixed**')
+    """
+    return f"**{verdict}**" if verdict in ("holds", "does not hold") else f"is **{verdict}**"
 
 
 def _md_table(table: Mapping[str, Any]) -> str:
@@ -559,7 +683,7 @@ def _environment() -> Any:
         keep_trailing_newline=True,
         autoescape=False,  # markdown, not HTML
     )
-    env.filters.update({"fmt": fmt, "fmt_p": fmt_p, "md": _md_table, "r2": _fa, "span": _span})
+    env.filters.update({"fmt": fmt, "fmt_p": fmt_p, "md": _md_table, "r2": _fa, "span": _span, "verb": _verb})
     return env
 
 

@@ -61,7 +61,18 @@ from reproduction.cells import function_index, make_problem
 from reproduction.mealpy_bridge import MEALPY_ALGORITHMS, PAPER_PEERS
 from reproduction.paper import PAPER_TABLE_8, PAPER_TABLE_8_MEAN_RANK, PAPER_TABLES_4_6, paper_float
 from reproduction.peers import CMA_SETTINGS, DE_SETTINGS, PYGMO_ALGORITHMS, evaluation_grid
-from reproduction.stats import LEVEL, bootstrap_rank_intervals, compare, friedman, holm, rank_sum_p, verdict
+from reproduction.stats import (
+    LEVEL,
+    bootstrap_rank_intervals,
+    centre_biased,
+    claim_verdict,
+    compare,
+    friedman,
+    holm,
+    leader_verdict,
+    rank_sum_p,
+    verdict,
+)
 
 __all__ = [
     "FULL",
@@ -443,17 +454,20 @@ def plan(settings: Settings, *, mealpy: bool, available: Mapping[str, bool]) -> 
 # -------------------------------------------------------------------------- statistics
 
 
-def summary(values: Sequence[float]) -> dict[str, Any]:
+def summary(values: Sequence[float], nfev: Sequence[int] | None = None) -> dict[str, Any]:
     """Mean, standard deviation (ddof = 1), best, median, worst, and the values themselves.
 
     ``values`` are the runs' final values in seed order, kept so that every
-    statistic of the pages can be recomputed from ``results.json``.
+    statistic of the pages can be recomputed from ``results.json``; ``nfev``,
+    if given, the evaluations each of those runs spent, in the same order.
 
     >>> summary([1.0, 3.0])["std"]
     1.4142135623730951
+    >>> summary([1.0, 3.0], nfev=[40, 40])["nfev"]
+    [40, 40]
     """
     v = np.asarray(values, dtype=float)
-    return {
+    out = {
         "n": int(v.size),
         "mean": float(np.mean(v)),
         "std": float(np.std(v, ddof=1)) if v.size > 1 else 0.0,
@@ -462,6 +476,11 @@ def summary(values: Sequence[float]) -> dict[str, Any]:
         "worst": float(np.max(v)),
         "values": [float(x) for x in v],
     }
+    if nfev is not None:
+        if len(nfev) != v.size:
+            raise ValueError(f"{len(nfev)} evaluation counts for {v.size} values")
+        out["nfev"] = [int(n) for n in nfev]
+    return out
 
 
 def final_value(cell: Cell, result: Mapping[str, Any]) -> float:
@@ -483,6 +502,11 @@ def _values(lookup: Callable[[Cell], dict], cells: Sequence[Cell]) -> np.ndarray
     return np.array([final_value(c, lookup(c)) for c in cells], dtype=float)
 
 
+def _summary(lookup: Callable[[Cell], dict], cells: Sequence[Cell]) -> dict[str, Any]:
+    """:func:`summary` of the cells' final values, with each run's evaluation count."""
+    return summary(_values(lookup, cells), nfev=[int(lookup(c)["nfev"]) for c in cells])
+
+
 def _histories(lookup: Callable[[Cell], dict], cells: Sequence[Cell]) -> np.ndarray:
     return np.array([lookup(c)["history"] for c in cells], dtype=float)
 
@@ -500,6 +524,19 @@ def compare_family(pairs: Sequence[tuple[Sequence[float], Sequence[float]]]) -> 
         r["p_holm"] = q
         r["verdict"] = verdict(r["a12"], q) if not math.isnan(r["p"]) else "not tested"
     return rows
+
+
+def claim(counts: Mapping[str, int]) -> dict[str, Any]:
+    """:func:`~reproduction.stats.claim_verdict` of a family's counts; ``"not tested"`` if none was.
+
+    >>> claim({"better": 0, "worse": 0, "not tested": 13, "n": 13})["verdict"]
+    'not tested'
+    >>> claim({"better": 6, "worse": 5, "not tested": 0, "n": 18})["p_sign"]
+    1.0
+    """
+    if counts.get("n") and counts.get("not tested") == counts["n"]:
+        return {"verdict": "not tested", "better": 0, "worse": 0, "p_sign": float("nan")}
+    return claim_verdict(counts["better"], counts["worse"])
 
 
 def count_verdicts(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
@@ -525,6 +562,35 @@ def ranking(
     out["untested"] = [m for m in means if m not in tested]
     out["intervals"] = bootstrap_rank_intervals(out["ranks"], seed=seed)
     out["min_runs"] = min_runs
+    return out
+
+
+def leader_reading(r: Mapping[str, Any], values: Mapping[str, Sequence[Sequence[float]]]) -> dict[str, Any]:
+    """Whether ranking ``r``'s leader is first: :func:`~reproduction.stats.leader_verdict` with its pairs.
+
+    ``values[method][j]`` are the method's runs on the ``j``-th function of
+    the ranking.  The leader (lowest mean rank, ties by name) is compared
+    with every other method function by function (rank-sum, Holm over the
+    pair's functions, direction from A); a function where either side has a
+    single run is not tested.  Adds ``order`` and, per pair, ``not tested``.
+
+    >>> low, high = [1, 2, 3, 4, 5], [6, 7, 8, 9, 10]
+    >>> r = ranking({"a": [3.0, 8.0], "b": [8.0, 3.0]}, {"a": 5, "b": 5}, 3)
+    >>> out = leader_reading(r, {"a": [low, high], "b": [high, low]})
+    >>> out["leader"], out["verdict"], out["tied_with"], out["pairs"]["b"]["better"]
+    ('a', 'tied first', ['b'], 1)
+    """
+    order = sorted(r["mean_rank"], key=lambda m: (r["mean_rank"][m], m))
+    leader = order[0]
+    counts = {}
+    for m in order[1:]:
+        fam = compare_family([(a, b) for a, b in zip(values[leader], values[m], strict=True)])
+        counts[m] = count_verdicts(fam)
+    out = leader_verdict(order, r["intervals"], counts)
+    for m in order[1:]:
+        out["pairs"][m]["not tested"] = counts[m]["not tested"]
+        out["pairs"][m]["n"] = counts[m]["n"]
+    out["order"] = order
     return out
 
 
@@ -577,9 +643,7 @@ def analyse(
         row: dict[str, Any] = {"function": f, "dim": d, "f_min": make_problem(f, d).f_min, "methods": {}}
         for m in METHODS_30D:
             cells = m.cells(f, s.dim, s.runs, s)
-            entry = summary(_values(lookup, cells))
-            entry["nfev"] = sorted({int(lookup(c)["nfev"]) for c in cells})
-            row["methods"][m.label] = entry
+            row["methods"][m.label] = _summary(lookup, cells)
         row["paper"] = {k: list(v) for k, v in PAPER_TABLES_4_6.get(f, {}).items()}
         row["paper_comparable"] = not (f == "F6" and row["paper"] and paper_step_not_comparable(row["paper"]))
         rows.append(row)
@@ -602,6 +666,7 @@ def analyse(
         "comparisons": comparisons,
         "counts": {k: count_verdicts(v) for k, v in comparisons.items()},
     }
+    out["tables_4_6"]["claims"] = {k: claim(c) for k, c in out["tables_4_6"]["counts"].items()}
 
     # Table 8 -----------------------------------------------------------------------
     methods = [m for m in table8_methods(s, mealpy) if ok(m)]
@@ -618,7 +683,7 @@ def analyse(
         nfev = []
         for f in s.functions_table8:
             cells = m.cells(f, s.dim_table8, s.runs_of(m), s)
-            per_f[f] = summary(_values(lookup, cells))
+            per_f[f] = _summary(lookup, cells)
             results = [lookup(c) for c in cells]
             seconds += [r["seconds"] for r in results]
             nfev += [r["nfev"] for r in results]
@@ -672,6 +737,20 @@ def analyse(
             k += 1
     t8["head_to_head"] = h2h
     t8["head_to_head_counts"] = {label: count_verdicts(v) for label, v in h2h.items()}
+    # APAOA's claim against each method, over the functions (the sign test over the significant ones)
+    t8["head_to_head_claims"] = {label: claim(c) for label, c in t8["head_to_head_counts"].items()}
+    t8["head_to_head_family"] = {
+        "comparisons": len(family),
+        "tested": sum(not math.isnan(c["p"]) for c in family),
+        "methods_tested": [label for label, v in h2h.items() if any(not math.isnan(c["p"]) for c in v)],
+    }
+    runs_values = {
+        label: [t8["methods"][label]["functions"][f]["values"] for f in s.functions_table8]
+        for label in t8["methods"]
+    }
+    for key in ("friedman_all", "friedman_paper_set", "friedman_paper_named"):
+        if len(t8[key]["methods"]) > 1:
+            t8[key]["leader"] = leader_reading(t8[key], runs_values)
     t8["paper"] = {k: {f: list(v) for f, v in d.items()} for k, d in PAPER_TABLE_8.items()}
     t8["paper_mean_rank"] = {k: list(v) for k, v in PAPER_TABLE_8_MEAN_RANK.items()}
     paper_means = {k: [paper_float(PAPER_TABLE_8[k][f][0]) for f in _fs(1, 13)] for k in PAPER_TABLE_8}
@@ -697,9 +776,9 @@ def analyse(
     if mealpy:
         cc_rows = []
         for f in s.functions_crosscheck:
-            ours = _values(lookup, AOA_OURS.cells(f, s.dim, s.runs_crosscheck, s))
-            theirs = _values(lookup, AOA_MEALPY.cells(f, s.dim, s.runs_crosscheck, s))
-            cc_rows.append({"function": f, "ours": summary(ours), "mealpy": summary(theirs)})
+            ours = _summary(lookup, AOA_OURS.cells(f, s.dim, s.runs_crosscheck, s))
+            theirs = _summary(lookup, AOA_MEALPY.cells(f, s.dim, s.runs_crosscheck, s))
+            cc_rows.append({"function": f, "ours": ours, "mealpy": theirs})
         for r, c in zip(
             cc_rows,
             compare_family([(r["ours"]["values"], r["mealpy"]["values"]) for r in cc_rows]),
@@ -719,7 +798,7 @@ def analyse(
     # ablation and sensitivity ----------------------------------------------------------
     def study(variants: Sequence[tuple[str, Method]], n_runs: int, base: str | None = None) -> dict[str, Any]:
         per = {
-            label: {f: summary(_values(lookup, m.cells(f, s.dim, n_runs, s))) for f in s.functions_ablation}
+            label: {f: _summary(lookup, m.cells(f, s.dim, n_runs, s)) for f in s.functions_ablation}
             for label, m in variants
         }
         labels = [label for label, _ in variants]
@@ -748,6 +827,7 @@ def analyse(
             result["base"] = base
             result["vs_base"] = vs
             result["counts"] = {v: count_verdicts(c) for v, c in vs.items()}
+            result["claims"] = {v: claim(c) for v, c in result["counts"].items()}
         return result
 
     out["ablation"] = study([(m.label, m) for m in ABLATION], s.runs, base=AOA_OURS.label)
@@ -761,8 +841,8 @@ def analyse(
         row = {"function": f, "shift_seed": shift_seed_of(f), "methods": {}}
         for m in cm:
             n = s.runs_centre_of(m)
-            plain = summary(_values(lookup, m.cells(f, s.dim, n, s)))
-            shifted = summary(_values(lookup, m.cells(f, s.dim, n, s, shift=True)))
+            plain = _summary(lookup, m.cells(f, s.dim, n, s))
+            shifted = _summary(lookup, m.cells(f, s.dim, n, s, shift=True))
             row["methods"][m.label] = {
                 "unshifted": plain,
                 "shifted": shifted,
@@ -775,12 +855,25 @@ def analyse(
         entry.update(c)  # a12 > 0.5: the shifted runs tend to be lower (better)
     labels = [m.label for m in cm]
     centre_runs = {m.label: s.runs_centre_of(m) for m in cm}
+    counts = {m: count_verdicts([r["methods"][m] for r in cb_rows]) for m in labels}
     out["centre_bias"] = {
         "rows": cb_rows,
         "methods": labels,
         "runs": centre_runs,
+        "functions": list(s.functions_centre),
+        "dim": s.dim,
+        "family": {
+            "comparisons": len(pairs),
+            "tested": sum(not math.isnan(e["p"]) for e, _, _ in pairs),
+        },
         "geomean_ratio": {m: _geomean([r["methods"][m]["ratio"] for r in cb_rows]) for m in labels},
-        "counts": {m: count_verdicts([r["methods"][m] for r in cb_rows]) for m in labels},
+        "geomean_median_ratio": {
+            m: _geomean([r["methods"][m]["median_ratio"] for r in cb_rows]) for m in labels
+        },
+        "counts": counts,
+        # the rule: significantly worse shifted ("worse": shifted runs higher) on more than half
+        "biased": {m: centre_biased(counts[m]["worse"], counts[m]["n"]) for m in labels},
+        "package_methods": [m.label for m in cm if m.runner == "island_aoa"],
         "friedman_unshifted": ranking(
             {m: [r["methods"][m]["unshifted"]["mean"] for r in cb_rows] for m in labels},
             centre_runs,
@@ -792,6 +885,12 @@ def analyse(
             s.min_runs_friedman,
         ),
     }
+    for key, side in (("friedman_unshifted", "unshifted"), ("friedman_shifted", "shifted")):
+        if len(labels) > 1:
+            out["centre_bias"][key]["leader"] = leader_reading(
+                out["centre_bias"][key],
+                {m: [r["methods"][m][side]["values"] for r in cb_rows] for m in labels},
+            )
     return out
 
 

@@ -127,9 +127,10 @@ def test_tables_4_6_rows_and_values(quick):
             assert all(math.isfinite(m[k]) for k in ("mean", "std", "best", "median", "worst"))
             assert m["best"] <= m["mean"] <= m["worst"] and m["std"] >= 0
             assert m["best"] >= r["f_min"] - 1e-9
-        # the paper's budget spends four times the evaluations, the equal budget the same, exactly
-        assert r["methods"]["APAOA"]["nfev"] == r["methods"]["AOA"]["nfev"] == [QUICK.budget]
-        assert r["methods"]["APAOA 4×40"]["nfev"] == [4 * QUICK.budget]
+        # every run's evaluations are stored, in seed order: the 4 x 40 row spends four times
+        # the budget, the equal budget the same, exactly
+        assert r["methods"]["APAOA"]["nfev"] == r["methods"]["AOA"]["nfev"] == [QUICK.budget] * QUICK.runs
+        assert r["methods"]["APAOA 4×40"]["nfev"] == [4 * QUICK.budget] * QUICK.runs
         assert set(r["paper"]) == {"AOA", "APAOA"}
     for label in ("APAOA", "APAOA 4×40"):
         comp = t["comparisons"][label]
@@ -167,7 +168,8 @@ def test_table_8_ranks_and_friedman(quick):
         assert 1 <= fr["mean_rank"][label] <= k
         assert 1 <= fr["final_rank"][label] <= k
         for _f, s in t8["methods"][label]["functions"].items():
-            assert math.isfinite(s["mean"]) and s["n"] == t8["methods"][label]["runs"]
+            assert math.isfinite(s["mean"]) and s["n"] == t8["methods"][label]["runs"] == len(s["nfev"])
+            assert set(s["nfev"]) <= set(t8["methods"][label]["nfev"])
     for j in range(n_f):  # each function's ranks are a permutation of 1..k (ties averaged)
         assert sum(fr["ranks"][m][j] for m in fr["methods"]) == pytest.approx(k * (k + 1) / 2)
     assert _in_unit(fr["p"]) and fr["statistic"] >= 0
@@ -230,39 +232,54 @@ def test_the_short_reading_follows_the_numbers(quick):
     md = quick["first"][3]
     res = quick["first"][1]["results"]
     short = md.split("In short:")[1].split("In detail:")[0]
-    counts = {}
+    n = len(res["tables_4_6"]["rows"])
     for label in ("APAOA", "APAOA 4×40"):
         comp = res["tables_4_6"]["comparisons"][label]
-        counts[label] = {
-            v: sum(c["verdict"] == v for c in comp) for v in ("better", "worse", "no difference")
-        }
-    from reproduction.report import claim_verdict
-
-    eq, pb = counts["APAOA"], counts["APAOA 4×40"]
-    n = len(res["tables_4_6"]["rows"])
-    assert (
-        f"**{claim_verdict(eq)} at an equal budget**: APAOA is significantly better on {eq['better']} of {n} "
-        f"functions and significantly worse on {eq['worse']}" in short
-    )
-    assert f"it **{claim_verdict(pb)}**: {pb['better']} better, {pb['worse']} worse." in short
-    assert "Moving the optimum off the centre" in short
+        better = sum(c["verdict"] == "better" for c in comp)
+        worse = sum(c["verdict"] == "worse" for c in comp)
+        expected = claim_by_hand(better, worse)
+        assert (
+            f"**{expected}**: significantly better on {better} of {n} functions and significantly worse "
+            f"on {worse} (sign test over those {better + worse}: p = " in short
+        )
+    assert "**Centre bias**" in short
     t8 = res["table_8"]["friedman_all"]
-    assert f"APAOA is position {t8['final_rank']['APAOA']} ({t8['mean_rank']['APAOA']:.2f}," in short
+    order = sorted(t8["mean_rank"], key=lambda m: (t8["mean_rank"][m], m))
+    k = order.index("APAOA") + 1
+    assert (
+        f"APAOA is {k}{ {1: 'st', 2: 'nd', 3: 'rd'}.get(k, 'th') } by mean rank ({t8['mean_rank']['APAOA']:.2f},"
+        in short
+    )
+
+
+def claim_by_hand(better, worse, level=0.05):
+    """Rule 2 written out: the two-sided exact sign test over the functions with a significant difference."""
+    n = better + worse
+    if n == 0:
+        return "mixed"
+    k = min(better, worse)
+    p = min(1.0, 2 * sum(math.comb(n, i) for i in range(k + 1)) / 2**n)
+    if p < level:
+        return "holds" if better > worse else "does not hold"
+    return "mixed"
 
 
 @pytest.mark.parametrize(
-    "counts, verdict",
+    "better, worse, verdict",
     [
-        ({"better": 3, "worse": 11}, "does not hold"),
-        ({"better": 10, "worse": 5}, "holds"),
-        ({"better": 4, "worse": 4}, "is undecided"),
-        ({"better": 0, "worse": 0}, "is undecided"),
+        (3, 11, "mixed"),  # sign test p = 0.057
+        (6, 5, "mixed"),  # p = 1
+        (2, 10, "does not hold"),  # p = 0.039
+        (12, 1, "holds"),
+        (6, 0, "holds"),  # p = 0.031
+        (5, 0, "mixed"),  # p = 0.0625: five functions can never decide
+        (0, 0, "mixed"),
     ],
 )
-def test_the_claim_verdict_follows_the_significant_counts(counts, verdict):
-    from reproduction.report import claim_verdict
+def test_the_claim_verdict_is_the_sign_test_over_the_significant_counts(better, worse, verdict):
+    from reproduction.stats import claim_verdict
 
-    assert claim_verdict(counts) == verdict
+    assert claim_verdict(better, worse)["verdict"] == verdict == claim_by_hand(better, worse)
 
 
 def _skewed_pair():
@@ -290,7 +307,7 @@ def test_a_skewed_row_reads_as_worse_on_the_page():
     res = _minimal_results({"F1": (apaoa, aoa), "F2": (aoa, apaoa), "F3": (apaoa, aoa)})
     r = reading(res)
     assert r["equal"]["better"] == 1 and r["equal"]["worse"] == 2
-    assert r["equal"]["verdict"] == "does not hold"
+    assert r["equal"]["verdict"] == "mixed" and r["equal"]["p_sign"] == 1.0  # 1 against 2 decides nothing
     assert r["mean_lower"]["APAOA"] == 2  # by the means APAOA would have "won" 2 of 3
     # F1 and F3: lower mean, runs mostly higher; F2: higher mean, runs mostly lower
     assert r["mean_against_ranks"]["APAOA"] == ["F1", "F2", "F3"]
@@ -320,18 +337,29 @@ def _minimal_results(pairs):
         c["mean_lower"] = r["methods"]["APAOA"]["mean"] < r["methods"]["AOA"]["mean"]
     comparisons = {"APAOA": comp, "APAOA 4×40": comp}
     empty_rank = tables.ranking({"APAOA": [1.0], "AOA": [2.0]}, {"APAOA": 30, "AOA": 30}, 5)
+    empty_rank["leader"] = tables.leader_reading(empty_rank, {"APAOA": [[1.0, 2.0]], "AOA": [[3.0, 4.0]]})
+    counts = {k: tables.count_verdicts(v) for k, v in comparisons.items()}
+    no_cb = {"better": 0, "worse": 0, "no difference": 1, "not tested": 0, "n": 1}
     return {
         "tables_4_6": {
             "rows": rows,
             "comparisons": comparisons,
-            "counts": {k: tables.count_verdicts(v) for k, v in comparisons.items()},
+            "counts": counts,
+            "claims": {k: tables.claim(c) for k, c in counts.items()},
         },
         "table_8": {"methods": {}},
-        "ablation": {"base": "AOA", "variants": ["AOA"], "counts": {}},
+        "ablation": {"base": "AOA", "variants": ["AOA"], "counts": {}, "claims": {}},
         "crosscheck": None,
         "centre_bias": {
             "methods": ["APAOA", "AOA"],
+            "functions": ["F1"],
+            "dim": 30,
+            "runs": {"APAOA": 30, "AOA": 30},
+            "family": {"comparisons": 2, "tested": 2},
             "geomean_ratio": {"APAOA": 1.0, "AOA": 2.0},
+            "geomean_median_ratio": {"APAOA": 1.0, "AOA": 2.0},
+            "counts": {"APAOA": no_cb, "AOA": no_cb},
+            "biased": {"APAOA": False, "AOA": False},
             "friedman_unshifted": empty_rank,
             "friedman_shifted": empty_rank,
         },
@@ -693,22 +721,181 @@ def test_an_infinite_centre_bias_factor_reads_without_bound():
     from reproduction.report import _environment
 
     template = (ROOT / "reproduction" / "templates" / "results.md.j2").read_text()
-    line = next(
-        x for x in template.splitlines() if x.startswith("- Moving the optimum off the centre multiplies the")
-    )
-    centre = {
-        "biased": [
-            {"method": "M1", "factor": math.inf, "finite": False, "from": 1.0, "to": 5.0},
-            {"method": "M2", "factor": 200.0, "finite": True, "from": 2.0, "to": 4.0},
-        ],
-        "n_methods": 3,
-        "unbiased_max": 2.0,
-        "table_8_first_biased": False,
-        "first_shifted": "M3",
-        "first_unshifted": "M1",
-    }
-    text = _environment().from_string(line).render(c=centre)
-    assert "of M1 without bound (on some function every unshifted run reached exactly 0" in text
-    assert "M2 by 2.00e+02 (mean rank 2.0 → 4.0 of 3)" in text and "inf" not in text
+    macro = template[template.index("{% macro cb_entry(e) -%}") :]
+    macro = macro[: macro.index("{%- endmacro %}") + len("{%- endmacro %}")]
+    entry = {"method": "M1", "worse": 5, "n": 5, "runs": 10, "factor": math.inf, "finite": False}
+    entry |= {"median_factor": 200.0, "median_finite": True}
+    text = _environment().from_string(macro + "{{ cb_entry(e) }}").render(e=entry)
+    assert text == "M1 (5 of 5, 10 runs a side; without bound and 2.00e+02)"
     committed = (ROOT / "docs" / "results.md").read_text()
-    assert "by inf" not in committed
+    assert "by inf" not in committed and "; inf and" not in committed
+
+
+# --------------------------------------- every verdict recomputes from the JSON by its rule
+
+
+def _verdicts_by_hand(pairs):
+    """Rule 1 written out over one family: rank-sum p, Holm, direction from A; "not tested" for NaN p."""
+    ps = [_p_by_hand(a, b) for a, b in pairs]
+    out = []
+    for (a, b), q in zip(pairs, _holm_by_hand(ps), strict=True):
+        a12 = _a12_by_hand(a, b)
+        if math.isnan(q):
+            out.append("not tested")
+        elif q < 0.05 and a12 != 0.5:
+            out.append("better" if a12 > 0.5 else "worse")
+        else:
+            out.append("no difference")
+    return out
+
+
+def _intervals_by_hand(ranks, resamples=2000, seed=0):
+    names = list(ranks)
+    table = np.array([ranks[n] for n in names], dtype=float)
+    picks = np.random.default_rng(seed).integers(0, table.shape[1], size=(resamples, table.shape[1]))
+    means = table[:, picks].mean(axis=2)
+    low, high = np.percentile(means, [2.5, 97.5], axis=1)
+    return {n: (low[i], high[i]) for i, n in enumerate(names)}
+
+
+def _leader_by_hand(mean_rank, ranks, values):
+    """Rule 3 written out: (leader, verdict, tied_with) from per-function ranks and runs."""
+    order = sorted(mean_rank, key=lambda m: (mean_rank[m], m))
+    iv = _intervals_by_hand(ranks)
+    lead = order[0]
+    separated = {}
+    for m in order[1:]:
+        v = _verdicts_by_hand(list(zip(values[lead], values[m], strict=True)))
+        wins, losses = v.count("better"), v.count("worse")
+        apart = iv[lead][1] < iv[m][0]
+        separated[m] = apart or (claim_by_hand(wins, losses) == "holds")
+    if len(order) == 1 or separated[order[1]]:
+        return lead, "first", []
+    return lead, "tied first", [m for m in order[1:] if not separated[m]]
+
+
+def _leader_phrase(lead, verdict, tied):
+    return f"**{lead} is {verdict}" + (f" with {', '.join(tied)}" if tied else "") + "**"
+
+
+def check_verdicts(res, md):
+    """Every verdict of ``res`` (and of the page ``md``) recomputed from the per-run values by the rules."""
+    # rule 2 on Tables 4-6
+    t = res["tables_4_6"]
+    for label, claim in t["claims"].items():
+        pairs = [(r["methods"][label]["values"], r["methods"]["AOA"]["values"]) for r in t["rows"]]
+        v = _verdicts_by_hand(pairs)
+        expected = claim_by_hand(v.count("better"), v.count("worse"))
+        assert claim["verdict"] == expected, label
+        assert (claim["better"], claim["worse"]) == (v.count("better"), v.count("worse"))
+        assert f"**{expected}**: significantly better on {v.count('better')} of {len(v)} functions" in md
+    # rule 3 on Table 8's three rankings, and rule 2 on its head to head
+    t8 = res["table_8"]
+    fs = t8["functions"]
+    for key in ("friedman_all", "friedman_paper_set", "friedman_paper_named"):
+        r = t8[key]
+        if len(r["methods"]) < 2:  # the paper's set without mealpy: APAOA alone
+            assert "leader" not in r
+            continue
+        values = {m: [t8["methods"][m]["functions"][f]["values"] for f in fs] for m in r["methods"]}
+        got = _leader_by_hand(r["mean_rank"], r["ranks"], values)
+        led = r["leader"]
+        assert (led["leader"], led["verdict"], led["tied_with"]) == got, key
+        assert _leader_phrase(*got) in md, key
+    for m, claim in t8["head_to_head_claims"].items():
+        v = [c["verdict"] for c in t8["head_to_head"][m]]
+        expected = (
+            "not tested"
+            if v.count("not tested") == len(v)
+            else claim_by_hand(v.count("better"), v.count("worse"))
+        )
+        assert claim["verdict"] == expected, m
+        shown = {"holds": "**holds**", "does not hold": "**does not hold**"}.get(expected, expected)
+        assert re.search(rf"^\| {re.escape(m)} \|.*\| {re.escape(shown)} \|$", md, re.M), m
+    # rule 4 on the centre-bias check, and rule 3 on its two rankings
+    cb = res["centre_bias"]
+    pairs = [
+        (r["methods"][m]["shifted"]["values"], r["methods"][m]["unshifted"]["values"])
+        for r in cb["rows"]
+        for m in cb["methods"]
+    ]
+    flat = _verdicts_by_hand(pairs)
+    k = len(cb["methods"])
+    for i, m in enumerate(cb["methods"]):
+        worse = flat[i::k].count("worse")
+        biased = 2 * worse > len(cb["rows"])
+        assert cb["biased"][m] == biased and cb["counts"][m]["worse"] == worse, m
+        untested = flat[i::k].count("not tested") == len(cb["rows"])
+        reading = "not tested" if untested else "**centre-biased**" if biased else "not shown"
+        assert re.search(rf"^\| {re.escape(m)} \| .* \| {re.escape(reading)} \|$", md, re.M), m
+    for key, side in (("friedman_unshifted", "unshifted"), ("friedman_shifted", "shifted")):
+        r = cb[key]
+        values = {m: [row["methods"][m][side]["values"] for row in cb["rows"]] for m in cb["methods"]}
+        got = _leader_by_hand(r["mean_rank"], r["ranks"], values)
+        assert (r["leader"]["leader"], r["leader"]["verdict"], r["leader"]["tied_with"]) == got, key
+        assert _leader_phrase(*got) in md, key
+    # rule 2 on the ablation
+    ab = res["ablation"]
+    for variant, claim in ab["claims"].items():
+        v = [c["verdict"] for c in ab["vs_base"][variant]]
+        assert claim["verdict"] == claim_by_hand(v.count("better"), v.count("worse")), variant
+
+
+def test_the_quick_page_verdicts_follow_the_rules(quick):
+    check_verdicts(quick["first"][1]["results"], quick["first"][3])
+
+
+def test_the_committed_verdicts_follow_the_rules():
+    committed = json.loads((ROOT / "docs" / "results.json").read_text())["results"]
+    if "claims" not in committed["tables_4_6"]:
+        pytest.skip("docs/results.json predates the written rules; regenerate it from the cache")
+    check_verdicts(committed, (ROOT / "docs" / "results.md").read_text())
+
+
+def test_the_readme_summary_is_generated_from_the_committed_results():
+    from reproduction.report import README_MARKERS, render_readme_summary
+
+    committed = json.loads((ROOT / "docs" / "results.json").read_text())["results"]
+    if "claims" not in committed["tables_4_6"]:
+        pytest.skip("docs/results.json predates the written rules; regenerate it from the cache")
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split(README_MARKERS[0] + "\n")[1].split(README_MARKERS[1])[0]
+    assert block == render_readme_summary(committed)
+    # the README's only centre-bias figures are those of the generated block
+    outside = readme.replace(block, "")
+    assert "centre" not in outside.split("## Documents")[0].lower() or not re.search(
+        r"centre[^\n]*\d", outside.split("## Documents")[0]
+    )
+
+
+def test_the_minimize_docstring_states_the_committed_centre_bias_counts():
+    """The Notes of ``minimize``: shifted significantly worse on all five for AOA and APAOA, four for PSO,
+    none for GA and ACO_R, 15 runs a side; recomputed here from the per-run values."""
+    from island_aoa.optimize import minimize
+
+    committed = json.loads((ROOT / "docs" / "results.json").read_text())["results"]
+    if "claims" not in committed["tables_4_6"]:
+        pytest.skip("docs/results.json predates the written rules; regenerate it from the cache")
+    cb = committed["centre_bias"]
+    pairs = [
+        (r["methods"][m]["shifted"]["values"], r["methods"][m]["unshifted"]["values"])
+        for r in cb["rows"]
+        for m in cb["methods"]
+    ]
+    flat = _verdicts_by_hand(pairs)
+    k = len(cb["methods"])
+    worse = {m: flat[i::k].count("worse") for i, m in enumerate(cb["methods"])}
+    assert [r["function"] for r in cb["rows"]] == ["F1", "F5", "F9", "F10", "F11"] and cb["dim"] == 30
+    assert {m: worse[m] for m in ("AOA", "APAOA", "PSO", "GA", "ACO_R")} == {
+        "AOA": 5,
+        "APAOA": 5,
+        "PSO": 4,
+        "GA": 0,
+        "ACO_R": 0,
+    }
+    assert all(cb["runs"][m] == 15 for m in ("AOA", "APAOA", "PSO", "GA", "ACO_R"))
+    doc = " ".join(minimize.__doc__.split())
+    assert (
+        "significantly worse than the unshifted ones on all five functions for AOA and APAOA, on four "
+        "for the package's PSO and on none for GA and ACO_R" in doc
+    )
