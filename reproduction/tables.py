@@ -330,10 +330,10 @@ class Settings:
 #: ~13, SCA ~9).  ALO's single run per function keeps it out of the Friedman
 #: test (``min_runs_friedman``); docs/results.md gives the measured seconds
 #: per run behind each number.  In the centre-bias check every method but ALO
-#: makes at least 10 runs per function and shift: with 5 runs a side the
-#: rank-sum p is at least 0.012 and with 3 at least 0.081, which Holm's
-#: adjustment over the check's ~75 tests can never bring below 0.05, so fewer
-#: runs could only ever read "not shown".
+#: makes at least 10 runs per function and shift: with 3 runs a side the
+#: rank-sum p is at least 0.081, and with 5 at least 0.012, which Holm's
+#: adjustment over the check's 75 tests leaves below 0.05 only if all but four
+#: of them were rejected first; with 10 it can be 1.8e-4.
 FULL = Settings(
     mode="full",
     runs_by_method=(("ALO", 1), ("SCA", 5), ("MVO", 5), ("DA", 5), ("MTDE (IMODE)", 10), ("CMA-ES", 15)),

@@ -899,3 +899,26 @@ def test_the_minimize_docstring_states_the_committed_centre_bias_counts():
         "significantly worse than the unshifted ones on all five functions for AOA and APAOA, on four "
         "for the package's PSO and on none for GA and ACO_R" in doc
     )
+
+
+def test_the_figures_of_algorithm_md_section_9_are_the_settings():
+    """docs/algorithm.md §9 states settings, not results; each figure it gives is checked here."""
+    from island_aoa.optimize import DEFAULT_MIGRATION_INTERVAL
+    from reproduction.mealpy_bridge import MEALPY_ALGORITHMS
+    from reproduction.stats import rank_sum_p
+
+    text = (ROOT / "docs" / "algorithm.md").read_text()
+    section = " ".join(text[text.index("## 9. Reproducing") :].split())
+    full = tables.FULL
+    assert f"{full.pop} × {full.maxiter + 1} = {full.budget:,}" in section
+    assert f"(T = {DEFAULT_MIGRATION_INTERVAL}, one migrant)" in section
+    assert f"`archive_size` we pass ({MEALPY_ALGORITHMS['IMODE'].params['archive_size']})" in section
+    assert f"makes {full.runs_crosscheck} runs per side" in section
+    centre = {m.label: full.runs_centre_of(m) for m in tables.table8_methods(full, True)}
+    assert centre.pop("ALO") == 1 and min(centre.values()) == 10
+    assert "at least 10 runs per function and shift" in section
+    p3, p5 = rank_sum_p([1, 2, 3], [4, 5, 6]), rank_sum_p([1, 2, 3, 4, 5], [6, 7, 8, 9, 10])
+    assert f"with 3 runs a side the smallest rank-sum p is {p3:.2f}" in section
+    assert f"with 5 it is {p5:.3f}" in section
+    assert p3 > 0.05 and 4 * p5 < 0.05 < 5 * p5  # "only if it is multiplied by 4 or less"
+    assert "only if it is multiplied by 4 or less" in section
