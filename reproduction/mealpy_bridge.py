@@ -193,7 +193,7 @@ PEER_CODE: dict[str, tuple[str, str]] = {
         "WEP from 0.2 to 1 linearly, TDR = 1 − t^(1/6)/T^(1/6) (p = 6 fixed in the code)",
     ),
     "SCA": (
-        "per coordinate x + r1·sin(r2)·|r3·best − x| or the cosine form, r1 = a(1 − t/T), "
+        "per coordinate x + r1·sin(r2)·abs(r3·best − x) or the cosine form, r1 = a(1 − t/T), "
         "r2 in [0, 2π), r3 in [0, 2); greedy",
         "a = 2 (fixed in the code)",
     ),

@@ -436,7 +436,7 @@ def _table_8(res: Mapping[str, Any]) -> dict[str, Any]:
                 "no difference",
                 "not tested",
                 "sign test p",
-                "APAOA better than it",
+                "claim: APAOA better",
             ],
             h2h_rows,
         ),
