@@ -99,12 +99,12 @@ def _minutes(seconds: float) -> str:
 
 
 def _position(r: Mapping[str, Any], name: str) -> dict[str, Any]:
-    """``name``'s place in ranking ``r`` by mean rank (descriptive), with the leader's verdict."""
-    order = sorted(r["mean_rank"], key=lambda m: (r["mean_rank"][m], m))
+    """``name``'s place in ranking ``r`` by mean rank (descriptive: ties share the higher place),
+    with the leader's verdict."""
     return {
         "name": name,
         "mean_rank": r["mean_rank"][name],
-        "position": order.index(name) + 1,
+        "position": r["final_rank"][name],
         "of": len(r["methods"]),
         "interval": r["intervals"][name],
         "untested": r["untested"],

@@ -244,8 +244,7 @@ def test_the_short_reading_follows_the_numbers(quick):
         )
     assert "**Centre bias**" in short
     t8 = res["table_8"]["friedman_all"]
-    order = sorted(t8["mean_rank"], key=lambda m: (t8["mean_rank"][m], m))
-    k = order.index("APAOA") + 1
+    k = 1 + sum(v < t8["mean_rank"]["APAOA"] for v in t8["mean_rank"].values())  # ties share the place
     assert (
         f"APAOA is {k}{ {1: 'st', 2: 'nd', 3: 'rd'}.get(k, 'th') } by mean rank ({t8['mean_rank']['APAOA']:.2f},"
         in short
