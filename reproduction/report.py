@@ -538,8 +538,14 @@ def _centre_bias(res: Mapping[str, Any]) -> dict[str, Any]:
         [
             m,
             cb["runs"][m],
-            f"{counts[m]['worse']} of {counts[m]['n']}",
-            f"{counts[m]['better']} of {counts[m]['n']}",
+            *(
+                ["—", "—"]
+                if counts[m]["not tested"] == counts[m]["n"]
+                else [
+                    f"{counts[m]['worse']} of {counts[m]['n']}",
+                    f"{counts[m]['better']} of {counts[m]['n']}",
+                ]
+            ),
             fmt(gm[m]),
             fmt(gmm[m]),
             f"{fu['mean_rank'][m]:.2f}",
