@@ -39,6 +39,7 @@ from island_aoa import get_benchmark, minimize
 from island_aoa.atomic import write_json
 from reproduction.loop_cost import measure as measure_loop
 from reproduction.pages import load_average, update_marked
+from reproduction.stats import target_verdict
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 DIM, POP, ITERATIONS = 30, 40, 500
@@ -252,9 +253,8 @@ def _median(values: list[float]) -> float:
 def targets(data: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     """(what, target, measured, verdict) for each target, from the data alone.
 
-    A ratio target is "met" when both the ratio of medians and the ratio of the
-    bests (the least time of each) pass; "not met" when both fail; otherwise
-    "not shown on this host" (the spread of the machine decides it).
+    The verdict is :func:`reproduction.stats.target_verdict` of the ratio of
+    medians and the ratio of the bests (the least time of each).
     """
     per = data["per_eval"]
     rows = []
@@ -264,22 +264,10 @@ def targets(data: dict[str, Any]) -> list[tuple[str, str, str, str]]:
             continue
         median = _median(per[ours]) / _median(per[sade])
         best = min(per[ours]) / min(per[sade])
-        verdict = (
-            "met"
-            if median <= 1 and best <= 1
-            else "not met"
-            if median > 1 and best > 1
-            else "not shown on this host"
-        )
+        verdict = target_verdict(median, best, 1.0, "<=")
         rows.append((f"{ours} / {sade}", "<= 1", f"{median:.2f} (best over best {best:.2f})", verdict))
     loop = data["loop"]["ratio"]
-    verdict = (
-        "met"
-        if loop["median"] <= 1.2 and loop["min"] <= 1.2
-        else "not met"
-        if loop["min"] > 1.2
-        else "not shown on this host"
-    )
+    verdict = target_verdict(loop["median"], loop["min"], 1.2, "<=")
     rows.append(
         (
             "APAOA full run / the sum of its steps",
@@ -326,7 +314,7 @@ def render(data: dict[str, Any], command: str) -> str:
         f"steps took {steps * 1e3:.1f} ms of a {data['loop']['total_median'] * 1e3:.1f} ms run; the rest: "
         + ", ".join(f"{k} {v * 1e3:.2f} ms" for k, v in sorted(parts.items(), key=lambda kv: -kv[1]))
         + '. A verdict is "met" when the ratio of medians and the ratio of the bests both pass, "not '
-        'met" when both fail, "not shown on this host" otherwise.',
+        'met" when both fail, "not shown on this host" otherwise (`reproduction.stats.target_verdict`).',
     ]
     return "\n".join(lines)
 
@@ -336,19 +324,24 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--quick", action="store_true", help="2 rounds of 50 iterations")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="2 rounds of 50 iterations; writes only with --write or an --out of its own",
+    )
     parser.add_argument("--mealpy-env", help="mealpy's virtual environment (reproduction.mealpy_bridge)")
     parser.add_argument("--write", action="store_true", help="write the JSON and the block of performance.md")
     parser.add_argument(
         "--render", action="store_true", help="the block again from the JSON; measure nothing"
     )
     parser.add_argument(
-        "--out", type=Path, default=DOCS, help="folder of performance-peers.json and performance.md"
+        "--out", type=Path, default=None, help="folder of performance-peers.json and performance.md (docs/)"
     )
     args = parser.parse_args(argv)
     if args.rounds < 1:
         parser.error("--rounds must be at least 1")
-    json_path, page = args.out / "performance-peers.json", args.out / "performance.md"
+    out = args.out if args.out is not None else DOCS
+    json_path, page = out / "performance-peers.json", out / "performance.md"
     command = "python -m reproduction.per_evaluation --write"
     if args.render:
         data = json.loads(json_path.read_text())
@@ -358,7 +351,8 @@ def main(argv: list[str] | None = None) -> int:
             command = "python -m reproduction.per_evaluation --quick"
     block = render(data, command)
     print(block)
-    if args.write or args.render or args.quick:
+    # a smoke test never overwrites the committed figures unless asked to
+    if args.write or args.render or (args.quick and args.out is not None):
         if not args.render:
             write_json(json_path, data)
         if page.exists() and update_marked(page, PAGE_BLOCK, block):
