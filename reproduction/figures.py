@@ -73,7 +73,8 @@ def convergence_figure(
     fig, axes = plt.subplots(rows, cols, figsize=(max(4.2 * cols, 10.0), 3.2 * rows + 0.6), squeeze=False)
     cmap = plt.get_cmap("tab10")  # ten colours; beyond ten, the line style changes
     handles = {}
-    for ax, name in zip(axes.flat, functions, strict=True):
+    # the grid may have more panels than functions (the last row's spares are turned off below)
+    for ax, name in zip(axes.flat, functions, strict=False):
         floor_hit = False
         for i, method in enumerate(methods):
             if name not in curves[method]:

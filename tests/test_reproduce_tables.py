@@ -921,3 +921,16 @@ def test_the_figures_of_algorithm_md_section_9_are_the_settings():
     assert f"with 5 it is {p5:.3f}" in section
     assert p3 > 0.05 and 4 * p5 < 0.05 < 5 * p5  # "only if it is multiplied by 4 or less"
     assert "only if it is multiplied by 4 or less" in section
+
+
+def test_a_convergence_figure_with_spare_panels(tmp_path):
+    """Five functions on a grid of four columns: the second row has three spare panels."""
+    from reproduction.figures import convergence_figure
+
+    nfev = np.array([40, 80, 120])
+    hist = np.array([[3.0, 2.0, 1.0], [4.0, 2.5, 0.5]])
+    functions = ["F1", "F2", "F3", "F4", "F5"]
+    curves = {"A": {f: (nfev, hist) for f in functions}}
+    path = tmp_path / "five.png"
+    convergence_figure(curves, functions, dict.fromkeys(functions, 0.0), path, "five panels")
+    assert path.stat().st_size > 0
