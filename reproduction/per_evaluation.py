@@ -37,6 +37,7 @@ import numpy as np
 
 from island_aoa import get_benchmark, minimize
 from island_aoa.atomic import write_json
+from island_aoa.threads import blas_threads_limited
 from reproduction.loop_cost import measure as measure_loop
 from reproduction.pages import load_average, update_marked
 from reproduction.stats import target_verdict
@@ -206,22 +207,29 @@ def run(rounds: int = 5, iterations: int = ITERATIONS, mealpy_env: str | None = 
     """Every available entry, interleaved over ``rounds``; seconds per evaluation per round."""
     entries = [e for e in ENTRIES if _available(e.needs)]
     skipped = [e.name for e in ENTRIES if not _available(e.needs)]
-    for entry in entries:  # imports, caches and compilation happen here, not in a timed call
-        entry.run(min(iterations, 20), 99)
     per_eval: dict[str, list[float]] = {e.name: [] for e in entries}
     if mealpy_env:
         per_eval[MEALPY] = []
     load_before = load_average()
-    for r in range(rounds):
-        order = entries[r % len(entries) :] + entries[: r % len(entries)]  # who goes first rotates
-        for entry in order:
-            start = time.process_time()
-            nfev = entry.run(iterations, r)
-            per_eval[entry.name].append((time.process_time() - start) / nfev)
-        if mealpy_env:
-            seconds, nfev = _mealpy_seconds(mealpy_env, iterations, r)
-            per_eval[MEALPY].append(seconds / nfev)
-    loop = measure_loop("apaoa", maxiter=iterations, rounds=rounds)
+    # One BLAS thread in this process while it measures: CPU time is counted over all of
+    # the process's threads, and OpenBLAS threads woken by one entry's larger products
+    # (cmaes' and scipy's) spin on for a while after, so without the limit the entry
+    # that ran next was charged with the previous one's spinning (measured: APAOA with a
+    # scalar function, which ran after cmaes, 8.8 us per evaluation of CPU against 4.5 us
+    # of wall time; 4.4 us either way before any product had woken the threads).
+    with blas_threads_limited(1):
+        for entry in entries:  # imports, caches and compilation happen here, not in a timed call
+            entry.run(min(iterations, 20), 99)
+        for r in range(rounds):
+            order = entries[r % len(entries) :] + entries[: r % len(entries)]  # who goes first rotates
+            for entry in order:
+                start = time.process_time()
+                nfev = entry.run(iterations, r)
+                per_eval[entry.name].append((time.process_time() - start) / nfev)
+            if mealpy_env:
+                seconds, nfev = _mealpy_seconds(mealpy_env, iterations, r)
+                per_eval[MEALPY].append(seconds / nfev)
+        loop = measure_loop("apaoa", maxiter=iterations, rounds=rounds)
     calls = {e.name: e.calls for e in entries}
     calls[MEALPY] = "one Python call per point (mealpy's Problem.obj_func), timed inside its solve()"
     return {
@@ -288,7 +296,7 @@ def render(data: dict[str, Any], command: str) -> str:
         f"F1 (sphere) in {st['dim']}-D on [-100, 100]^{st['dim']}, population {st['pop_size']}, "
         f"{st['iterations']} iterations; every entry timed as a whole call, one after the other in each of "
         f"{st['rounds']} rounds (the first to go rotates), CPU time of this process over the evaluations it "
-        f"reports (mealpy: the wall time of its solve(), in its own environment); load "
+        f"reports, one BLAS thread (mealpy: the wall time of its solve(), in its own environment); load "
         f"average {data['load_before']} before, {data['load_after']} after.",
         "",
         "| what | how it calls the objective | per evaluation (median) | least | most |",
