@@ -773,6 +773,18 @@ def _leader_by_hand(mean_rank, ranks, values):
     return lead, "tied first", [m for m in order[1:] if not separated[m]]
 
 
+def _centre_bias_by_hand(cb):
+    """Rule 1 over the whole centre-bias check (one Holm family): per method, its verdict on each function."""
+    methods = cb["methods"]
+    pairs = [
+        (r["methods"][m]["shifted"]["values"], r["methods"][m]["unshifted"]["values"])
+        for r in cb["rows"]
+        for m in methods
+    ]
+    flat = _verdicts_by_hand(pairs)
+    return {m: flat[i :: len(methods)] for i, m in enumerate(methods)}
+
+
 def _leader_phrase(lead, verdict, tied):
     return f"**{lead} is {verdict}" + (f" with {', '.join(tied)}" if tied else "") + "**"
 
@@ -813,18 +825,11 @@ def check_verdicts(res, md):
         assert re.search(rf"^\| {re.escape(m)} \|.*\| {re.escape(shown)} \|$", md, re.M), m
     # rule 4 on the centre-bias check, and rule 3 on its two rankings
     cb = res["centre_bias"]
-    pairs = [
-        (r["methods"][m]["shifted"]["values"], r["methods"][m]["unshifted"]["values"])
-        for r in cb["rows"]
-        for m in cb["methods"]
-    ]
-    flat = _verdicts_by_hand(pairs)
-    k = len(cb["methods"])
-    for i, m in enumerate(cb["methods"]):
-        worse = flat[i::k].count("worse")
+    for m, verdicts in _centre_bias_by_hand(cb).items():
+        worse = verdicts.count("worse")
         biased = 2 * worse > len(cb["rows"])
         assert cb["biased"][m] == biased and cb["counts"][m]["worse"] == worse, m
-        untested = flat[i::k].count("not tested") == len(cb["rows"])
+        untested = verdicts.count("not tested") == len(cb["rows"])
         reading = "not tested" if untested else "**centre-biased**" if biased else "not shown"
         assert re.search(rf"^\| {re.escape(m)} \| .* \| {re.escape(reading)} \|$", md, re.M), m
     for key, side in (("friedman_unshifted", "unshifted"), ("friedman_shifted", "shifted")):
@@ -876,14 +881,7 @@ def test_the_minimize_docstring_states_the_committed_centre_bias_counts():
     if "claims" not in committed["tables_4_6"]:
         pytest.skip("docs/results.json predates the written rules; regenerate it from the cache")
     cb = committed["centre_bias"]
-    pairs = [
-        (r["methods"][m]["shifted"]["values"], r["methods"][m]["unshifted"]["values"])
-        for r in cb["rows"]
-        for m in cb["methods"]
-    ]
-    flat = _verdicts_by_hand(pairs)
-    k = len(cb["methods"])
-    worse = {m: flat[i::k].count("worse") for i, m in enumerate(cb["methods"])}
+    worse = {m: verdicts.count("worse") for m, verdicts in _centre_bias_by_hand(cb).items()}
     assert [r["function"] for r in cb["rows"]] == ["F1", "F5", "F9", "F10", "F11"] and cb["dim"] == 30
     assert {m: worse[m] for m in ("AOA", "APAOA", "PSO", "GA", "ACO_R")} == {
         "AOA": 5,
