@@ -19,6 +19,8 @@ not covered (the polish falls back to finite differences).
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -91,10 +93,10 @@ def _disc_pairs(cost: PathCost, P: np.ndarray, D: np.ndarray) -> tuple[np.ndarra
     half = 0.5 * np.sqrt(np.einsum("jk,jk->j", D, D))
     reach = (half + float(cost._r.max())) * (1 + 1e-9) + 1e-12
     found = tree.query_ball_point(P + 0.5 * D, reach)
-    counts = np.array([len(f) for f in found])
-    if not counts.sum():
-        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
-    return np.repeat(np.arange(len(P)), counts), np.concatenate([np.asarray(f, dtype=np.intp) for f in found])
+    counts = np.fromiter(map(len, found), dtype=np.intp, count=len(found))
+    total = int(counts.sum())
+    discs = np.fromiter(itertools.chain.from_iterable(found), dtype=np.intp, count=total)
+    return np.repeat(np.arange(len(P)), counts), discs
 
 
 def _discs(cost: PathCost, P: np.ndarray, D: np.ndarray, out: np.ndarray) -> float:

@@ -296,7 +296,7 @@ def _box_lbfgs(
     trial_steps = 0.5 ** np.arange(1, 31)
     calls = [0]
 
-    def value_and_gradient(x: np.ndarray) -> tuple[float, np.ndarray]:
+    def evaluate(x: np.ndarray) -> tuple[float, np.ndarray]:
         if gradient is not None:
             calls[0] += 1
             return gradient(x)
@@ -305,7 +305,7 @@ def _box_lbfgs(
         return float(v[0]), (v[1 : d + 1] - v[d + 1 :]) / (2 * h)
 
     x = np.clip(np.asarray(x0, dtype=float), 0.0, 1.0)
-    f, g = value_and_gradient(x)
+    f, g = evaluate(x)
     S: list[np.ndarray] = []
     Y: list[np.ndarray] = []
     quiet = 0
@@ -331,7 +331,7 @@ def _box_lbfgs(
         if not np.any(direction):
             break
         x_new = np.clip(x + direction, 0.0, 1.0)
-        f_new, g_new = value_and_gradient(x_new)
+        f_new, g_new = evaluate(x_new)
         if not f_new <= f + 1e-4 * (g @ (x_new - x)):
             trials = np.clip(x + trial_steps[:, None] * direction, 0.0, 1.0)
             tv = values(trials)
@@ -340,7 +340,7 @@ def _box_lbfgs(
             if not ok.size:
                 break
             x_new = trials[ok[0]]
-            f_new, g_new = value_and_gradient(x_new)
+            f_new, g_new = evaluate(x_new)
         s_, y_ = x_new - x, g_new - g
         if s_ @ y_ > 1e-16 * (y_ @ y_):
             S.append(s_)
@@ -640,7 +640,6 @@ def plan(
         )
         for k in ks
     }
-    # NoPathError before any optimisation.
     # The classes' search builds the tangent graph once; its first path is the optimum.  Either
     # raises NoPathError before any optimisation.
     candidates: list[ShortestPath] = []
