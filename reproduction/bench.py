@@ -39,7 +39,7 @@ from island_aoa.aoa import aoa_candidates, mop
 from island_aoa.benchmarks import get_benchmark
 from island_aoa.island import advance_stack, evaluate_islands, init_stack, tell_stack
 from island_aoa.methods import METHODS
-from reproduction.pages import checkout_env, load_average, microseconds
+from reproduction.pages import checkout_env, load_average, microseconds, verdict_cell
 from reproduction.stats import target_verdict
 
 __all__ = [
@@ -464,16 +464,13 @@ def target_rows(fig: dict) -> list[tuple[str, str, str, str, str]]:
     return rows
 
 
-_VERDICT = {"met": "met", "not met": "**not met**", "not shown on this host": "not shown on this host"}
-
-
 def _targets_table(fig: dict) -> list[str]:
     lines = [
         "| what | target | median / median | best / best | reading |",
         "| --- | --- | --- | --- | --- |",
     ]
     for what, target, median, best, verdict in target_rows(fig):
-        lines.append(f"| {what} | {target} | {median} | {best} | {_VERDICT.get(verdict, verdict)} |")
+        lines.append(f"| {what} | {target} | {median} | {best} | {verdict_cell(verdict)} |")
     lines += [
         "",
         "A target is met when the median against the median and the best against the best both pass it; "

@@ -26,6 +26,7 @@ __all__ = [
     "microseconds",
     "replace_marked",
     "update_marked",
+    "verdict_cell",
 ]
 
 _MARKED = re.compile(r"<!-- (?P<name>[\w-]+):begin -->\n(?P<body>.*?)\n<!-- (?P=name):end -->", re.S)
@@ -98,6 +99,15 @@ def microseconds(seconds: float) -> str:
     '25.0 µs'
     """
     return f"{seconds * 1e6:.1f} µs"
+
+
+def verdict_cell(verdict: str) -> str:
+    """A target's verdict as a table cell: "not met" in bold, the others as they are.
+
+    >>> verdict_cell("not met"), verdict_cell("not shown on this host")
+    ('**not met**', 'not shown on this host')
+    """
+    return "**not met**" if verdict == "not met" else verdict
 
 
 def checkout_env() -> dict[str, str]:

@@ -102,9 +102,7 @@ def _pygmo(algorithm: str, compiled: bool) -> Callable[[int, int], int]:
         import pygmo as pg
 
         prob = pg.problem(pg.rosenbrock(DIM) if compiled else _SpherePygmo())
-        algo = pg.algorithm(
-            pg.sade(gen=iterations, seed=seed) if algorithm == "sade" else pg.pso(gen=iterations, seed=seed)
-        )
+        algo = pg.algorithm(getattr(pg, algorithm)(gen=iterations, seed=seed))
         pop = pg.population(prob, size=POP, seed=seed)
         pop = algo.evolve(pop)
         return int(pop.problem.get_fevals())

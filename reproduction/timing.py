@@ -68,7 +68,7 @@ from island_aoa.atomic import write_bytes
 from island_aoa.backends import IslandPool, WorkerDied
 from island_aoa.optimize import minimize
 from island_aoa.problem import Problem
-from reproduction.pages import keep_marked_blocks, load_average
+from reproduction.pages import keep_marked_blocks, load_average, verdict_cell
 from reproduction.stats import target_verdict
 
 __all__ = [
@@ -795,9 +795,6 @@ def check_targets(result: dict) -> list[tuple[str, str, str, str]]:
     return out
 
 
-_READING = {"met": "met", "not met": "**not met**", "not shown on this host": "not shown on this host"}
-
-
 def _worker_cells(w: dict) -> list[str]:
     """The times with 1, 2 and 4 workers (or pool processes), then the speedups of 2 and 4."""
     return [
@@ -867,7 +864,7 @@ def page_context(data: dict, plot_name: str | None = None) -> dict:
     return {
         "latest": _measurement_context(latest),
         "targets": [
-            [what, target, measured, _READING.get(reading, reading)]
+            [what, target, measured, verdict_cell(reading)]
             for what, target, measured, reading in check_targets(latest)
         ],
         "overhead": {
