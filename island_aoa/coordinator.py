@@ -176,8 +176,20 @@ class Coordinator:
 
     def state(self) -> CoordinatorState:
         """The run's state as of now (the generator itself, not a copy: save it before drawing again)."""
-        history = np.concatenate(self.history) if self.history else np.empty(0)
-        return CoordinatorState(self.nit, self.status, history, self.rng)
+        return CoordinatorState(self.nit, self.status, self._joined_history(), self.rng)
+
+    def _joined_history(self) -> np.ndarray:
+        """A copy of the history as one array.
+
+        The pieces are joined once and kept joined, so a run that asks after
+        every iteration (a callback, ``step``) copies its history instead of
+        joining more and more pieces each time.
+        """
+        if not self.history:
+            return np.empty(0)
+        if len(self.history) > 1:
+            self.history[:] = [np.concatenate(self.history)]
+        return self.history[0].copy()
 
     def restore(self, state: CoordinatorState) -> None:
         """Continue from ``state``; ValueError (saying what) if it cannot belong to this run."""
@@ -288,7 +300,7 @@ class Coordinator:
             fun=float(best.best_f[0]),
             nfev=int(sum(r.nfev for r in reports)),
             nit=self.nit,
-            history=np.concatenate(self.history) if self.history else np.empty(0),
+            history=self._joined_history(),
             population=np.concatenate([r.best_x for r in reports]),
             population_energies=energies,
             convergence=self._convergence(energies),
