@@ -36,6 +36,7 @@ __all__ = [
     "ValueSource",
     "evaluate",
     "evaluate_islands",
+    "island_values",
     "tag_island",
 ]
 
@@ -100,6 +101,26 @@ def tag_island(exc: BaseException, island: int) -> None:
         exc.add_note(f"raised by the objective in island {island}")
 
 
+def island_values(
+    problem: Problem, X: np.ndarray, island: int, rng: np.random.Generator | None = None
+) -> np.ndarray:
+    """The values of one island's points ``X`` ``(m, d)``, one call, checked to be one per point.
+
+    An exception from the objective (or from the check) carries ``island``
+    (:func:`tag_island`).
+    """
+    try:
+        f = np.asarray(problem.evaluate(X, rng=rng), dtype=float)
+        if f.shape != (X.shape[0],):
+            raise ObjectiveError(
+                f"the objective returned shape {f.shape} for {X.shape[0]} points; expected ({X.shape[0]},)"
+            )
+    except Exception as exc:
+        tag_island(exc, island)
+        raise
+    return f
+
+
 class LocalValues:
     """The problem called here: once per island (a noisy one with the island's generator).
 
@@ -141,16 +162,7 @@ class LocalValues:
                 return f.reshape(count, m)
         out = np.empty((count, m))
         for i, island in enumerate(islands.ids):
-            try:
-                f = np.asarray(problem.evaluate(X[i], rng=islands.rngs[i]), dtype=float)
-                if f.shape != (m,):
-                    raise ObjectiveError(
-                        f"the objective returned shape {f.shape} for {m} points; expected ({m},)"
-                    )
-            except Exception as exc:
-                tag_island(exc, island)
-                raise
-            out[i] = f
+            out[i] = island_values(problem, X[i], island, islands.rngs[i])
         return out
 
 

@@ -32,7 +32,7 @@ import numpy as np
 from multiprocess.connection import wait
 
 from .. import island as isl
-from ..evaluation import EvaluatedIslands, LocalValues, ObjectiveError, tag_island
+from ..evaluation import EvaluatedIslands, LocalValues, island_values
 from ..island import IslandReport, IslandStack
 from ..migration import Immigrants
 from ..problem import Problem, ScalarObjective
@@ -97,20 +97,6 @@ def _describe(exc: BaseException, iteration: int) -> dict:
     )
 
 
-def _chunk_values(problem: Problem, island: int, rows: np.ndarray) -> np.ndarray:
-    """The values of ``rows`` of island ``island``, one call, checked to be one per row; errors tagged."""
-    try:
-        f = np.asarray(problem.evaluate(rows), dtype=float)
-        if f.shape != (rows.shape[0],):
-            raise ObjectiveError(
-                f"the objective returned shape {f.shape} for {rows.shape[0]} points; expected ({rows.shape[0]},)"
-            )
-    except Exception as exc:
-        tag_island(exc, island)
-        raise
-    return f
-
-
 def _worker_main(conn: Any, blas_threads: int = 1) -> None:
     """A worker: hold one stack of islands and answer the caller's requests until told to stop.
 
@@ -144,7 +130,7 @@ def _worker_main(conn: Any, blas_threads: int = 1) -> None:
                 chunks, evaluating = args
                 if bound is None:
                     raise RuntimeError("evaluate requested before a problem was bound")
-                reply = [_chunk_values(bound, island, rows) for island, rows in chunks]
+                reply = [island_values(bound, rows, island) for island, rows in chunks]
             elif kind == "start":
                 stack = None
                 payload, ids, seeds, island_size, maxiter, k, initial, state = args
