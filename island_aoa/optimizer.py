@@ -523,9 +523,7 @@ class IslandOptimizer:
             if key == "objective" and "" in (value, theirs):
                 continue  # an optimiser without an objective matches any name
             if key == "objective fingerprint" and (
-                None in (value, theirs)
-                or self.settings.checkpoint_key is not None
-                or "" in (self.problem.name,)
+                None in (value, theirs) or self.settings.checkpoint_key is not None or self.problem.name == ""
             ):
                 continue  # matched by name (and checkpoint_key) only: see island_aoa.fingerprint
             if theirs != value:
@@ -567,7 +565,6 @@ class IslandOptimizer:
                 self.settings = self.settings.replace(seed=saved_seed(saved["seed"]))
             except (TypeError, ValueError, KeyError) as exc:
                 raise CheckpointError(f"{path}: the saved seed is malformed ({exc})") from None
-            self._seed_given = False
             self._coordinator = self._new_coordinator()
         arrays = reader.arrays(*self._expected_arrays(header, path))
         state = header.get("coordinator")
