@@ -649,8 +649,7 @@ class PoolValues:
         ]
         values = self.pool.evaluate_chunks(chunks, self.iteration)
         self.iteration += 1
-        out = np.concatenate(values).reshape(count, m)
-        return np.array(out, dtype=float)
+        return np.concatenate(values).reshape(count, m).astype(float, copy=False)
 
     def close(self) -> None:
         """Shut the pool down."""
