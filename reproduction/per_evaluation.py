@@ -24,11 +24,13 @@ the loop around the step (:mod:`reproduction.loop_cost`).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
 import platform
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -129,13 +131,37 @@ def _scipy_de(iterations: int, seed: int) -> int:
     return POP * (int(res.nit) + 1)  # points (scipy counts one per vectorised call)
 
 
-def _pyswarms(iterations: int, seed: int) -> int:
-    import pyswarms as ps
+#: pyswarms' logging configuration here: one that leaves the process's logging alone
+PYSWARMS_LOGGING = Path(__file__).with_name("pyswarms_logging.yml")
 
-    np.random.seed(seed)  # noqa: NPY002 (pyswarms draws from numpy's global generator: seeded for it)
-    bounds = (np.full(DIM, -BOUND), np.full(DIM, BOUND))
-    optimizer = ps.single.GlobalBestPSO(POP, DIM, options={"c1": 1.5, "c2": 1.5, "w": 0.7}, bounds=bounds)
-    optimizer.optimize(sphere_rows, iters=iterations, verbose=False)
+
+@contextlib.contextmanager
+def _pyswarms_logging() -> Iterator[None]:
+    """pyswarms configures logging whenever it makes a Reporter (on import, and in every optimiser).
+
+    Its default sends every INFO record of the process to ``report.log`` in
+    the working directory; its ``LOG_CFG`` variable names a configuration to
+    use instead, here one that changes nothing (:data:`PYSWARMS_LOGGING`).
+    """
+    before = os.environ.get("LOG_CFG")
+    os.environ["LOG_CFG"] = str(PYSWARMS_LOGGING)
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ["LOG_CFG"]
+        else:
+            os.environ["LOG_CFG"] = before
+
+
+def _pyswarms(iterations: int, seed: int) -> int:
+    with _pyswarms_logging():
+        import pyswarms as ps
+
+        np.random.seed(seed)  # noqa: NPY002 (pyswarms draws from numpy's global generator: seeded for it)
+        bounds = (np.full(DIM, -BOUND), np.full(DIM, BOUND))
+        optimizer = ps.single.GlobalBestPSO(POP, DIM, options={"c1": 1.5, "c2": 1.5, "w": 0.7}, bounds=bounds)
+        optimizer.optimize(sphere_rows, iters=iterations, verbose=False)
     return POP * iterations
 
 

@@ -58,3 +58,15 @@ def test_the_committed_block_is_the_rendering_of_the_committed_json():
     data = json.loads((ROOT / "docs" / "performance-peers.json").read_text())
     block = per_evaluation.render(data, "python -m reproduction.per_evaluation --write")
     assert block in (ROOT / "docs" / "performance.md").read_text()
+
+
+def test_pyswarms_writes_no_log_file_and_leaves_logging_alone(tmp_path, monkeypatch):
+    pytest.importorskip("pyswarms")
+    import logging
+
+    monkeypatch.chdir(tmp_path)
+    root = logging.getLogger()
+    before = (root.level, list(root.handlers))
+    assert per_evaluation._pyswarms(5, 0) == 5 * per_evaluation.POP
+    assert (root.level, list(root.handlers)) == before
+    assert list(tmp_path.iterdir()) == []
