@@ -61,8 +61,11 @@ def test_the_committed_block_is_the_rendering_of_the_committed_json():
 
 
 def test_pyswarms_writes_no_log_file_and_leaves_logging_alone(tmp_path, monkeypatch):
-    pytest.importorskip("pyswarms")
+    import importlib.util
     import logging
+
+    if importlib.util.find_spec("pyswarms") is None:  # not imported here: importing it is what is tested
+        pytest.skip("pyswarms is not installed")
 
     monkeypatch.chdir(tmp_path)
     root = logging.getLogger()
